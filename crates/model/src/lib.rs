@@ -13,6 +13,7 @@ mod error;
 mod ik;
 mod kinematics;
 mod robot;
+mod terrain;
 mod urdf;
 
 pub use error::{IkError, ModelError};
@@ -22,6 +23,7 @@ pub use robot::{
     ContactSphere, JOINT_NAMES, Joint, JointKind, LegJoint, Link, NUM_JOINTS, RobotModel, Side,
     SoleGeometry,
 };
+pub use terrain::{Patch, Surface, Terrain};
 
 /// The shipped Table I biped (`assets/huang2001_biped.urdf`), embedded in the binary.
 pub const DEFAULT_URDF: &str = include_str!("../../../assets/huang2001_biped.urdf");
