@@ -185,14 +185,15 @@ fn build(robot: urdf_rs::Robot, text: &str, src: &str) -> Result<RobotModel, Mod
             });
         }
     }
-    // Topological order (breadth first from the root, children in file order).
-    let mut order = vec![roots[0]];
-    let mut k = 0;
-    while k < order.len() {
-        for &ji in &children[order[k]] {
-            order.push(link_by_name[robot.joints[ji].child.link.as_str()]);
+    // Topological order: depth first from the root, children in file order, so each leg's
+    // links are contiguous.
+    let mut order = Vec::with_capacity(robot.links.len());
+    let mut stack = vec![roots[0]];
+    while let Some(u) = stack.pop() {
+        order.push(u);
+        for &ji in children[u].iter().rev() {
+            stack.push(link_by_name[robot.joints[ji].child.link.as_str()]);
         }
-        k += 1;
     }
     let mut new_index = vec![usize::MAX; robot.links.len()];
     for (ni, &ui) in order.iter().enumerate() {
