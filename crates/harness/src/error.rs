@@ -1,0 +1,60 @@
+//! The harness's errors and how they map to exit codes.
+
+/// Everything that can stop a harness command.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum HarnessError {
+    /// Bad input (scenario, sweep or URDF file, or a value out of range): nothing was written.
+    #[error("{message}")]
+    Input {
+        /// What is wrong, naming the file, the line and key, and the allowed range.
+        message: String,
+    },
+    /// The URDF was rejected.
+    #[error(transparent)]
+    Model(#[from] model::ModelError),
+    /// No walking pattern satisfies the parameters.
+    #[error("{source_name}: no feasible walking pattern: {error}")]
+    Plan {
+        /// Scenario that asked for it.
+        source_name: String,
+        /// The planner's reason.
+        error: planner::PlanError,
+    },
+    /// Writing an output failed.
+    #[error("{path}: {message}")]
+    Io {
+        /// File being written.
+        path: String,
+        /// The operating system's message.
+        message: String,
+    },
+    /// The run started and then failed (fell, diverged or was interrupted); the log written
+    /// so far is valid and the summary says why.
+    #[error("{message}")]
+    RunFailed {
+        /// What happened, with the time.
+        message: String,
+    },
+}
+
+impl HarnessError {
+    /// Process exit code: 2 for bad input (nothing written), 1 for a run that started and
+    /// then failed or an output that could not be written.
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            HarnessError::Input { .. } | HarnessError::Model(_) | HarnessError::Plan { .. } => 2,
+            HarnessError::Io { .. } | HarnessError::RunFailed { .. } => 1,
+        }
+    }
+
+    /// Shorthand for an input error.
+    pub fn input(message: impl Into<String>) -> HarnessError {
+        HarnessError::Input { message: message.into() }
+    }
+
+    /// Shorthand for an I/O error on `path`.
+    pub fn io(path: &std::path::Path, e: impl std::fmt::Display) -> HarnessError {
+        HarnessError::Io { path: path.display().to_string(), message: e.to_string() }
+    }
+}

@@ -1,0 +1,300 @@
+//! Scenario files (`scenarios/*.toml`): what to plan, on which ground, with which contact,
+//! servo and simulation settings.
+//!
+//! Every key is optional: a missing key takes the built-in default (the paper's Fig. 5 walk),
+//! so `gaitlab scenario --print-default` prints a complete, valid file. Unknown keys and wrong
+//! types are errors with the file, line and key (`deny_unknown_fields`); values outside their
+//! allowed range are errors naming the file, line, key and the range.
+
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+use toml::Spanned;
+
+use crate::error::HarnessError;
+
+/// A number with its place in the file.
+pub type Num = Option<Spanned<f64>>;
+
+/// A parsed scenario file, before defaults are applied.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioFile {
+    /// Scenario name (default: the file stem, or `default`).
+    pub name: Option<String>,
+    /// One line saying what the scenario shows.
+    pub description: Option<String>,
+    /// `[robot]`.
+    #[serde(default)]
+    pub robot: RobotSection,
+    /// `[gait]`: the paper's walking parameters.
+    #[serde(default)]
+    pub gait: GaitSection,
+    /// `[search]`: how (x_sd, x_ed, y_sd, y_ed) are chosen (eqs. 11–12).
+    #[serde(default)]
+    pub search: SearchSection,
+    /// `[terrain]`.
+    #[serde(default)]
+    pub terrain: TerrainSection,
+    /// `[contact]`: the ground contact law (App. C).
+    #[serde(default)]
+    pub contact: ContactSection,
+    /// `[servo]`: joint PD gains.
+    #[serde(default)]
+    pub servo: ServoSection,
+    /// `[sim]`.
+    #[serde(default)]
+    pub sim: SimSection,
+    /// `[output]`.
+    #[serde(default)]
+    pub output: OutputSection,
+}
+
+/// `[robot]`.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotSection {
+    /// URDF path, relative to the scenario file's folder (default: the shipped biped).
+    pub urdf: Option<PathBuf>,
+}
+
+/// `[gait]`: the paper's parameters (Section III–IV). Lengths m, times s, angles rad.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GaitSection {
+    /// K: number of steps.
+    pub steps: Option<Spanned<i64>>,
+    /// D_s: step length, m.
+    pub ds: Num,
+    /// T_c: step period, s.
+    pub tc: Num,
+    /// T_d: double-support interval, s.
+    pub td: Num,
+    /// T_m: time of the swing apex after kT_c, s.
+    pub tm: Num,
+    /// q_b: foot angle at toe-off, rad (positive toe up; −0.2 lifts the heel).
+    pub q_b: Num,
+    /// q_f: foot angle at heel strike, rad (positive toe up).
+    pub q_f: Num,
+    /// L_ao: x of the swing apex from the start foothold, m.
+    pub l_ao: Num,
+    /// H_ao: height of the swing apex (ankle), m.
+    pub h_ao: Num,
+    /// H_hmax: hip (trunk mass centre) height at mid single support, m (eq. 7).
+    pub h_hmax: Num,
+    /// H_hmin: hip height at mid double support, m (eq. 7).
+    pub h_hmin: Num,
+    /// `"fixed"` (use h_hmax / h_hmin) or `"auto"` (highest feasible).
+    pub hip_height: Option<Spanned<String>>,
+    /// Lateral distance between the two ankles, m.
+    pub step_width: Num,
+    /// `"apart"` (feet at step width) or `"together"` to start from.
+    pub start_stance: Option<Spanned<String>>,
+}
+
+/// `[search]`.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SearchSection {
+    /// `"refined"` (coarse to fine) or `"exhaustive"` (the paper's grid).
+    pub method: Option<Spanned<String>>,
+    /// Grid resolution of the exhaustive search, m.
+    pub resolution: Num,
+}
+
+/// `[terrain]`.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TerrainSection {
+    /// `"flat"`, `"slopes"` (Fig. 6), `"stairs"` or `"patches"` (only the listed patches).
+    pub kind: Option<Spanned<String>>,
+    /// slopes: ground angle under the left foot's footholds, rad (positive rises forward).
+    pub left_slope: Num,
+    /// slopes: ground angle under the right foot's footholds, rad.
+    pub right_slope: Num,
+    /// slopes: length of each sloped foothold patch along x, m.
+    pub patch_length: Num,
+    /// stairs: x where the first tread starts, m.
+    pub x_start: Num,
+    /// stairs: tread depth, m.
+    pub tread: Num,
+    /// stairs: rise per step, m.
+    pub rise: Num,
+    /// stairs: number of treads.
+    pub count: Option<Spanned<i64>>,
+    /// Extra patches (obstacles, platforms), on top of the kind's own.
+    #[serde(default)]
+    pub patch: Vec<PatchSection>,
+}
+
+/// `[[terrain.patch]]`: a planar rectangle, `z = z0 + tan(slope) (x − x_ref)`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PatchSection {
+    /// Lower x bound, m.
+    pub x_min: Spanned<f64>,
+    /// Upper x bound, m.
+    pub x_max: Spanned<f64>,
+    /// Lower y bound, m (default −1).
+    pub y_min: Num,
+    /// Upper y bound, m (default 1).
+    pub y_max: Num,
+    /// Height at x_ref, m.
+    pub z0: Spanned<f64>,
+    /// Reference x of z0, m (default x_min).
+    pub x_ref: Num,
+    /// Ground angle, rad (default 0).
+    pub slope: Num,
+}
+
+/// `[contact]`: App. C.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ContactSection {
+    /// `"hertz"` (eq. 20) or `"spring_damper"` (eq. 19).
+    pub law: Option<Spanned<String>>,
+    /// E_m: Young's modulus of the contact, Pa.
+    pub e_m: Num,
+    /// C_r: coefficient of restitution, in [0, 1].
+    pub cr: Num,
+    /// v_t: transition velocity of eq. (20), m/s.
+    pub v_t: Num,
+    /// μ: friction coefficient (eq. 21).
+    pub mu: Num,
+    /// K_f: stiffness of eq. (19), N/m.
+    pub k_f: Num,
+    /// D_f: damping of eq. (19), N s/m.
+    pub d_f: Num,
+}
+
+/// `[servo]`: PD gains per joint kind (both legs alike), N m/rad and N m s/rad.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ServoSection {
+    /// Proportional gains.
+    #[serde(default)]
+    pub kp: GainTable,
+    /// Derivative gains.
+    #[serde(default)]
+    pub kd: GainTable,
+}
+
+/// A gain per joint kind.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GainTable {
+    /// Hip yaw.
+    pub hip_yaw: Num,
+    /// Hip roll.
+    pub hip_roll: Num,
+    /// Hip pitch.
+    pub hip_pitch: Num,
+    /// Knee.
+    pub knee: Num,
+    /// Ankle pitch.
+    pub ankle_pitch: Num,
+    /// Ankle roll.
+    pub ankle_roll: Num,
+}
+
+impl GainTable {
+    /// The six entries in leg-joint order.
+    pub fn entries(&self) -> [(&'static str, &Num); 6] {
+        [
+            ("hip_yaw", &self.hip_yaw),
+            ("hip_roll", &self.hip_roll),
+            ("hip_pitch", &self.hip_pitch),
+            ("knee", &self.knee),
+            ("ankle_pitch", &self.ankle_pitch),
+            ("ankle_roll", &self.ankle_roll),
+        ]
+    }
+}
+
+/// `[sim]`.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimSection {
+    /// Time step, s.
+    pub dt: Num,
+    /// Time simulated after the plan ends (standing still), s.
+    pub settle: Num,
+    /// Total simulated time, s (default: plan duration + settle).
+    pub duration: Num,
+}
+
+/// `[output]`.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OutputSection {
+    /// Rate of `/tf` and `/joint_states` in the log, Hz (default: every step).
+    pub log_rate_hz: Num,
+}
+
+/// A scenario file read from disk or the built-in default, with its text and origin.
+#[derive(Debug, Clone)]
+pub struct LoadedScenario {
+    /// Name used in messages (`path` or `<built-in default>`).
+    pub source_name: String,
+    /// Folder that relative paths in the file are resolved against.
+    pub base_dir: PathBuf,
+    /// The file's text.
+    pub text: String,
+    /// Parsed content.
+    pub file: ScenarioFile,
+}
+
+impl LoadedScenario {
+    /// The built-in default scenario (Fig. 5, level ground, 10 steps).
+    pub fn builtin_default() -> LoadedScenario {
+        LoadedScenario {
+            source_name: "<built-in default>".into(),
+            base_dir: PathBuf::from("."),
+            text: String::new(),
+            file: ScenarioFile { name: Some("default".into()), ..ScenarioFile::default() },
+        }
+    }
+
+    /// Reads and parses a scenario file.
+    pub fn from_file(path: &Path) -> Result<LoadedScenario, HarnessError> {
+        let text = std::fs::read_to_string(path).map_err(|e| HarnessError::Input {
+            message: format!("{}: cannot read scenario: {e}", path.display()),
+        })?;
+        let mut s = Self::from_str(&text, &path.display().to_string())?;
+        s.base_dir = path.parent().map(Path::to_path_buf).unwrap_or_else(|| PathBuf::from("."));
+        if s.file.name.is_none() {
+            s.file.name = path.file_stem().map(|n| n.to_string_lossy().into_owned());
+        }
+        Ok(s)
+    }
+
+    /// Parses scenario text; `source_name` appears in messages.
+    pub fn from_str(text: &str, source_name: &str) -> Result<LoadedScenario, HarnessError> {
+        let file: ScenarioFile = toml::from_str(text).map_err(|e| HarnessError::Input {
+            message: format!("{source_name}: {}", toml_error(text, &e)),
+        })?;
+        Ok(LoadedScenario { source_name: source_name.into(), base_dir: PathBuf::from("."), text: text.into(), file })
+    }
+
+    /// The scenario's name.
+    pub fn name(&self) -> &str {
+        self.file.name.as_deref().unwrap_or("default")
+    }
+
+    /// 1-based line of a byte offset in the file.
+    pub fn line_of(&self, offset: usize) -> usize {
+        line_of(&self.text, offset)
+    }
+}
+
+fn line_of(text: &str, offset: usize) -> usize {
+    text.as_bytes()[..offset.min(text.len())].iter().filter(|&&b| b == b'\n').count() + 1
+}
+
+fn toml_error(text: &str, e: &toml::de::Error) -> String {
+    let msg = e.message().trim_end().to_string();
+    match e.span() {
+        Some(span) => format!("line {}: {msg}", line_of(text, span.start)),
+        None => msg,
+    }
+}
