@@ -1,0 +1,90 @@
+"""Print gaitlab's µs per step next to MuJoCo's and their ratio.
+
+    python bench/compare.py target/bench/mujoco_results.json [gaitlab_output.txt]
+
+The gaitlab output may be either
+  * lines with key=value tokens, one per case, e.g.
+        bench case=standing dt=0.001 us_per_step=12.3
+        bench case=walking dt=0.001 us_per_step=15.9
+    (what a `gaitlab bench` command should print), or
+  * criterion's output (`cargo bench -p sim --bench step -- --noplot`), whose benchmark ids
+    contain "stand" or "walk" and whose one iteration is one simulation step, e.g.
+        step/standing           time:   [11.9 µs 12.1 µs 12.4 µs]
+    The middle (estimate) value is used. dt is read from an id part like "dt1ms" or
+    "dt0.5ms" when present, else taken as 1 ms.
+Standard library only.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import sys
+
+UNITS = {"ps": 1e-6, "ns": 1e-3, "µs": 1.0, "us": 1.0, "ms": 1e3, "s": 1e6}
+CRIT = re.compile(r"time:\s*\[\s*([\d.]+)\s*(\S+)\s+([\d.]+)\s*(\S+)\s+([\d.]+)\s*(\S+)\s*\]")
+DT_IN_ID = re.compile(r"dt[_=]?([\d.]+)\s*ms")
+
+
+def case_of(text: str) -> str | None:
+    t = text.lower()
+    if "stand" in t:
+        return "standing"
+    if "walk" in t:
+        return "walking"
+    return None
+
+
+def parse_gaitlab(path: str) -> list[dict]:
+    rows: list[dict] = []
+    if not path or not os.path.exists(path):
+        return rows
+    last_id = ""
+    for line in open(path, encoding="utf-8", errors="replace"):
+        kv = dict(re.findall(r"(\w+)=([^\s,]+)", line))
+        if "us_per_step" in kv and "case" in kv:
+            rows.append(dict(case=case_of(kv["case"]) or kv["case"], dt=float(kv.get("dt", 0.001)),
+                             us=float(kv["us_per_step"]), source=line.strip()))
+            continue
+        m = CRIT.search(line)
+        if m:
+            ident = line[: m.start()].strip() or last_id
+            case = case_of(ident)
+            if case:
+                us = float(m.group(3)) * UNITS.get(m.group(4), float("nan"))
+                dtm = DT_IN_ID.search(ident)
+                rows.append(dict(case=case, dt=float(dtm.group(1)) * 1e-3 if dtm else 0.001, us=us,
+                                 source=f"criterion {ident}"))
+        elif line.strip() and not line.startswith(" "):
+            last_id = line.strip()
+    return rows
+
+
+def main() -> None:
+    mj = json.load(open(sys.argv[1]))
+    rust = parse_gaitlab(sys.argv[2] if len(sys.argv) > 2 else "")
+    print("\n== side by side (thread CPU µs per step; ratio = gaitlab / MuJoCo with the Hertz law)")
+    print(f"{'case':9} {'dt ms':>6} {'MuJoCo+Hertz':>13} {'MuJoCo soft':>12} {'gaitlab':>10} {'ratio':>7}")
+    seen = set()
+    for c in mj["cases"]:
+        key = (c["case"], round(c["dt"], 9))
+        if key in seen or c["contact"] != "hertz":
+            continue
+        seen.add(key)
+        soft = [x for x in mj["cases"] if x["contact"] == "mujoco" and x["case"] == c["case"]
+                and abs(x["dt"] - c["dt"]) < 1e-12]
+        g = [r for r in rust if r["case"] == c["case"] and abs(r["dt"] - c["dt"]) < 1e-12]
+        soft_s = f"{soft[0]['us_per_step']:.2f}" if soft else "-"
+        g_s = f"{g[0]['us']:.2f}" if g else "not measured"
+        ratio = f"{g[0]['us'] / c['us_per_step']:.2f}x" if g else "-"
+        print(f"{c['case']:9} {c['dt'] * 1e3:6.2f} {c['us_per_step']:13.2f} {soft_s:>12} {g_s:>10} {ratio:>7}")
+    unmatched = [r for r in rust if not any(r["case"] == k[0] and abs(r["dt"] - k[1]) < 1e-12 for k in seen)]
+    for r in unmatched:
+        print(f"gaitlab result without a MuJoCo case of the same dt: {r['source']} ({r['us']:.2f} µs)")
+    if not rust:
+        print("(gaitlab side not measured: no parsable output; see bench/README.md for the expected format)")
+
+
+if __name__ == "__main__":
+    main()

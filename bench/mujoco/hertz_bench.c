@@ -1,0 +1,497 @@
+// MuJoCo reference for gaitlab's simulation step: the shipped biped, an explicit joint PD servo
+// following a joint trajectory from a CSV file, and ground contact either by the paper's Hertz law
+// (App. C eq. 20, corrected in ERRATA item 3) applied natively in an `mjcb_passive` callback, or by
+// MuJoCo's own soft contacts (for context).
+//
+// Timing: thread CPU time (CLOCK_THREAD_CPUTIME_ID) around the step loop only (servo + mj_step);
+// model loading, the initial posture and all diagnostics are outside it. Each timed run starts from
+// the same initial state; after the timed runs one untimed run records the sanity numbers.
+//
+// Output: one JSON object on stdout. Built and run by bench/mujoco/run_mujoco.py.
+
+#define _POSIX_C_SOURCE 200809L
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include <mujoco/mujoco.h>
+
+#define NJ 12
+#define MAX_SPHERES 64
+#define MAX_ROWS 2000000
+
+static const char* JOINT_NAMES[NJ] = {
+    "l_hip_yaw", "l_hip_roll", "l_hip_pitch", "l_knee", "l_ankle_pitch", "l_ankle_roll",
+    "r_hip_yaw", "r_hip_roll", "r_hip_pitch", "r_knee", "r_ankle_pitch", "r_ankle_roll"};
+
+// ---------------------------------------------------------------------------------------------
+// Hertz ground law (the callback reads these globals: mjcb_passive has no user pointer)
+
+typedef struct {
+  double E, R, Cr, vt, mu, vf;  // Pa, m, -, m/s, -, m/s
+  double kn;                    // 0.733 E sqrt(R)
+  double k;                     // (1 - Cr^2) / (1 + Cr^2)
+} Law;
+
+typedef struct {
+  int body;
+  double local[3];  // centre in the body frame
+  double radius;    // geometric radius (the penetration is radius - centre height)
+} Sphere;
+
+static Law g_law;
+static Sphere g_sph[MAX_SPHERES];
+static int g_nsph = 0;
+static double* g_jacp = NULL;  // 3 x nv scratch, allocated once
+static double g_fn[MAX_SPHERES], g_delta[MAX_SPHERES];
+
+static void hertz_passive(const mjModel* m, mjData* d) {
+  const int nv = m->nv;
+  for (int i = 0; i < g_nsph; i++) {
+    const Sphere* s = &g_sph[i];
+    const mjtNum* xp = d->xpos + 3 * s->body;
+    const mjtNum* xm = d->xmat + 9 * s->body;
+    mjtNum c[3];
+    mju_mulMatVec3(c, xm, s->local);
+    c[0] += xp[0];
+    c[1] += xp[1];
+    c[2] += xp[2];
+    const double delta = s->radius - c[2];  // flat ground z = 0, normal +z
+    g_delta[i] = delta;
+    if (delta <= 0.0) {
+      g_fn[i] = 0.0;
+      continue;
+    }
+    // the force acts at the ground point under the sphere centre, on the foot's material point there
+    const mjtNum p[3] = {c[0], c[1], 0.0};
+    mj_jac(m, d, g_jacp, NULL, p, s->body);
+    double v[3] = {0.0, 0.0, 0.0};
+    for (int r = 0; r < 3; r++) {
+      const mjtNum* row = g_jacp + r * nv;
+      double acc = 0.0;
+      for (int j = 0; j < nv; j++) acc += row[j] * d->qvel[j];
+      v[r] = acc;
+    }
+    const double vp = -v[2];  // penetration rate, > 0 while compressing
+    double sg = tanh(2.5 * vp / g_law.vt);
+    if (sg > 0.99) sg = 0.99;
+    if (sg < -0.99) sg = -0.99;
+    const double fn = g_law.kn * delta * sqrt(delta) * (1.0 + g_law.k * sg);
+    g_fn[i] = fn;
+    double f[3] = {0.0, 0.0, fn};
+    const double vs = sqrt(v[0] * v[0] + v[1] * v[1]);
+    if (vs > 1e-12) {
+      const double scale = -g_law.mu * fn * tanh(vs / g_law.vf) / vs;
+      f[0] = scale * v[0];
+      f[1] = scale * v[1];
+    }
+    for (int j = 0; j < nv; j++)
+      d->qfrc_passive[j] += g_jacp[j] * f[0] + g_jacp[nv + j] * f[1] + g_jacp[2 * nv + j] * f[2];
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Joint reference trajectory: piecewise linear q_ref, qd_ref = slope of the current segment.
+
+typedef struct {
+  int rows;
+  double* t;  // rows
+  double* q;  // rows x NJ, JOINT_NAMES order
+} Plan;
+
+static void die(const char* msg, const char* arg) {
+  fprintf(stderr, "hertz_bench: %s%s\n", msg, arg ? arg : "");
+  exit(2);
+}
+
+static Plan read_plan(const char* path) {
+  FILE* f = fopen(path, "r");
+  if (!f) die("cannot open plan ", path);
+  Plan p = {0, NULL, NULL};
+  char* line = NULL;
+  size_t cap = 0;
+  if (getline(&line, &cap, f) < 0) die("empty plan ", path);
+  // header: map each column to t or a joint index
+  int colmap[256];
+  int ncol = 0, have_t = 0, have[NJ] = {0};
+  for (char* tok = strtok(line, ",\r\n"); tok; tok = strtok(NULL, ",\r\n")) {
+    while (*tok == ' ') tok++;
+    if (ncol >= 256) die("too many columns in ", path);
+    colmap[ncol] = -2;  // ignored column
+    if (strcmp(tok, "t") == 0) {
+      colmap[ncol] = -1;
+      have_t = 1;
+    }
+    for (int j = 0; j < NJ; j++)
+      if (strcmp(tok, JOINT_NAMES[j]) == 0) {
+        colmap[ncol] = j;
+        have[j] = 1;
+      }
+    ncol++;
+  }
+  if (!have_t) die("plan has no column t: ", path);
+  for (int j = 0; j < NJ; j++)
+    if (!have[j]) die("plan lacks joint column ", JOINT_NAMES[j]);
+  int cap_rows = 1024;
+  p.t = malloc(sizeof(double) * cap_rows);
+  p.q = malloc(sizeof(double) * cap_rows * NJ);
+  while (getline(&line, &cap, f) >= 0) {
+    if (line[0] == '\n' || line[0] == '\0' || line[0] == '#') continue;
+    if (p.rows == cap_rows) {
+      cap_rows *= 2;
+      if (cap_rows > MAX_ROWS) die("plan too long: ", path);
+      p.t = realloc(p.t, sizeof(double) * cap_rows);
+      p.q = realloc(p.q, sizeof(double) * cap_rows * NJ);
+    }
+    int c = 0;
+    char* s = line;
+    for (char* tok = strtok(s, ","); tok && c < ncol; tok = strtok(NULL, ","), c++) {
+      double v = strtod(tok, NULL);
+      if (colmap[c] == -1) p.t[p.rows] = v;
+      else if (colmap[c] >= 0) p.q[p.rows * NJ + colmap[c]] = v;
+    }
+    if (c < ncol) die("short row in ", path);
+    if (p.rows > 0 && !(p.t[p.rows] > p.t[p.rows - 1])) die("plan times not increasing in ", path);
+    p.rows++;
+  }
+  free(line);
+  fclose(f);
+  if (p.rows < 1) die("plan has no rows: ", path);
+  return p;
+}
+
+// Reference at time t; *cursor is a monotone segment index (reset to 0 for each run).
+static inline void plan_ref(const Plan* p, double t, int* cursor, double* q, double* qd) {
+  if (p->rows == 1 || t <= p->t[0]) {
+    memcpy(q, p->q, sizeof(double) * NJ);
+    memset(qd, 0, sizeof(double) * NJ);
+    return;
+  }
+  if (t >= p->t[p->rows - 1]) {
+    memcpy(q, p->q + (p->rows - 1) * NJ, sizeof(double) * NJ);
+    memset(qd, 0, sizeof(double) * NJ);
+    return;
+  }
+  int i = *cursor;
+  while (i + 1 < p->rows - 1 && p->t[i + 1] <= t) i++;
+  *cursor = i;
+  const double h = p->t[i + 1] - p->t[i];
+  const double a = (t - p->t[i]) / h;
+  const double* q0 = p->q + i * NJ;
+  const double* q1 = q0 + NJ;
+  for (int j = 0; j < NJ; j++) {
+    q[j] = q0[j] + a * (q1[j] - q0[j]);
+    qd[j] = (q1[j] - q0[j]) / h;
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Servo: tau = kp (q_ref - q) + kd (qd_ref - qd), saturated at the URDF effort.
+
+typedef struct {
+  int qadr[NJ], dadr[NJ];
+  double kp[NJ], kd[NJ], effort[NJ];
+} Servo;
+
+static inline void servo_apply(const Servo* sv, const mjModel* m, mjData* d, const double* qr,
+                               const double* qdr) {
+  (void)m;
+  for (int j = 0; j < NJ; j++) {
+    double tau = sv->kp[j] * (qr[j] - d->qpos[sv->qadr[j]]) + sv->kd[j] * (qdr[j] - d->qvel[sv->dadr[j]]);
+    const double e = sv->effort[j];
+    if (e > 0.0) {
+      if (tau > e) tau = e;
+      if (tau < -e) tau = -e;
+    }
+    d->qfrc_applied[sv->dadr[j]] = tau;
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+
+static double now(clockid_t id) {
+  struct timespec ts;
+  clock_gettime(id, &ts);
+  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static void parse_list(const char* s, double* out, int n, const char* what) {
+  int i = 0;
+  const char* p = s;
+  while (i < n) {
+    char* end;
+    out[i++] = strtod(p, &end);
+    if (end == p) die("bad number list for ", what);
+    if (*end == ',') p = end + 1;
+    else break;
+  }
+  if (i != n) die("wrong number of values for ", what);
+}
+
+// Set the initial state: trunk upright at the origin, joints at the plan's first row, zero
+// velocity, trunk height such that the lowest sole sphere just touches z = 0.
+static void initial_state(const mjModel* m, mjData* d, const Servo* sv, const Plan* p, int root_q) {
+  mj_resetData(m, d);
+  for (int j = 0; j < NJ; j++) d->qpos[sv->qadr[j]] = p->q[j];
+  d->qpos[root_q + 0] = 0.0;
+  d->qpos[root_q + 1] = 0.0;
+  d->qpos[root_q + 2] = 0.0;
+  d->qpos[root_q + 3] = 1.0;
+  d->qpos[root_q + 4] = d->qpos[root_q + 5] = d->qpos[root_q + 6] = 0.0;
+  mj_kinematics(m, d);
+  double lowest = 1e9;
+  for (int g = 0; g < m->ngeom; g++)
+    if (m->geom_type[g] == mjGEOM_SPHERE) {
+      double z = d->geom_xpos[3 * g + 2] - m->geom_size[3 * g];
+      if (z < lowest) lowest = z;
+    }
+  d->qpos[root_q + 2] = -lowest;
+  mj_forward(m, d);
+}
+
+int main(int argc, char** argv) {
+  const char *model_path = NULL, *plan_path = NULL, *trace_path = NULL;
+  const char* contact = "hertz";
+  double dt = 0.001, duration = -1.0;
+  int runs = 3;
+  Law law = {1e7, 0.02, 0.5, 0.5, 0.8, 0.1, 0, 0};
+  double kp[NJ], kd[NJ];
+  int have_gains = 0;
+  for (int i = 1; i < argc; i++) {
+    const char* a = argv[i];
+    const char* v = (i + 1 < argc) ? argv[i + 1] : NULL;
+#define OPT(name) (strcmp(a, name) == 0 && v && (i++, 1))
+    if (OPT("--model")) model_path = v;
+    else if (OPT("--plan")) plan_path = v;
+    else if (OPT("--trace")) trace_path = v;
+    else if (OPT("--contact")) contact = v;
+    else if (OPT("--dt")) dt = atof(v);
+    else if (OPT("--duration")) duration = atof(v);
+    else if (OPT("--runs")) runs = atoi(v);
+    else if (OPT("--E")) law.E = atof(v);
+    else if (OPT("--R")) law.R = atof(v);
+    else if (OPT("--Cr")) law.Cr = atof(v);
+    else if (OPT("--vt")) law.vt = atof(v);
+    else if (OPT("--mu")) law.mu = atof(v);
+    else if (OPT("--vf")) law.vf = atof(v);
+    else if (OPT("--kp")) { parse_list(v, kp, NJ, "--kp"); have_gains |= 1; }
+    else if (OPT("--kd")) { parse_list(v, kd, NJ, "--kd"); have_gains |= 2; }
+    else die("unknown or incomplete option ", a);
+#undef OPT
+  }
+  if (!model_path || !plan_path || have_gains != 3) die("need --model, --plan, --kp and --kd", NULL);
+  const int hertz = strcmp(contact, "hertz") == 0;
+  if (!hertz && strcmp(contact, "mujoco") != 0) die("--contact must be hertz or mujoco: ", contact);
+
+  char err[1000] = "";
+  mjModel* m = mj_loadXML(model_path, NULL, err, sizeof(err));
+  if (!m) die("mj_loadXML failed: ", err);
+  m->opt.timestep = dt;
+  mjData* d = mj_makeData(m);
+
+  Plan plan = read_plan(plan_path);
+  if (duration <= 0.0) duration = plan.t[plan.rows - 1];
+  const long nsteps = lround(duration / dt);
+
+  Servo sv;
+  for (int j = 0; j < NJ; j++) {
+    int id = mj_name2id(m, mjOBJ_JOINT, JOINT_NAMES[j]);
+    if (id < 0) die("model lacks joint ", JOINT_NAMES[j]);
+    sv.qadr[j] = m->jnt_qposadr[id];
+    sv.dadr[j] = m->jnt_dofadr[id];
+    sv.kp[j] = kp[j];
+    sv.kd[j] = kd[j];
+    sv.effort[j] = m->jnt_actfrcrange[2 * id + 1];
+  }
+  const int trunk = mj_name2id(m, mjOBJ_BODY, "trunk");
+  if (trunk < 0 || m->body_jntnum[trunk] != 1 || m->jnt_type[m->body_jntadr[trunk]] != mjJNT_FREE)
+    die("trunk has no free joint", NULL);
+  const int root_q = m->jnt_qposadr[m->body_jntadr[trunk]];
+  const int root_v = m->jnt_dofadr[m->body_jntadr[trunk]];
+  const int lfoot = mj_name2id(m, mjOBJ_BODY, "l_foot"), rfoot = mj_name2id(m, mjOBJ_BODY, "r_foot");
+
+  // sole spheres: every sphere geom of the model (the URDF's 4 collision spheres per foot)
+  for (int g = 0; g < m->ngeom; g++)
+    if (m->geom_type[g] == mjGEOM_SPHERE) {
+      if (g_nsph == MAX_SPHERES) die("too many spheres", NULL);
+      g_sph[g_nsph].body = m->geom_bodyid[g];
+      // geom_pos/geom_quat are relative to the body frame; spheres ignore the rotation
+      for (int k = 0; k < 3; k++) g_sph[g_nsph].local[k] = m->geom_pos[3 * g + k];
+      g_sph[g_nsph].radius = m->geom_size[3 * g];
+      g_nsph++;
+    }
+  law.kn = 0.733 * law.E * sqrt(law.R);
+  law.k = (1.0 - law.Cr * law.Cr) / (1.0 + law.Cr * law.Cr);
+  g_law = law;
+  g_jacp = malloc(sizeof(double) * 3 * m->nv);
+  if (hertz) mjcb_passive = hertz_passive;
+  // MuJoCo-contact mode: the XML already has a floor and colliding spheres; nothing to install.
+
+  double q_ref[NJ], qd_ref[NJ];
+  double cpu_us[64], wall_us[64];
+  if (runs < 1 || runs > 64) die("--runs must be 1..64", NULL);
+  for (int r = 0; r < runs; r++) {
+    initial_state(m, d, &sv, &plan, root_q);
+    int cursor = 0;
+    const double c0 = now(CLOCK_THREAD_CPUTIME_ID), w0 = now(CLOCK_MONOTONIC);
+    for (long s = 0; s < nsteps; s++) {
+      plan_ref(&plan, d->time, &cursor, q_ref, qd_ref);
+      servo_apply(&sv, m, d, q_ref, qd_ref);
+      mj_step(m, d);
+    }
+    const double c1 = now(CLOCK_THREAD_CPUTIME_ID), w1 = now(CLOCK_MONOTONIC);
+    cpu_us[r] = 1e6 * (c1 - c0) / (double)nsteps;
+    wall_us[r] = 1e6 * (w1 - w0) / (double)nsteps;
+  }
+
+  // ---- untimed diagnostic run (same dynamics, extra bookkeeping)
+  FILE* trace = trace_path ? fopen(trace_path, "w") : NULL;
+  if (trace_path && !trace) die("cannot write ", trace_path);
+  if (trace) {
+    fprintf(trace, "t,trunk_x,trunk_y,trunk_z");
+    for (int j = 0; j < NJ; j++) fprintf(trace, ",%s", JOINT_NAMES[j]);
+    fprintf(trace, "\n");
+  }
+  initial_state(m, d, &sv, &plan, root_q);
+  const double z_start = d->qpos[root_q + 2];
+  int cursor = 0;
+  double zmin = 1e9, tilt_max = 0.0, qerr_max = 0.0, taumax = 0.0;
+  long nsat = 0, nflight = 0, nsingle = 0;
+  double footw2 = 0.0;
+  long nfootw = 0;
+  const long last_half_s = lround(0.5 / dt);
+  int ncontact_max = 0;
+  for (long s = 0; s < nsteps; s++) {
+    plan_ref(&plan, d->time, &cursor, q_ref, qd_ref);
+    servo_apply(&sv, m, d, q_ref, qd_ref);
+    for (int j = 0; j < NJ; j++) {
+      double tau = fabs(d->qfrc_applied[sv.dadr[j]]);
+      if (tau > taumax) taumax = tau;
+      if (sv.effort[j] > 0 && tau >= sv.effort[j]) nsat++;
+      double e = fabs(q_ref[j] - d->qpos[sv.qadr[j]]);
+      if (e > qerr_max) qerr_max = e;
+    }
+    if (trace && s % 10 == 0) {
+      fprintf(trace, "%.4f,%.9f,%.9f,%.9f", d->time, d->qpos[root_q], d->qpos[root_q + 1], d->qpos[root_q + 2]);
+      for (int j = 0; j < NJ; j++) fprintf(trace, ",%.9f", d->qpos[sv.qadr[j]]);
+      fprintf(trace, "\n");
+    }
+    mj_step(m, d);
+    const double z = d->qpos[root_q + 2];
+    if (z < zmin) zmin = z;
+    // tilt: angle between the trunk z axis and the world z axis
+    const double czz = d->xmat[9 * trunk + 8];
+    const double tilt = acos(czz > 1.0 ? 1.0 : (czz < -1.0 ? -1.0 : czz));
+    if (tilt > tilt_max) tilt_max = tilt;
+    int nc = 0, nl = 0, nr = 0;
+    if (hertz) {
+      for (int i = 0; i < g_nsph; i++)
+        if (g_delta[i] > 0.0) {
+          nc++;
+          nl += g_sph[i].body == lfoot;
+          nr += g_sph[i].body == rfoot;
+        }
+    } else {
+      nc = d->ncon;
+      for (int c = 0; c < d->ncon; c++)
+        for (int k = 0; k < 2; k++) {
+          const int b = m->geom_bodyid[d->contact[c].geom[k]];
+          nl += b == lfoot;
+          nr += b == rfoot;
+        }
+    }
+    if (nc > ncontact_max) ncontact_max = nc;
+    if (nc == 0) nflight++;
+    if ((nl == 0) != (nr == 0)) nsingle++;
+    if (s >= nsteps - last_half_s) {
+      for (int b = 0; b < 2; b++) {
+        const int fb = b ? rfoot : lfoot;
+        mjtNum vel[6];
+        mj_objectVelocity(m, d, mjOBJ_BODY, fb, vel, 0);
+        footw2 += vel[0] * vel[0] + vel[1] * vel[1] + vel[2] * vel[2];
+        nfootw++;
+      }
+    }
+  }
+  if (trace) fclose(trace);
+  // contact state at the end (forces of the last mj_forward inside mj_step; recompute fresh)
+  mj_forward(m, d);
+  double fsum = 0.0, dsum = 0.0, dmin = 1e9, dmax = -1e9;
+  int nin = 0;
+  if (hertz) {
+    for (int i = 0; i < g_nsph; i++) {
+      fsum += g_fn[i];
+      if (g_delta[i] > 0) {
+        dsum += g_delta[i];
+        nin++;
+        if (g_delta[i] < dmin) dmin = g_delta[i];
+        if (g_delta[i] > dmax) dmax = g_delta[i];
+      }
+    }
+  } else {
+    for (int c = 0; c < d->ncon; c++) {
+      mjtNum cf[6];
+      mj_contactForce(m, d, c, cf);
+      fsum += cf[0];
+      const double pen = -d->contact[c].dist;
+      dsum += pen;
+      nin++;
+      if (pen < dmin) dmin = pen;
+      if (pen > dmax) dmax = pen;
+    }
+  }
+  if (nin == 0) dmin = dmax = 0.0;
+
+  // ---- JSON report
+  printf("{\n");
+  printf("  \"mujoco_version\": \"%s\",\n", mj_versionString());
+  printf("  \"contact\": \"%s\", \"dt\": %.6g, \"duration\": %.6g, \"steps\": %ld, \"runs\": %d,\n", contact, dt,
+         duration, nsteps, runs);
+  printf("  \"law\": {\"E\": %.6g, \"R\": %.6g, \"Cr\": %.6g, \"vt\": %.6g, \"mu\": %.6g, \"vf\": %.6g},\n", law.E,
+         law.R, law.Cr, law.vt, law.mu, law.vf);
+  printf("  \"spheres\": %d, \"total_mass\": %.12g, \"nv\": %d,\n", g_nsph, mj_getTotalmass(m), (int)m->nv);
+  printf("  \"cpu_us_per_step\": [");
+  for (int r = 0; r < runs; r++) printf("%s%.4f", r ? ", " : "", cpu_us[r]);
+  printf("],\n  \"wall_us_per_step\": [");
+  for (int r = 0; r < runs; r++) printf("%s%.4f", r ? ", " : "", wall_us[r]);
+  printf("],\n");
+  printf("  \"trunk_start\": [0, 0, %.9f],\n", z_start);
+  printf("  \"trunk_end\": [%.9f, %.9f, %.9f],\n", d->qpos[root_q], d->qpos[root_q + 1], d->qpos[root_q + 2]);
+  printf("  \"trunk_end_vel\": [%.6g, %.6g, %.6g],\n", d->qvel[root_v], d->qvel[root_v + 1], d->qvel[root_v + 2]);
+  printf("  \"trunk_z_min\": %.9f, \"tilt_max_rad\": %.6g, \"joint_err_max_rad\": %.6g,\n", zmin, tilt_max,
+         qerr_max);
+  printf("  \"tau_abs_max\": %.6g, \"saturated_joint_steps\": %ld, \"steps_without_contact\": %ld,\n", taumax, nsat,
+         nflight);
+  printf("  \"steps_single_support\": %ld,\n", nsingle);
+  printf("  \"contacts_max\": %d, \"foot_angvel_rms_last_0_5s\": %.6g,\n", ncontact_max,
+         nfootw ? sqrt(footw2 / (double)nfootw) : 0.0);
+  printf("  \"end_normal_force_sum\": %.9g, \"end_contacts\": %d,\n", fsum, nin);
+  printf("  \"end_penetration_mean\": %.9g, \"end_penetration_min\": %.9g, \"end_penetration_max\": %.9g,\n",
+         nin ? dsum / nin : 0.0, dmin, dmax);
+  printf("  \"end_joint_q\": [");
+  for (int j = 0; j < NJ; j++) printf("%s%.9f", j ? ", " : "", d->qpos[sv.qadr[j]]);
+  printf("],\n  \"end_sphere_penetration\": [");
+  for (int i = 0; i < g_nsph; i++) printf("%s%.9g", i ? ", " : "", hertz ? g_delta[i] : 0.0);
+  printf("],\n  \"end_sphere_force\": [");
+  for (int i = 0; i < g_nsph; i++) printf("%s%.9g", i ? ", " : "", hertz ? g_fn[i] : 0.0);
+  printf("],\n  \"end_sphere_center\": [");
+  for (int i = 0; i < g_nsph; i++) {
+    mjtNum c[3];
+    mju_mulMatVec3(c, d->xmat + 9 * g_sph[i].body, g_sph[i].local);
+    printf("%s[%.9f, %.9f, %.9f]", i ? ", " : "", c[0] + d->xpos[3 * g_sph[i].body],
+           c[1] + d->xpos[3 * g_sph[i].body + 1], c[2] + d->xpos[3 * g_sph[i].body + 2]);
+  }
+  printf("],\n  \"end_sphere_body\": [");
+  for (int i = 0; i < g_nsph; i++) printf("%s\"%s\"", i ? ", " : "", mj_id2name(m, mjOBJ_BODY, g_sph[i].body));
+  printf("],\n  \"end_com\": [%.9f, %.9f, %.9f]\n}\n", d->subtree_com[3 * trunk], d->subtree_com[3 * trunk + 1],
+         d->subtree_com[3 * trunk + 2]);
+
+  free(g_jacp);
+  free(plan.t);
+  free(plan.q);
+  mj_deleteData(d);
+  mj_deleteModel(m);
+  return 0;
+}

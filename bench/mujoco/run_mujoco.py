@@ -1,0 +1,217 @@
+"""MuJoCo side of gaitlab's side-by-side step benchmark (run by hand through bench/run.sh).
+
+Builds and checks the MuJoCo model of the shipped URDF, compiles the C driver
+(hertz_bench.c, linked against the libmujoco of the `mujoco` wheel), runs every case and
+prints a table of µs per step (median of the runs, thread CPU time) with sanity checks.
+Results go to <out>/mujoco_results.json for bench/compare.py.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+
+import mujoco
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, HERE)
+import model as mjmodel  # noqa: E402
+import synth_plan  # noqa: E402
+
+JOINT_TYPES = ("hip_yaw", "hip_roll", "hip_pitch", "knee", "ankle_pitch", "ankle_roll")
+DEFAULT_GAINS = "hip_yaw=300/5,hip_roll=800/20,hip_pitch=800/20,knee=800/20,ankle_pitch=600/8,ankle_roll=600/8"
+G = 9.81
+CHATTER_RAD_S = 1e-2  # RMS foot angular velocity over the last 0.5 s above this = chatter
+
+
+def parse_gains(text: str) -> tuple[list[float], list[float]]:
+    gains = {}
+    for item in text.split(","):
+        name, val = item.split("=")
+        kp, kd = val.split("/")
+        if name.strip() not in JOINT_TYPES:
+            raise SystemExit(f"unknown joint type in --gains: {name}")
+        gains[name.strip()] = (float(kp), float(kd))
+    missing = [j for j in JOINT_TYPES if j not in gains]
+    if missing:
+        raise SystemExit(f"--gains lacks {missing}")
+    kp = [gains[j][0] for _ in ("l", "r") for j in JOINT_TYPES]
+    kd = [gains[j][1] for _ in ("l", "r") for j in JOINT_TYPES]
+    return kp, kd
+
+
+def compile_driver(out_dir: str) -> str:
+    mjdir = os.path.dirname(mujoco.__file__)
+    libs = sorted(f for f in os.listdir(mjdir) if f.startswith("libmujoco.so"))
+    if not libs:
+        raise SystemExit(f"no libmujoco.so* in {mjdir}")
+    src = os.path.join(HERE, "hertz_bench.c")
+    exe = os.path.join(out_dir, "hertz_bench")
+    cmd = [
+        os.environ.get("CC", "gcc"), "-O2", "-std=c11", "-Wall", "-Wextra", "-Werror",
+        "-o", exe, src, f"-I{mjdir}/include", f"-L{mjdir}", f"-l:{libs[-1]}",
+        f"-Wl,-rpath,{mjdir}", "-lm",
+    ]
+    subprocess.run(cmd, check=True)
+    return exe
+
+
+def write_stand_plan(path: str, duration: float) -> None:
+    row = synth_plan.pose(0.0, "stand", 1.0, 0.0, 0.0, 1.0)
+    with open(path, "w") as f:
+        f.write("t," + ",".join(synth_plan.JOINT_NAMES) + "\n")
+        for t in (0.0, duration):
+            f.write(f"{t:.6f}," + ",".join(f"{v:.9f}" for v in row) + "\n")
+
+
+def hertz_static_check(res: dict, law: dict, mass: float) -> dict:
+    """Per-sphere static penetration predicted from statics + Hertz vs the simulated one.
+
+    Statics: the ground forces carry the weight and their centre of pressure lies under the
+    mass centre; by the left-right symmetry of the standing case each foot carries W/2, split
+    between its toe pair and heel pair by the lever rule about the mass centre's x. Hertz:
+    delta = (F / (0.733 E sqrt R))^(2/3) for one sphere."""
+    w = mass * G
+    kn = 0.733 * law["E"] * law["R"] ** 0.5
+    xs = [c[0] for c in res["end_sphere_center"]]
+    x_toe, x_heel = max(xs), min(xs)
+    xc = res["end_com"][0]
+    f_toe = 0.5 * w * (xc - x_heel) / (x_toe - x_heel) / 2.0
+    f_heel = 0.5 * w / 2.0 - f_toe
+    errs = []
+    for c, dlt in zip(res["end_sphere_center"], res["end_sphere_penetration"]):
+        f = f_toe if abs(c[0] - x_toe) < abs(c[0] - x_heel) else f_heel
+        pred = (f / kn) ** (2.0 / 3.0)
+        errs.append((dlt - pred) / pred)
+    return dict(
+        weight=w,
+        force_sum=res["end_normal_force_sum"],
+        delta_pred_toe=(f_toe / kn) ** (2 / 3),
+        delta_pred_heel=(f_heel / kn) ** (2 / 3),
+        delta_equal_share=(w / 8 / kn) ** (2 / 3),
+        delta_rel_err_max=max(abs(e) for e in errs),
+    )
+
+
+def run_case(exe: str, model_xml: str, contact: str, plan: str, a, kp, kd, dt: float, duration: float | None,
+             trace: str | None) -> dict:
+    cmd = [
+        exe, "--model", model_xml, "--contact", contact, "--plan", plan, "--dt", repr(dt),
+        "--runs", str(a.runs), "--E", repr(a.E), "--R", repr(a.R), "--Cr", repr(a.Cr), "--vt", repr(a.vt),
+        "--mu", repr(a.mu), "--vf", repr(a.vf), "--kp", ",".join(map(repr, kp)), "--kd", ",".join(map(repr, kd)),
+    ]
+    if duration:
+        cmd += ["--duration", repr(duration)]
+    if trace:
+        cmd += ["--trace", trace]
+    out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
+    res = json.loads(out)
+    res["us_per_step"] = statistics.median(res["cpu_us_per_step"])
+    res["rtf"] = dt / (res["us_per_step"] * 1e-6)
+    res["command"] = " ".join(cmd)
+    return res
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--urdf", default="assets/huang2001_biped.urdf")
+    ap.add_argument("--out", default="target/bench")
+    ap.add_argument("--plan", help="walking plan CSV (t + 12 joint columns); default: a synthetic one")
+    ap.add_argument("--dt", type=float, default=0.001, help="time step of the cases, s")
+    ap.add_argument("--stable-dt", type=float, default=0.0005,
+                    help="extra standing case with the Hertz law at this dt (0 = skip), s")
+    ap.add_argument("--stand-duration", type=float, default=10.0, help="s")
+    ap.add_argument("--walk-duration", type=float, default=0.0, help="s (0 = the plan's length)")
+    ap.add_argument("--runs", type=int, default=3, help="timed runs per case (the median is reported)")
+    ap.add_argument("--E", type=float, default=1e7, help="Young's modulus of the Hertz law, Pa")
+    ap.add_argument("--R", type=float, default=0.02, help="sphere radius in the Hertz constant, m")
+    ap.add_argument("--Cr", type=float, default=0.5, help="coefficient of restitution")
+    ap.add_argument("--vt", type=float, default=0.5, help="damping velocity scale v_t, m/s")
+    ap.add_argument("--mu", type=float, default=0.8, help="friction coefficient")
+    ap.add_argument("--vf", type=float, default=0.1, help="friction regularisation velocity v_f, m/s")
+    ap.add_argument("--gains", default=DEFAULT_GAINS, help="joint=kp/kd,... (N m/rad, N m s/rad)")
+    ap.add_argument("--no-mjcontact", action="store_true", help="skip the MuJoCo-own-contact context rows")
+    a = ap.parse_args()
+
+    os.makedirs(a.out, exist_ok=True)
+    kp, kd = parse_gains(a.gains)
+    print(f"MuJoCo {mujoco.__version__} (libmujoco {mujoco.mj_versionString()}), out dir {a.out}")
+
+    models = mjmodel.write_models(a.urdf, a.out, a.dt, a.mu)
+    summ = models["hertz"][1]
+    print(f"model check vs {a.urdf}: OK: total mass {summ['total_mass']:.6f} kg, {summ['nbody']} bodies, "
+          f"nq {summ['nq']} nv {summ['nv']}, {summ['spheres']} sole spheres; masses, COMs, inertia tensors, "
+          f"joint axes/limits/efforts equal to the URDF; sphere centres at q = 0, trunk at z = 0.7:")
+    for line in summ["fk"]:
+        print("    " + line)
+
+    exe = compile_driver(a.out)
+    stand_csv = os.path.join(a.out, "plan_stand.csv")
+    write_stand_plan(stand_csv, a.stand_duration)
+    if a.plan:
+        walk_csv, walk_src = a.plan, a.plan
+    else:
+        walk_csv = os.path.join(a.out, "plan_synthetic.csv")
+        subprocess.run([sys.executable, os.path.join(HERE, "synth_plan.py"), "-o", walk_csv], check=True)
+        walk_src = "synthetic stepping in place (bench/mujoco/synth_plan.py)"
+
+    hx, mx = models["hertz"][0], models["mjcontact"][0]
+    cases = [("standing", "hertz", hx, stand_csv, a.dt), ("walking", "hertz", hx, walk_csv, a.dt)]
+    if a.stable_dt > 0 and a.stable_dt != a.dt:
+        cases.append(("standing", "hertz", hx, stand_csv, a.stable_dt))
+        cases.append(("walking", "hertz", hx, walk_csv, a.stable_dt))
+    if not a.no_mjcontact:
+        cases += [("standing", "mujoco", mx, stand_csv, a.dt), ("walking", "mujoco", mx, walk_csv, a.dt)]
+
+    law = dict(E=a.E, R=a.R, Cr=a.Cr, vt=a.vt, mu=a.mu, vf=a.vf)
+    results = []
+    for name, contact, xml, plan, dt in cases:
+        dur = a.walk_duration if name == "walking" and a.walk_duration > 0 else None
+        tag = f"{name}_{contact}_dt{dt * 1e3:g}ms"
+        r = run_case(exe, xml, contact, plan, a, kp, kd, dt, dur, os.path.join(a.out, f"trace_{tag}.csv"))
+        r.update(case=name, tag=tag)
+        if name == "standing" and contact == "hertz":
+            r["static"] = hertz_static_check(r, law, summ["total_mass"])
+        r["chatter"] = r["foot_angvel_rms_last_0_5s"] > CHATTER_RAD_S and name == "standing"
+        r["fell"] = r["trunk_z_min"] < 0.5 or r["tilt_max_rad"] > 0.5
+        results.append(r)
+
+    print(f"\nlaw: E {a.E:g} Pa, R {a.R:g} m, Cr {a.Cr:g}, v_t {a.vt:g} m/s, mu {a.mu:g}, v_f {a.vf:g} m/s; "
+          f"gains {a.gains}; walking plan: {walk_src}")
+    print(f"timing: thread CPU time of the step loop (servo + mj_step), median of {a.runs} runs\n")
+    hdr = f"{'case':9} {'contact':24} {'dt ms':>6} {'us/step':>8} {'runs (us)':>24} {'RTF':>7}  sanity"
+    print(hdr)
+    print("-" * len(hdr))
+    for r in results:
+        cname = "Hertz in mjcb_passive" if r["contact"] == "hertz" else "MuJoCo soft, 8 contacts"
+        runs = "/".join(f"{x:.2f}" for x in r["cpu_us_per_step"])
+        te = r["trunk_end"]
+        san = (f"trunk z end {te[2]:.4f} m (min {r['trunk_z_min']:.4f}), drift ({te[0]:+.3f}, {te[1]:+.3f}) m, "
+               f"tilt max {r['tilt_max_rad']:.3f} rad, foot w_rms {r['foot_angvel_rms_last_0_5s']:.2g} rad/s")
+        if r["case"] == "walking":
+            san += f", single support {r['steps_single_support']}/{r['steps']} steps"
+        flags = (" FELL" if r["fell"] else "") + (" CHATTER" if r["chatter"] else "")
+        print(f"{r['case']:9} {cname:24} {r['dt'] * 1e3:6.2f} {r['us_per_step']:8.2f} {runs:>24} "
+              f"{r['rtf']:6.0f}x  {san}{flags}")
+    print()
+    for r in results:
+        if "static" in r:
+            s = r["static"]
+            print(f"static check ({r['tag']}): sum F_n {s['force_sum']:.3f} N vs weight {s['weight']:.3f} N; "
+                  f"penetration mean {r['end_penetration_mean'] * 1e3:.4f} mm (min {r['end_penetration_min'] * 1e3:.4f}, "
+                  f"max {r['end_penetration_max'] * 1e3:.4f}); Hertz prediction from statics: toe "
+                  f"{s['delta_pred_toe'] * 1e3:.4f} mm, heel {s['delta_pred_heel'] * 1e3:.4f} mm "
+                  f"(equal share W/8: {s['delta_equal_share'] * 1e3:.4f} mm); worst sphere error "
+                  f"{s['delta_rel_err_max'] * 100:.2f} %" + ("  [feet chatter: not static]" if r["chatter"] else ""))
+    with open(os.path.join(a.out, "mujoco_results.json"), "w") as f:
+        json.dump(dict(mujoco=mujoco.__version__, law=law, gains=a.gains, walking_plan=walk_src,
+                       cases=results), f, indent=1)
+    print(f"\nwrote {os.path.join(a.out, 'mujoco_results.json')} and trace_*.csv (joint angles every 10 steps)")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,78 @@
+#!/usr/bin/env bash
+# Side-by-side step benchmark: MuJoCo (Hertz law in a C mjcb_passive callback) vs gaitlab.
+# Run by hand from anywhere in the repo:  bash bench/run.sh [options of bench/mujoco/run_mujoco.py]
+# Never part of CI. Needs: python3.11 (or python3 >= 3.9), gcc, PyPI access, and for the gaitlab
+# side the Rust toolchain. Python packages go into target/bench-venv, never into the system Python.
+#
+# Environment:
+#   MUJOCO_VERSION      mujoco wheel to install (default 4.0.1, the version peers.md measured)
+#   PYTHON              interpreter used to create the venv (default python3.11, else python3)
+#   BENCH_PLAN          walking plan CSV to use instead of `gaitlab plan` / the synthetic one
+#   GAITLAB_BENCH_CMD   command that times gaitlab's step (default: auto-detect, see README)
+#   SKIP_GAITLAB=1      only run the MuJoCo side
+set -euo pipefail
+
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$ROOT"
+OUT="target/bench"
+VENV="target/bench-venv"
+MUJOCO_VERSION="${MUJOCO_VERSION:-4.0.1}"
+mkdir -p "$OUT"
+
+# ---- 1. virtual environment with mujoco from PyPI
+if [ -z "${PYTHON:-}" ]; then
+  if command -v python3.11 >/dev/null 2>&1; then PYTHON=python3.11; else PYTHON=python3; fi
+fi
+if [ ! -x "$VENV/bin/python" ]; then
+  echo "== creating $VENV with $PYTHON"
+  "$PYTHON" -m venv "$VENV"
+fi
+if ! "$VENV/bin/python" -c "import mujoco, sys; sys.exit(mujoco.__version__ != '$MUJOCO_VERSION')" 2>/dev/null; then
+  echo "== installing mujoco==$MUJOCO_VERSION into $VENV"
+  "$VENV/bin/pip" install --quiet --disable-pip-version-check "mujoco==$MUJOCO_VERSION"
+fi
+
+# ---- 2. the walking plan: BENCH_PLAN, else `gaitlab plan -o`, else the synthetic one
+PLAN_ARGS=()
+GAITLAB=""
+if [ "${SKIP_GAITLAB:-0}" != 1 ] && command -v cargo >/dev/null 2>&1; then
+  echo "== building gaitlab (cargo build --release -p gaitlab)"
+  if cargo build --release -p gaitlab 2>"$OUT/cargo_build.log"; then
+    GAITLAB="target/release/gaitlab"
+  else
+    echo "   gaitlab did not build (see $OUT/cargo_build.log); gaitlab side skipped"
+  fi
+fi
+if [ -n "${BENCH_PLAN:-}" ]; then
+  PLAN_ARGS=(--plan "$BENCH_PLAN")
+elif [ -n "$GAITLAB" ] && "$GAITLAB" plan --help >/dev/null 2>&1; then
+  echo "== planning the default walk: $GAITLAB plan -o $OUT/plan.csv"
+  if "$GAITLAB" plan -o "$OUT/plan.csv" >"$OUT/plan.log" 2>&1; then
+    PLAN_ARGS=(--plan "$OUT/plan.csv")
+  else
+    echo "   gaitlab plan failed (see $OUT/plan.log); using the synthetic plan"
+  fi
+fi
+
+# ---- 3. MuJoCo side
+echo "== MuJoCo side"
+"$VENV/bin/python" bench/mujoco/run_mujoco.py --out "$OUT" "${PLAN_ARGS[@]}" "$@"
+
+# ---- 4. gaitlab side (when it exists) and the ratio
+RUST_OUT="$OUT/gaitlab_bench.txt"
+rm -f "$RUST_OUT"
+if [ "${SKIP_GAITLAB:-0}" = 1 ]; then
+  echo "== gaitlab side skipped (SKIP_GAITLAB=1)"
+elif [ -n "${GAITLAB_BENCH_CMD:-}" ]; then
+  echo "== gaitlab side: $GAITLAB_BENCH_CMD"
+  bash -c "$GAITLAB_BENCH_CMD" 2>&1 | tee "$RUST_OUT"
+elif [ -n "$GAITLAB" ] && "$GAITLAB" bench --help >/dev/null 2>&1; then
+  echo "== gaitlab side: $GAITLAB bench ${PLAN_ARGS[*]}"
+  "$GAITLAB" bench "${PLAN_ARGS[@]}" 2>&1 | tee "$RUST_OUT"
+elif [ -f crates/sim/benches/step.rs ] && command -v cargo >/dev/null 2>&1; then
+  echo "== gaitlab side: cargo bench -p sim --bench step -- --noplot"
+  cargo bench -p sim --bench step -- --noplot 2>&1 | tee "$RUST_OUT"
+else
+  echo "== gaitlab side: no 'gaitlab bench' command and no crates/sim/benches/step.rs yet: not measured"
+fi
+"$VENV/bin/python" bench/compare.py "$OUT/mujoco_results.json" "$RUST_OUT"
