@@ -1,0 +1,174 @@
+//! CDR encoders, one per logged message type, into a reused [`CdrWriter`].
+
+use model::{JOINT_NAMES, NUM_JOINTS};
+use nalgebra::{Isometry3, Vector3};
+
+use super::cdr::{CdrWriter, Stamp};
+
+/// Frame id of the fixed world frame (the parent of the trunk in `/tf`).
+pub(crate) const WORLD_FRAME: &str = "world";
+
+/// `sensor_msgs/msg/PointField` datatype `FLOAT32`.
+const POINT_FIELD_FLOAT32: u8 = 7;
+
+/// Bytes per point of `/viz/zmp`: x, y, z, intensity as f32.
+const CLOUD_POINT_STEP: u32 = 16;
+
+/// `std_msgs/msg/String`.
+pub(crate) fn string(c: &mut CdrWriter, data: &str) {
+    c.begin();
+    c.string(data);
+}
+
+/// `tf2_msgs/msg/TFMessage` with one transform per link: the root from `world`, every other
+/// link from its parent, `parent_from_child = world_from_parent⁻¹ · world_from_child`.
+pub(crate) fn tf(
+    c: &mut CdrWriter,
+    stamp: Stamp,
+    names: &[String],
+    parents: &[Option<usize>],
+    world_from_link: &[Isometry3<f64>],
+) {
+    c.begin();
+    c.seq_len(names.len());
+    for (li, name) in names.iter().enumerate() {
+        let (frame, parent_from_child) = match parents[li] {
+            Some(p) => (
+                names[p].as_str(),
+                world_from_link[p].inv_mul(&world_from_link[li]),
+            ),
+            None => (WORLD_FRAME, world_from_link[li]),
+        };
+        c.header(stamp, frame);
+        c.string(name);
+        let t = parent_from_child.translation.vector;
+        let q = parent_from_child.rotation.coords; // x, y, z, w
+        for x in [t.x, t.y, t.z, q.x, q.y, q.z, q.w] {
+            c.f64(x);
+        }
+    }
+}
+
+/// `sensor_msgs/msg/JointState` for the 12 joints; `effort` all NaN when `None` (readers
+/// expect the three arrays to be as long as `name`).
+pub(crate) fn joint_state(
+    c: &mut CdrWriter,
+    stamp: Stamp,
+    position: &[f64; NUM_JOINTS],
+    velocity: &[f64; NUM_JOINTS],
+    effort: Option<&[f64; NUM_JOINTS]>,
+) {
+    c.begin();
+    c.header(stamp, "");
+    c.seq_len(JOINT_NAMES.len());
+    for n in JOINT_NAMES {
+        c.string(n);
+    }
+    c.f64_seq(position);
+    c.f64_seq(velocity);
+    c.f64_seq(effort.unwrap_or(&[f64::NAN; NUM_JOINTS]));
+}
+
+/// `geometry_msgs/msg/PointStamped`.
+pub(crate) fn point_stamped(c: &mut CdrWriter, stamp: Stamp, frame: &str, p: &Vector3<f64>) {
+    c.begin();
+    c.header(stamp, frame);
+    c.f64(p.x);
+    c.f64(p.y);
+    c.f64(p.z);
+}
+
+/// `geometry_msgs/msg/WrenchStamped`.
+pub(crate) fn wrench_stamped(
+    c: &mut CdrWriter,
+    stamp: Stamp,
+    frame: &str,
+    force: &Vector3<f64>,
+    torque: &Vector3<f64>,
+) {
+    c.begin();
+    c.header(stamp, frame);
+    for v in [force, torque] {
+        c.f64(v.x);
+        c.f64(v.y);
+        c.f64(v.z);
+    }
+}
+
+/// `sensor_msgs/msg/PointCloud2` of the ZMPs in `world`: fields x, y, z, intensity (f32),
+/// intensity 0 for the measured point (when there is one), 1 for the planned one.
+pub(crate) fn zmp_cloud(
+    c: &mut CdrWriter,
+    stamp: Stamp,
+    measured: Option<&Vector3<f64>>,
+    planned: &Vector3<f64>,
+) {
+    let width = 1 + u32::from(measured.is_some());
+    c.begin();
+    c.header(stamp, WORLD_FRAME);
+    c.u32(1); // height
+    c.u32(width);
+    c.seq_len(4);
+    for (i, name) in ["x", "y", "z", "intensity"].into_iter().enumerate() {
+        c.string(name);
+        c.u32(4 * i as u32); // offset
+        c.u8(POINT_FIELD_FLOAT32);
+        c.u32(1); // count
+    }
+    c.bool(false); // is_bigendian
+    c.u32(CLOUD_POINT_STEP);
+    c.u32(CLOUD_POINT_STEP * width); // row_step
+    c.u32(CLOUD_POINT_STEP * width); // data length
+    let points = measured
+        .map(|m| (m, 0.0))
+        .into_iter()
+        .chain([(planned, 1.0)]);
+    for (p, intensity) in points {
+        for x in [p.x as f32, p.y as f32, p.z as f32, intensity] {
+            c.blob_f32(x);
+        }
+    }
+    c.bool(true); // is_dense
+}
+
+/// `geometry_msgs/msg/PolygonStamped` in `world`, every vertex at height `z`.
+pub(crate) fn polygon_stamped(c: &mut CdrWriter, stamp: Stamp, vertices: &[[f64; 2]], z: f64) {
+    c.begin();
+    c.header(stamp, WORLD_FRAME);
+    c.seq_len(vertices.len());
+    for v in vertices {
+        c.f32(v[0] as f32);
+        c.f32(v[1] as f32);
+        c.f32(z as f32);
+    }
+}
+
+/// `gaitlab_msgs/msg/Margin`.
+pub(crate) fn margin(c: &mut CdrWriter, stamp: Stamp, margin: f64) {
+    c.begin();
+    c.header(stamp, "");
+    c.f64(margin);
+}
+
+/// `rcl_interfaces/msg/Log` severity levels.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Level {
+    /// `INFO = 20`.
+    Info = 20,
+    /// `WARN = 30`.
+    Warn = 30,
+    /// `ERROR = 40`.
+    Error = 40,
+}
+
+/// `rcl_interfaces/msg/Log` from the logger `name` with the text `msg`.
+pub(crate) fn log(c: &mut CdrWriter, stamp: Stamp, level: Level, name: &str, msg: &str) {
+    c.begin();
+    c.stamp(stamp);
+    c.u8(level as u8);
+    c.string(name);
+    c.string(msg);
+    c.string(""); // file
+    c.string(""); // function
+    c.u32(0); // line
+}

@@ -1,0 +1,390 @@
+//! The streaming MCAP writer: channels are declared once, then every tick is encoded into one
+//! reused buffer and handed to the `mcap` crate's chunked writer.
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::io::{Seek, Write};
+
+use model::{JOINT_NAMES, NUM_JOINTS, RobotModel, Side};
+
+use super::cdr::{CdrWriter, Stamp};
+use super::encode::{self, Level, WORLD_FRAME};
+use super::error::LogError;
+use super::options::{LogCompression, RecorderOptions};
+use super::tick::{LogEvent, LogTick, SupportPhase};
+use super::topic::Topic;
+
+/// Largest sim time accepted, s (keeps `t · 10⁹` far from `u64` overflow).
+const MAX_SIM_TIME_S: f64 = 1e9;
+
+/// Writes a gaitlab MCAP log: ROS 2 message types (`ros2msg` schemas, `cdr` messages) on the
+/// channels of [`Topic`], stamped with sim time.
+///
+/// Memory is flat in the length of the run: the `mcap` writer holds at most one chunk, and the
+/// recorder encodes into a buffer it reuses, so a tick allocates nothing once the buffers have
+/// grown. Output depends only on the inputs (no clock, no hash order): the same calls give the
+/// same bytes.
+pub struct Recorder<W: Write + Seek> {
+    mcap: mcap::Writer<W>,
+    /// MCAP channel id per topic, indexed like [`Topic::ALL`].
+    channel: [u16; Topic::COUNT],
+    /// Next message sequence number per topic.
+    sequence: [u32; Topic::COUNT],
+    cdr: CdrWriter,
+    /// Event text, reused.
+    text: String,
+    /// Link (frame) names, indexed like `RobotModel::links`.
+    link_names: Vec<String>,
+    /// Parent link of each link; `None` for the root.
+    link_parent: Vec<Option<usize>>,
+    /// Frame name of each foot `[left, right]`.
+    foot_frame: [String; 2],
+    /// URDF effort limit of each actuated joint, N·m.
+    effort_limit: [f64; NUM_JOINTS],
+    epoch_offset_ns: u64,
+    /// `/tf` period in sim ns; `None` = every tick.
+    tf_period_ns: Option<u64>,
+    viz_period_ns: u64,
+    next_tf_ns: u64,
+    next_viz_ns: u64,
+    /// Last sim time written, ns.
+    last_ns: u64,
+    ticks: u64,
+}
+
+impl<W: Write + Seek> std::fmt::Debug for Recorder<W> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Recorder")
+            .field("links", &self.link_names.len())
+            .field("ticks", &self.ticks)
+            .field("last_t_s", &(self.last_ns as f64 * 1e-9))
+            .finish_non_exhaustive()
+    }
+}
+
+impl<W: Write + Seek> Recorder<W> {
+    /// Starts a log on `writer`: writes the header, schemas and channels, and the URDF on
+    /// `/robot_description` at sim time 0.
+    pub fn new(writer: W, model: &RobotModel, opts: RecorderOptions) -> Result<Self, LogError> {
+        let tf_period_ns = opts
+            .tf_rate_hz
+            .map(|r| period_ns("tf_rate_hz", r))
+            .transpose()?;
+        let viz_period_ns = period_ns("viz_rate_hz", opts.viz_rate_hz)?;
+        if opts.chunk_size == 0 {
+            return Err(LogError::Option {
+                option: "chunk_size",
+                value: 0.0,
+                expected: "at least 1 byte",
+            });
+        }
+        Stamp::from_ns(opts.epoch_offset_ns).ok_or(LogError::Option {
+            option: "epoch_offset_ns",
+            value: opts.epoch_offset_ns as f64,
+            expected: "below 2^31 s (ROS 2 time stamps are int32 seconds)",
+        })?;
+
+        let compression = match opts.compression {
+            LogCompression::None => None,
+            LogCompression::Lz4 => Some(mcap::Compression::Lz4),
+        };
+        let mut mcap = mcap::WriteOptions::new()
+            .compression(compression)
+            .chunk_size(Some(opts.chunk_size))
+            .profile("ros2")
+            .library(concat!("gaitlab ", env!("CARGO_PKG_VERSION")))
+            .create(writer)?;
+
+        let mut schema_ids: BTreeMap<&'static str, u16> = BTreeMap::new();
+        let mut channel = [0u16; Topic::COUNT];
+        let no_metadata = BTreeMap::new();
+        for topic in Topic::ALL {
+            let def = topic.def();
+            let sid = match schema_ids.get(def.name) {
+                Some(&id) => id,
+                None => {
+                    let id = mcap.add_schema(def.name, "ros2msg", def.schema_text().as_bytes())?;
+                    schema_ids.insert(def.name, id);
+                    id
+                }
+            };
+            channel[topic.index()] = mcap.add_channel(sid, topic.name(), "cdr", &no_metadata)?;
+        }
+
+        let link_names: Vec<String> = model.links.iter().map(|l| l.name.clone()).collect();
+        let link_parent = model
+            .links
+            .iter()
+            .map(|l| l.parent_joint.map(|j| model.joints[j].parent))
+            .collect();
+        let foot_frame = Side::BOTH.map(|s| model.links[model.feet[s.index()]].name.clone());
+        let effort_limit = std::array::from_fn(|i| model.actuated_joint(i).effort);
+
+        let mut rec = Recorder {
+            mcap,
+            channel,
+            sequence: [0; Topic::COUNT],
+            cdr: CdrWriter::with_capacity(model.urdf.len() + 16),
+            text: String::with_capacity(256),
+            link_names,
+            link_parent,
+            foot_frame,
+            effort_limit,
+            epoch_offset_ns: opts.epoch_offset_ns,
+            tf_period_ns,
+            viz_period_ns,
+            next_tf_ns: 0,
+            next_viz_ns: 0,
+            last_ns: 0,
+            ticks: 0,
+        };
+        encode::string(&mut rec.cdr, &model.urdf);
+        rec.write(Topic::RobotDescription, 0)?;
+        Ok(rec)
+    }
+
+    /// Number of ticks written so far.
+    pub fn ticks(&self) -> u64 {
+        self.ticks
+    }
+
+    /// Logs one tick: `/tf` (at the tf rate), joint states measured and planned, ZMPs,
+    /// contact wrenches, margins, and at the viz rate `/viz/zmp` and the support polygons.
+    /// Absent measured values (`None`) are not written.
+    pub fn tick(&mut self, tick: &LogTick<'_>) -> Result<(), LogError> {
+        if tick.world_from_link.len() != self.link_names.len() {
+            return Err(LogError::LinkCount {
+                t_s: tick.t,
+                expected: self.link_names.len(),
+                got: tick.world_from_link.len(),
+            });
+        }
+        let (ns, stamp) = self.advance(tick.t)?;
+
+        let tf_due = match self.tf_period_ns {
+            None => true,
+            Some(period) => due(ns, period, &mut self.next_tf_ns),
+        };
+        if tf_due {
+            encode::tf(
+                &mut self.cdr,
+                stamp,
+                &self.link_names,
+                &self.link_parent,
+                tick.world_from_link,
+            );
+            self.write(Topic::Tf, ns)?;
+        }
+
+        encode::joint_state(&mut self.cdr, stamp, tick.q, tick.qd, Some(tick.tau));
+        self.write(Topic::JointStates, ns)?;
+        encode::joint_state(&mut self.cdr, stamp, tick.q_planned, tick.qd_planned, None);
+        self.write(Topic::JointStatesPlanned, ns)?;
+
+        if let Some(z) = &tick.zmp_measured {
+            encode::point_stamped(&mut self.cdr, stamp, WORLD_FRAME, z);
+            self.write(Topic::ZmpMeasured, ns)?;
+        }
+        encode::point_stamped(&mut self.cdr, stamp, WORLD_FRAME, &tick.zmp_planned);
+        self.write(Topic::ZmpPlanned, ns)?;
+
+        for side in Side::BOTH {
+            let (force, torque) = &tick.foot_wrench[side.index()];
+            let frame = &self.foot_frame[side.index()];
+            encode::wrench_stamped(&mut self.cdr, stamp, frame, force, torque);
+            let topic = match side {
+                Side::Left => Topic::ContactLeft,
+                Side::Right => Topic::ContactRight,
+            };
+            self.write(topic, ns)?;
+        }
+
+        if let Some(m) = tick.margin_measured {
+            encode::margin(&mut self.cdr, stamp, m);
+            self.write(Topic::MarginMeasured, ns)?;
+        }
+        encode::margin(&mut self.cdr, stamp, tick.margin_planned);
+        self.write(Topic::MarginPlanned, ns)?;
+
+        if due(ns, self.viz_period_ns, &mut self.next_viz_ns) {
+            encode::zmp_cloud(
+                &mut self.cdr,
+                stamp,
+                tick.zmp_measured.as_ref(),
+                &tick.zmp_planned,
+            );
+            self.write(Topic::VizZmp, ns)?;
+            // Polygons are drawn in the plane of their ZMP (the ground under the support).
+            let z_measured = tick.zmp_measured.map_or(tick.zmp_planned.z, |z| z.z);
+            encode::polygon_stamped(
+                &mut self.cdr,
+                stamp,
+                tick.support_polygon_measured,
+                z_measured,
+            );
+            self.write(Topic::SupportPolygonMeasured, ns)?;
+            encode::polygon_stamped(
+                &mut self.cdr,
+                stamp,
+                tick.support_polygon_planned,
+                tick.zmp_planned.z,
+            );
+            self.write(Topic::SupportPolygonPlanned, ns)?;
+        }
+        self.ticks += 1;
+        Ok(())
+    }
+
+    /// Logs an event on `/events` at sim time `t` (not before the last tick or event).
+    pub fn event(&mut self, t: f64, ev: &LogEvent) -> Result<(), LogError> {
+        if let LogEvent::Saturation { joint, .. } = ev {
+            if *joint >= NUM_JOINTS {
+                return Err(LogError::JointIndex {
+                    t_s: t,
+                    joint: *joint,
+                });
+            }
+        }
+        let (ns, stamp) = self.advance(t)?;
+        self.text.clear();
+        let (level, name) = match ev {
+            LogEvent::Phase { step, phase } => {
+                let _ = match phase {
+                    SupportPhase::Double => write!(self.text, "step {step}: double support"),
+                    SupportPhase::Single { support } => {
+                        write!(
+                            self.text,
+                            "step {step}: single support on the {support} foot"
+                        )
+                    }
+                };
+                (Level::Info, "gaitlab.phase")
+            }
+            LogEvent::Saturation { joint, torque } => {
+                let _ = write!(
+                    self.text,
+                    "{} torque saturated: commanded {torque:.3} N·m, limit {:.3} N·m",
+                    JOINT_NAMES[*joint], self.effort_limit[*joint]
+                );
+                (Level::Warn, "gaitlab.saturation")
+            }
+            LogEvent::Fall { reason } => {
+                let _ = write!(self.text, "fall: {reason}");
+                (Level::Error, "gaitlab.fall")
+            }
+            LogEvent::Info(s) => {
+                self.text.push_str(s);
+                (Level::Info, "gaitlab.info")
+            }
+            LogEvent::Warning(s) => {
+                self.text.push_str(s);
+                (Level::Warn, "gaitlab.warning")
+            }
+        };
+        encode::log(&mut self.cdr, stamp, level, name, &self.text);
+        self.write(Topic::Events, ns)
+    }
+
+    /// Writes the summary section and footer and returns the underlying writer (flush it if
+    /// it buffers).
+    pub fn finish(self) -> Result<W, LogError> {
+        let Recorder { mut mcap, .. } = self;
+        mcap.finish()?;
+        Ok(mcap.into_inner())
+    }
+
+    /// Checks sim time `t` and makes it the latest; returns its sim ns and epoch stamp.
+    fn advance(&mut self, t: f64) -> Result<(u64, Stamp), LogError> {
+        if !(0.0..=MAX_SIM_TIME_S).contains(&t) {
+            return Err(LogError::BadTime {
+                t_s: t,
+                reason: "sim time must be finite and in [0, 1e9] s",
+            });
+        }
+        let ns = (t * 1e9).round() as u64;
+        if ns < self.last_ns {
+            return Err(LogError::TimeBackwards {
+                t_s: t,
+                previous_s: self.last_ns as f64 * 1e-9,
+            });
+        }
+        let stamp = self
+            .epoch_offset_ns
+            .checked_add(ns)
+            .and_then(Stamp::from_ns)
+            .ok_or(LogError::BadTime {
+                t_s: t,
+                reason: "epoch offset + sim time exceeds the int32 seconds of a ROS 2 stamp",
+            })?;
+        self.last_ns = ns;
+        Ok((ns, stamp))
+    }
+
+    /// Writes the encoded buffer on `topic` at sim time `ns`.
+    fn write(&mut self, topic: Topic, ns: u64) -> Result<(), LogError> {
+        let i = topic.index();
+        let time = self.epoch_offset_ns + ns;
+        let header = mcap::records::MessageHeader {
+            channel_id: self.channel[i],
+            sequence: self.sequence[i],
+            log_time: time,
+            publish_time: time,
+        };
+        self.sequence[i] = self.sequence[i].wrapping_add(1);
+        self.mcap
+            .write_to_known_channel(&header, self.cdr.bytes())?;
+        Ok(())
+    }
+}
+
+/// Period of a rate in ns, or an option error.
+fn period_ns(option: &'static str, rate_hz: f64) -> Result<u64, LogError> {
+    if !(rate_hz.is_finite() && rate_hz > 0.0 && rate_hz <= 1e9) {
+        return Err(LogError::Option {
+            option,
+            value: rate_hz,
+            expected: "a rate in (0, 1e9] Hz",
+        });
+    }
+    Ok(((1e9 / rate_hz).round() as u64).max(1))
+}
+
+/// Whether a decimated channel is due at `ns`; if so, moves `next` to the following multiple
+/// of `period` after `ns`.
+fn due(ns: u64, period: u64, next: &mut u64) -> bool {
+    if ns < *next {
+        return false;
+    }
+    *next = (ns / period + 1) * period;
+    true
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn decimation_keeps_one_tick_per_period() {
+        let mut next = 0;
+        let period = 10_000_000; // 100 Hz
+        let kept: Vec<u64> = (0..50u64)
+            .map(|k| k * 1_000_000) // 1 kHz ticks
+            .filter(|&ns| due(ns, period, &mut next))
+            .collect();
+        assert_eq!(
+            kept,
+            vec![0, 10_000_000, 20_000_000, 30_000_000, 40_000_000]
+        );
+        // a coarse tick rate keeps every tick
+        let mut next = 0;
+        assert!((0..5u64).all(|k| due(k * 50_000_000, period, &mut next)));
+    }
+
+    #[test]
+    fn rates_must_be_positive() {
+        assert!(period_ns("viz_rate_hz", 0.0).is_err());
+        assert!(period_ns("viz_rate_hz", f64::NAN).is_err());
+        assert_eq!(period_ns("viz_rate_hz", 100.0).unwrap(), 10_000_000);
+        assert_eq!(period_ns("tf_rate_hz", 3.0).unwrap(), 333_333_333);
+    }
+}

@@ -1,0 +1,137 @@
+//! The channels of a gaitlab log: topic names and message types.
+
+use super::schemas::{self, MsgDef};
+
+/// One channel of the log. [`Topic::ALL`] lists them in channel-id order (ids 1, 2, ...).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+#[non_exhaustive]
+pub enum Topic {
+    /// `/robot_description`, `std_msgs/msg/String`: the URDF text, once, at sim time 0.
+    RobotDescription,
+    /// `/tf`, `tf2_msgs/msg/TFMessage`: `world → trunk` and every link from its URDF parent.
+    Tf,
+    /// `/joint_states`, `sensor_msgs/msg/JointState`: measured angle (rad), speed (rad/s) and
+    /// applied torque (N·m) of the 12 joints.
+    JointStates,
+    /// `/joint_states/planned`, `sensor_msgs/msg/JointState`: planned angle and speed; `effort`
+    /// is NaN (the plan has no torques).
+    JointStatesPlanned,
+    /// `/zmp/measured`, `geometry_msgs/msg/PointStamped` in `world`, m; absent while no foot
+    /// touches the ground.
+    ZmpMeasured,
+    /// `/zmp/planned`, `geometry_msgs/msg/PointStamped` in `world`, m.
+    ZmpPlanned,
+    /// `/contact/l_foot`, `geometry_msgs/msg/WrenchStamped` in the left foot link frame (N, N·m).
+    ContactLeft,
+    /// `/contact/r_foot`, `geometry_msgs/msg/WrenchStamped` in the right foot link frame.
+    ContactRight,
+    /// `/viz/zmp`, `sensor_msgs/msg/PointCloud2` in `world`: fields `x y z intensity` (f32);
+    /// intensity 0 = measured ZMP, 1 = planned ZMP. At the viz rate.
+    VizZmp,
+    /// `/support_polygon/measured`, `geometry_msgs/msg/PolygonStamped` in `world`. At the viz rate.
+    SupportPolygonMeasured,
+    /// `/support_polygon/planned`, `geometry_msgs/msg/PolygonStamped` in `world`. At the viz rate.
+    SupportPolygonPlanned,
+    /// `/margin/measured`, `gaitlab_msgs/msg/Margin`, m; absent when the measured margin is.
+    MarginMeasured,
+    /// `/margin/planned`, `gaitlab_msgs/msg/Margin`, m.
+    MarginPlanned,
+    /// `/events`, `rcl_interfaces/msg/Log`: phase changes, saturations, falls, notes.
+    Events,
+}
+
+impl Topic {
+    /// Number of channels.
+    pub const COUNT: usize = 14;
+
+    /// Every channel, in channel-id order.
+    pub const ALL: [Topic; Topic::COUNT] = [
+        Topic::RobotDescription,
+        Topic::Tf,
+        Topic::JointStates,
+        Topic::JointStatesPlanned,
+        Topic::ZmpMeasured,
+        Topic::ZmpPlanned,
+        Topic::ContactLeft,
+        Topic::ContactRight,
+        Topic::VizZmp,
+        Topic::SupportPolygonMeasured,
+        Topic::SupportPolygonPlanned,
+        Topic::MarginMeasured,
+        Topic::MarginPlanned,
+        Topic::Events,
+    ];
+
+    /// The topic name, e.g. `/joint_states`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Topic::RobotDescription => "/robot_description",
+            Topic::Tf => "/tf",
+            Topic::JointStates => "/joint_states",
+            Topic::JointStatesPlanned => "/joint_states/planned",
+            Topic::ZmpMeasured => "/zmp/measured",
+            Topic::ZmpPlanned => "/zmp/planned",
+            Topic::ContactLeft => "/contact/l_foot",
+            Topic::ContactRight => "/contact/r_foot",
+            Topic::VizZmp => "/viz/zmp",
+            Topic::SupportPolygonMeasured => "/support_polygon/measured",
+            Topic::SupportPolygonPlanned => "/support_polygon/planned",
+            Topic::MarginMeasured => "/margin/measured",
+            Topic::MarginPlanned => "/margin/planned",
+            Topic::Events => "/events",
+        }
+    }
+
+    /// The ROS 2 message type, e.g. `sensor_msgs/msg/JointState` (the MCAP schema name).
+    pub fn message_type(self) -> &'static str {
+        self.def().name
+    }
+
+    /// The full `ros2msg` schema text (the definition and all its dependencies).
+    pub fn schema_text(self) -> String {
+        self.def().schema_text()
+    }
+
+    /// Index in [`Topic::ALL`].
+    pub(crate) fn index(self) -> usize {
+        self as usize
+    }
+
+    pub(crate) fn def(self) -> &'static MsgDef {
+        match self {
+            Topic::RobotDescription => &schemas::STRING,
+            Topic::Tf => &schemas::TF_MESSAGE,
+            Topic::JointStates | Topic::JointStatesPlanned => &schemas::JOINT_STATE,
+            Topic::ZmpMeasured | Topic::ZmpPlanned => &schemas::POINT_STAMPED,
+            Topic::ContactLeft | Topic::ContactRight => &schemas::WRENCH_STAMPED,
+            Topic::VizZmp => &schemas::POINT_CLOUD2,
+            Topic::SupportPolygonMeasured | Topic::SupportPolygonPlanned => {
+                &schemas::POLYGON_STAMPED
+            }
+            Topic::MarginMeasured | Topic::MarginPlanned => &schemas::MARGIN,
+            Topic::Events => &schemas::LOG,
+        }
+    }
+}
+
+impl std::fmt::Display for Topic {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn all_lists_every_topic_once_in_index_order() {
+        for (i, t) in Topic::ALL.iter().enumerate() {
+            assert_eq!(t.index(), i);
+        }
+        let mut names: Vec<&str> = Topic::ALL.iter().map(|t| t.name()).collect();
+        names.sort_unstable();
+        names.dedup();
+        assert_eq!(names.len(), Topic::COUNT);
+    }
+}
