@@ -4,9 +4,10 @@
 
 The gaitlab output may be either
   * lines with key=value tokens, one per case, e.g.
-        bench case=standing dt=0.001 us_per_step=12.3
-        bench case=walking dt=0.001 us_per_step=15.9
-    (what a `gaitlab bench` command should print), or
+        bench case=standing dt=0.001 law=bristle us_per_step=12.3
+        bench case=walking dt=0.001 law=bristle us_per_step=15.9
+    (what a `gaitlab bench` command should print; law= names the MuJoCo preset with the same
+    contact law, see bench/mujoco/run_mujoco.py LAWS; without it every law is compared), or
   * criterion's output (`cargo bench -p sim --bench step -- --noplot`), whose benchmark ids
     contain "stand" or "walk" and whose one iteration is one simulation step, e.g.
         step/standing           time:   [11.9 µs 12.1 µs 12.4 µs]
@@ -44,8 +45,11 @@ def parse_gaitlab(path: str) -> list[dict]:
     for line in open(path, encoding="utf-8", errors="replace"):
         kv = dict(re.findall(r"(\w+)=([^\s,]+)", line))
         if "us_per_step" in kv and "case" in kv:
-            rows.append(dict(case=case_of(kv["case"]) or kv["case"], dt=float(kv.get("dt", 0.001)),
-                             us=float(kv["us_per_step"]), source=line.strip()))
+            row = dict(case=case_of(kv["case"]) or kv["case"], dt=float(kv.get("dt", 0.001)),
+                       us=float(kv["us_per_step"]), source=line.strip())
+            if "law" in kv:
+                row["law"] = kv["law"]
+            rows.append(row)
             continue
         m = CRIT.search(line)
         if m:
@@ -64,26 +68,30 @@ def parse_gaitlab(path: str) -> list[dict]:
 def main() -> None:
     mj = json.load(open(sys.argv[1]))
     rust = parse_gaitlab(sys.argv[2] if len(sys.argv) > 2 else "")
-    print("\n== side by side (thread CPU µs per step; ratio = gaitlab / MuJoCo with the Hertz law)")
-    print(f"{'case':9} {'dt ms':>6} {'MuJoCo+Hertz':>13} {'MuJoCo soft':>12} {'gaitlab':>10} {'ratio':>7}")
-    seen = set()
+    print("\n== side by side (thread CPU µs per step; ratio = gaitlab / MuJoCo on the same contact law)")
+    print(f"{'case':9} {'law':8} {'dt ms':>6} {'MuJoCo+Hertz':>13} {'MuJoCo soft':>12} {'gaitlab':>12} {'ratio':>7}")
+    matched = set()
     for c in mj["cases"]:
-        key = (c["case"], round(c["dt"], 9))
-        if key in seen or c["contact"] != "hertz":
+        if c["contact"] != "hertz":
             continue
-        seen.add(key)
         soft = [x for x in mj["cases"] if x["contact"] == "mujoco" and x["case"] == c["case"]
                 and abs(x["dt"] - c["dt"]) < 1e-12]
-        g = [r for r in rust if r["case"] == c["case"] and abs(r["dt"] - c["dt"]) < 1e-12]
+        g = [i for i, r in enumerate(rust) if r["case"] == c["case"] and abs(r["dt"] - c["dt"]) < 1e-12
+             and r.get("law", c["law_name"]) == c["law_name"]]
+        matched.update(g)
         soft_s = f"{soft[0]['us_per_step']:.2f}" if soft else "-"
-        g_s = f"{g[0]['us']:.2f}" if g else "not measured"
-        ratio = f"{g[0]['us'] / c['us_per_step']:.2f}x" if g else "-"
-        print(f"{c['case']:9} {c['dt'] * 1e3:6.2f} {c['us_per_step']:13.2f} {soft_s:>12} {g_s:>10} {ratio:>7}")
-    unmatched = [r for r in rust if not any(r["case"] == k[0] and abs(r["dt"] - k[1]) < 1e-12 for k in seen)]
-    for r in unmatched:
-        print(f"gaitlab result without a MuJoCo case of the same dt: {r['source']} ({r['us']:.2f} µs)")
+        g_s = f"{rust[g[0]]['us']:.2f}" if g else "not measured"
+        ratio = f"{rust[g[0]]['us'] / c['us_per_step']:.2f}x" if g else "-"
+        print(f"{c['case']:9} {c['law_name']:8} {c['dt'] * 1e3:6.2f} {c['us_per_step']:13.2f} {soft_s:>12} "
+              f"{g_s:>12} {ratio:>7}")
+    for i, r in enumerate(rust):
+        if i not in matched:
+            print(f"gaitlab result without a MuJoCo case of the same case/dt/law: {r['source']} ({r['us']:.2f} µs)")
     if not rust:
         print("(gaitlab side not measured: no parsable output; see bench/README.md for the expected format)")
+    else:
+        print("A gaitlab line without law=... is compared with every law; the row whose law is the one")
+        print("gaitlab ran (bristle = crates/sim's ContactParams) is the like-for-like ratio.")
 
 
 if __name__ == "__main__":

@@ -1,7 +1,7 @@
 // MuJoCo reference for gaitlab's simulation step: the shipped biped, an explicit joint PD servo
 // following a joint trajectory from a CSV file, and ground contact either by the paper's Hertz law
 // (App. C eq. 20, corrected in ERRATA item 3) applied natively in an `mjcb_passive` callback, or by
-// MuJoCo's own soft contacts (for context).
+// MuJoCo's own soft contacts (for context), or no ground at all (`none`, to split the cost).
 //
 // Timing: thread CPU time (CLOCK_THREAD_CPUTIME_ID) around the step loop only (servo + mj_step);
 // model loading, the initial posture and all diagnostics are outside it. Each timed run starts from
@@ -28,9 +28,26 @@ static const char* JOINT_NAMES[NJ] = {
 
 // ---------------------------------------------------------------------------------------------
 // Hertz ground law (the callback reads these globals: mjcb_passive has no user pointer)
+//
+// Normal: F_n = K delta^1.5 [1 + k s(v_p)], K = 0.733 E sqrt(R), k = (1 - Cr^2)/(1 + Cr^2),
+// s = tanh(2.5 v_p / v_t) for |v_p| < v_t and +-0.99 at and beyond (ERRATA 3), v_p = penetration
+// rate (> 0 while compressing). Never negative.
+// Friction, one of
+//   tanh:    F_t = -mu F_n tanh(|v_s| / v_f) v_s/|v_s|   (regularised Coulomb, no stiction)
+//   bristle: F_t = -k_b z - c_b v_s with z the tangential displacement of the contact point from an
+//            anchor set where the sphere touched down; clipped at mu F_n, the anchor then dragged
+//            so the spring alone carries the sliding force (the model of crates/sim/src/contact.rs).
+// Optionally (--implicit) the damping forces f_e (normal bracket part and, for bristle, c_b) are
+// replaced by the solution of (I - dt D W) f = f_e, D = df/dv per sphere, W = J M^-1 J^T over
+// the spheres in contact: backward Euler for the damping, as crates/sim/src/world.rs does.
+// The force acts at the ground point under the sphere centre, on the foot's material point there.
+
+enum { FRICTION_TANH = 0, FRICTION_BRISTLE = 1 };
 
 typedef struct {
   double E, R, Cr, vt, mu, vf;  // Pa, m, -, m/s, -, m/s
+  double kb, cb;                // bristle stiffness N/m, damping N s/m (per sphere)
+  int friction, implicit;
   double kn;                    // 0.733 E sqrt(R)
   double k;                     // (1 - Cr^2) / (1 + Cr^2)
 } Law;
@@ -41,14 +58,37 @@ typedef struct {
   double radius;    // geometric radius (the penetration is radius - centre height)
 } Sphere;
 
+typedef struct {  // per sphere in contact, this step
+  int sph;
+  double p[3], v[3];
+  double elastic, spring_t[3], damp[3], D[9];
+} Pre;
+
 static Law g_law;
 static Sphere g_sph[MAX_SPHERES];
 static int g_nsph = 0;
-static double* g_jacp = NULL;  // 3 x nv scratch, allocated once
+static double* g_jac = NULL;   // (3 MAX_SPHERES) x nv point Jacobians of the spheres in contact
+static double* g_minv = NULL;  // D^-1/2 L^-T J^T rows, same size
+static double* g_sqrtinvd = NULL;  // nv
+static double g_W[3 * MAX_SPHERES * 3 * MAX_SPHERES], g_A[3 * MAX_SPHERES * 3 * MAX_SPHERES];
+static double g_b[3 * MAX_SPHERES], g_s[3 * MAX_SPHERES], g_fe[3 * MAX_SPHERES], g_u[3 * MAX_SPHERES];
+static Pre g_pre[MAX_SPHERES];
+static double g_anchor[MAX_SPHERES][3];
+static int g_has_anchor[MAX_SPHERES];
+static long g_calls = 0;
 static double g_fn[MAX_SPHERES], g_delta[MAX_SPHERES];
+static long g_sliding = 0;
+
+static void contact_reset(void) {
+  memset(g_has_anchor, 0, sizeof(g_has_anchor));
+  g_calls = 0;
+  g_sliding = 0;
+}
 
 static void hertz_passive(const mjModel* m, mjData* d) {
-  const int nv = m->nv;
+  const int nv = (int)m->nv;
+  const Law* L = &g_law;
+  int na = 0;
   for (int i = 0; i < g_nsph; i++) {
     const Sphere* s = &g_sph[i];
     const mjtNum* xp = d->xpos + 3 * s->body;
@@ -62,34 +102,132 @@ static void hertz_passive(const mjModel* m, mjData* d) {
     g_delta[i] = delta;
     if (delta <= 0.0) {
       g_fn[i] = 0.0;
+      g_has_anchor[i] = 0;
       continue;
     }
-    // the force acts at the ground point under the sphere centre, on the foot's material point there
-    const mjtNum p[3] = {c[0], c[1], 0.0};
-    mj_jac(m, d, g_jacp, NULL, p, s->body);
-    double v[3] = {0.0, 0.0, 0.0};
+    Pre* pr = &g_pre[na];
+    pr->sph = i;
+    pr->p[0] = c[0];
+    pr->p[1] = c[1];
+    pr->p[2] = 0.0;
+    double* J = g_jac + 3 * na * nv;
+    mj_jac(m, d, J, NULL, pr->p, s->body);
     for (int r = 0; r < 3; r++) {
-      const mjtNum* row = g_jacp + r * nv;
       double acc = 0.0;
-      for (int j = 0; j < nv; j++) acc += row[j] * d->qvel[j];
-      v[r] = acc;
+      for (int j = 0; j < nv; j++) acc += J[r * nv + j] * d->qvel[j];
+      pr->v[r] = acc;
     }
-    const double vp = -v[2];  // penetration rate, > 0 while compressing
-    double sg = tanh(2.5 * vp / g_law.vt);
-    if (sg > 0.99) sg = 0.99;
-    if (sg < -0.99) sg = -0.99;
-    const double fn = g_law.kn * delta * sqrt(delta) * (1.0 + g_law.k * sg);
-    g_fn[i] = fn;
-    double f[3] = {0.0, 0.0, fn};
-    const double vs = sqrt(v[0] * v[0] + v[1] * v[1]);
-    if (vs > 1e-12) {
-      const double scale = -g_law.mu * fn * tanh(vs / g_law.vf) / vs;
-      f[0] = scale * v[0];
-      f[1] = scale * v[1];
+    const double vp = -pr->v[2];
+    double sg, dsg;
+    if (fabs(vp) < L->vt) {
+      sg = tanh(2.5 * vp / L->vt);
+      dsg = 2.5 / L->vt * (1.0 - sg * sg);
+    } else {
+      sg = vp > 0 ? 0.99 : -0.99;
+      dsg = 0.0;
     }
-    for (int j = 0; j < nv; j++)
-      d->qfrc_passive[j] += g_jacp[j] * f[0] + g_jacp[nv + j] * f[1] + g_jacp[2 * nv + j] * f[2];
+    const double elastic = L->kn * delta * sqrt(delta);
+    double total = elastic * (1.0 + L->k * sg);
+    if (total < 0.0) total = 0.0;
+    const double slope = elastic * L->k * dsg;
+    pr->elastic = elastic;
+    memset(pr->D, 0, sizeof(pr->D));
+    if (L->friction == FRICTION_TANH) {
+      // friction enters as an explicit force, its slope is not part of D (explicit)
+      pr->spring_t[0] = pr->spring_t[1] = pr->spring_t[2] = 0.0;
+      pr->damp[0] = pr->damp[1] = 0.0;
+      pr->damp[2] = total - elastic;
+      pr->D[8] = -slope;
+    } else {
+      if (!g_has_anchor[i]) {
+        memcpy(g_anchor[i], pr->p, sizeof(pr->p));
+        g_has_anchor[i] = 1;
+      }
+      pr->spring_t[0] = -L->kb * (pr->p[0] - g_anchor[i][0]);
+      pr->spring_t[1] = -L->kb * (pr->p[1] - g_anchor[i][1]);
+      pr->spring_t[2] = 0.0;
+      pr->damp[0] = -L->cb * pr->v[0];
+      pr->damp[1] = -L->cb * pr->v[1];
+      pr->damp[2] = total - elastic;
+      pr->D[0] = -L->cb;
+      pr->D[4] = -L->cb;
+      pr->D[8] = -slope;
+    }
+    na++;
   }
+  if (na == 0) {
+    g_calls++;
+    return;
+  }
+  if (L->implicit && g_calls > 0) {
+    const int n = 3 * na;
+    // W = J M^-1 J^T = X^T X with the rows of X = D^-1/2 L^-T J^T (half solve, M = L^T D L)
+    for (int j = 0; j < nv; j++) g_sqrtinvd[j] = sqrt(d->qLDiagInv[j]);
+    mj_solveM2(m, d, g_minv, g_jac, g_sqrtinvd, n);
+    for (int r = 0; r < n; r++)  // W is symmetric: compute one triangle
+      for (int cc = r; cc < n; cc++) {
+        double acc = 0.0;
+        const double* xr = g_minv + r * nv;
+        const double* xc = g_minv + cc * nv;
+        for (int j = 0; j < nv; j++) acc += xr[j] * xc[j];
+        g_W[r * n + cc] = g_W[cc * n + r] = acc;
+      }
+    // (I - dt D W) f = f_e with D = -C, C = S^2 diagonal >= 0 (flat ground): by Woodbury,
+    // f = f_e - dt S B^-1 S W f_e with B = I + dt S W S symmetric positive definite (Cholesky).
+    // The same f as Gaussian elimination on I - dt D W, at about half the cost.
+    const double dt = m->opt.timestep;
+    for (int a = 0; a < na; a++)
+      for (int r = 0; r < 3; r++) {
+        const double c = -g_pre[a].D[4 * r];
+        g_s[3 * a + r] = c > 0.0 ? sqrt(c) : 0.0;
+        g_fe[3 * a + r] = g_pre[a].damp[r];
+      }
+    for (int r = 0; r < n; r++) {
+      double acc = 0.0;
+      for (int cc = 0; cc < n; cc++) {
+        acc += g_W[r * n + cc] * g_fe[cc];
+        g_A[r * n + cc] = (r == cc ? 1.0 : 0.0) + dt * g_s[r] * g_W[r * n + cc] * g_s[cc];
+      }
+      g_u[r] = g_s[r] * acc;
+    }
+    if (mju_cholFactor(g_A, n, 0.0) == n) {
+      mju_cholSolve(g_b, g_A, g_u, n);
+      for (int a = 0; a < na; a++)
+        for (int r = 0; r < 3; r++) g_pre[a].damp[r] = g_fe[3 * a + r] - dt * g_s[3 * a + r] * g_b[3 * a + r];
+    }
+  }
+  for (int a = 0; a < na; a++) {
+    Pre* pr = &g_pre[a];
+    const int i = pr->sph;
+    double fnorm = pr->elastic + pr->damp[2];
+    if (fnorm < 0.0) fnorm = 0.0;
+    double f[3] = {0.0, 0.0, fnorm};
+    if (L->friction == FRICTION_TANH) {
+      const double vs = sqrt(pr->v[0] * pr->v[0] + pr->v[1] * pr->v[1]);
+      if (vs > 1e-12) {
+        const double scale = -L->mu * fnorm * tanh(vs / L->vf) / vs;
+        f[0] = scale * pr->v[0];
+        f[1] = scale * pr->v[1];
+      }
+    } else {
+      double ft0 = pr->spring_t[0] + pr->damp[0], ft1 = pr->spring_t[1] + pr->damp[1];
+      const double limit = L->mu * fnorm, mag = sqrt(ft0 * ft0 + ft1 * ft1);
+      if (mag > limit) {
+        const double sc = mag > 0.0 ? limit / mag : 0.0;
+        ft0 *= sc;
+        ft1 *= sc;
+        g_anchor[i][0] = pr->p[0] + ft0 / L->kb;
+        g_anchor[i][1] = pr->p[1] + ft1 / L->kb;
+        g_sliding++;
+      }
+      f[0] = ft0;
+      f[1] = ft1;
+    }
+    g_fn[i] = fnorm;
+    const double* J = g_jac + 3 * a * nv;
+    for (int j = 0; j < nv; j++) d->qfrc_passive[j] += J[j] * f[0] + J[nv + j] * f[1] + J[2 * nv + j] * f[2];
+  }
+  g_calls++;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -249,6 +387,7 @@ static void initial_state(const mjModel* m, mjData* d, const Servo* sv, const Pl
     }
   d->qpos[root_q + 2] = -lowest;
   mj_forward(m, d);
+  contact_reset();  // the step loop starts with no bristle anchors, like a fresh gaitlab world
 }
 
 int main(int argc, char** argv) {
@@ -256,7 +395,7 @@ int main(int argc, char** argv) {
   const char* contact = "hertz";
   double dt = 0.001, duration = -1.0;
   int runs = 3;
-  Law law = {1e7, 0.02, 0.5, 0.5, 0.8, 0.1, 0, 0};
+  Law law = {1e7, 0.02, 0.5, 0.5, 0.8, 0.1, 5e4, 300.0, FRICTION_TANH, 0, 0, 0};
   double kp[NJ], kd[NJ];
   int have_gains = 0;
   for (int i = 1; i < argc; i++) {
@@ -276,14 +415,23 @@ int main(int argc, char** argv) {
     else if (OPT("--vt")) law.vt = atof(v);
     else if (OPT("--mu")) law.mu = atof(v);
     else if (OPT("--vf")) law.vf = atof(v);
+    else if (OPT("--kb")) law.kb = atof(v);
+    else if (OPT("--cb")) law.cb = atof(v);
+    else if (OPT("--friction")) {
+      if (strcmp(v, "tanh") == 0) law.friction = FRICTION_TANH;
+      else if (strcmp(v, "bristle") == 0) law.friction = FRICTION_BRISTLE;
+      else die("--friction must be tanh or bristle: ", v);
+    } else if (strcmp(a, "--implicit") == 0) law.implicit = 1;
     else if (OPT("--kp")) { parse_list(v, kp, NJ, "--kp"); have_gains |= 1; }
     else if (OPT("--kd")) { parse_list(v, kd, NJ, "--kd"); have_gains |= 2; }
     else die("unknown or incomplete option ", a);
 #undef OPT
   }
   if (!model_path || !plan_path || have_gains != 3) die("need --model, --plan, --kp and --kd", NULL);
+  // none: no ground at all (the robot falls): the cost of MuJoCo's multibody step + servo alone
   const int hertz = strcmp(contact, "hertz") == 0;
-  if (!hertz && strcmp(contact, "mujoco") != 0) die("--contact must be hertz or mujoco: ", contact);
+  if (!hertz && strcmp(contact, "mujoco") != 0 && strcmp(contact, "none") != 0)
+    die("--contact must be hertz, mujoco or none: ", contact);
 
   char err[1000] = "";
   mjModel* m = mj_loadXML(model_path, NULL, err, sizeof(err));
@@ -325,7 +473,9 @@ int main(int argc, char** argv) {
   law.kn = 0.733 * law.E * sqrt(law.R);
   law.k = (1.0 - law.Cr * law.Cr) / (1.0 + law.Cr * law.Cr);
   g_law = law;
-  g_jacp = malloc(sizeof(double) * 3 * m->nv);
+  g_jac = malloc(sizeof(double) * 3 * MAX_SPHERES * m->nv);
+  g_minv = malloc(sizeof(double) * 3 * MAX_SPHERES * m->nv);
+  g_sqrtinvd = malloc(sizeof(double) * m->nv);
   if (hertz) mjcb_passive = hertz_passive;
   // MuJoCo-contact mode: the XML already has a floor and colliding spheres; nothing to install.
 
@@ -449,8 +599,11 @@ int main(int argc, char** argv) {
   printf("  \"mujoco_version\": \"%s\",\n", mj_versionString());
   printf("  \"contact\": \"%s\", \"dt\": %.6g, \"duration\": %.6g, \"steps\": %ld, \"runs\": %d,\n", contact, dt,
          duration, nsteps, runs);
-  printf("  \"law\": {\"E\": %.6g, \"R\": %.6g, \"Cr\": %.6g, \"vt\": %.6g, \"mu\": %.6g, \"vf\": %.6g},\n", law.E,
-         law.R, law.Cr, law.vt, law.mu, law.vf);
+  printf("  \"law\": {\"E\": %.6g, \"R\": %.6g, \"Cr\": %.6g, \"vt\": %.6g, \"mu\": %.6g, \"vf\": %.6g, "
+         "\"friction\": \"%s\", \"kb\": %.6g, \"cb\": %.6g, \"implicit\": %s},\n",
+         law.E, law.R, law.Cr, law.vt, law.mu, law.vf, law.friction == FRICTION_TANH ? "tanh" : "bristle", law.kb,
+         law.cb, law.implicit ? "true" : "false");
+  printf("  \"sliding_sphere_steps\": %ld,\n", g_sliding);
   printf("  \"spheres\": %d, \"total_mass\": %.12g, \"nv\": %d,\n", g_nsph, mj_getTotalmass(m), (int)m->nv);
   printf("  \"cpu_us_per_step\": [");
   for (int r = 0; r < runs; r++) printf("%s%.4f", r ? ", " : "", cpu_us[r]);
@@ -488,7 +641,9 @@ int main(int argc, char** argv) {
   printf("],\n  \"end_com\": [%.9f, %.9f, %.9f]\n}\n", d->subtree_com[3 * trunk], d->subtree_com[3 * trunk + 1],
          d->subtree_com[3 * trunk + 2]);
 
-  free(g_jacp);
+  free(g_jac);
+  free(g_minv);
+  free(g_sqrtinvd);
   free(plan.t);
   free(plan.q);
   mj_deleteData(d);

@@ -68,6 +68,39 @@ def write_stand_plan(path: str, duration: float) -> None:
             f.write(f"{t:.6f}," + ",".join(f"{v:.9f}" for v in row) + "\n")
 
 
+# Contact-law presets. Command-line values override a preset's entry when given.
+#   tanh:    the issue's law: regularised Coulomb friction, every force explicit.
+#   bristle: the law crates/sim/src/contact.rs implements (bristle friction with stiction,
+#            damping of the normal bracket and of the bristle solved semi-implicitly in
+#            contact space); values = its ContactParams::default() when this was written.
+LAWS = {
+    "tanh": dict(friction="tanh", implicit=False, E=1e7, R=0.02, Cr=0.5, vt=0.5, mu=0.8, vf=0.1, kb=5e4, cb=300.0),
+    "bristle": dict(friction="bristle", implicit=True, E=1e7, R=0.02, Cr=0.5, vt=0.1, mu=0.8, vf=0.1, kb=5e4,
+                    cb=300.0),
+}
+
+
+def law_of(name: str, a) -> dict:
+    if name not in LAWS:
+        raise SystemExit(f"unknown law {name!r}; known: {', '.join(LAWS)}")
+    law = dict(LAWS[name])
+    for k in ("E", "R", "Cr", "vt", "mu", "vf", "kb", "cb"):
+        v = getattr(a, k)
+        if v is not None:
+            law[k] = v
+    if a.explicit:
+        law["implicit"] = False
+    law["name"] = name
+    return law
+
+
+def law_text(law: dict) -> str:
+    fr = (f"tanh friction v_f {law['vf']:g} m/s" if law["friction"] == "tanh"
+          else f"bristle friction k_b {law['kb']:g} N/m c_b {law['cb']:g} N s/m")
+    return (f"{law['name']}: E {law['E']:g} Pa, R {law['R']:g} m, Cr {law['Cr']:g}, v_t {law['vt']:g} m/s, "
+            f"mu {law['mu']:g}, {fr}, damping {'semi-implicit' if law['implicit'] else 'explicit'}")
+
+
 def hertz_static_check(res: dict, law: dict, mass: float) -> dict:
     """Per-sphere static penetration predicted from statics + Hertz vs the simulated one.
 
@@ -97,13 +130,16 @@ def hertz_static_check(res: dict, law: dict, mass: float) -> dict:
     )
 
 
-def run_case(exe: str, model_xml: str, contact: str, plan: str, a, kp, kd, dt: float, duration: float | None,
-             trace: str | None) -> dict:
+def run_case(exe: str, model_xml: str, contact: str, plan: str, runs: int, law: dict, kp, kd, dt: float,
+             duration: float | None, trace: str | None) -> dict:
     cmd = [
-        exe, "--model", model_xml, "--contact", contact, "--plan", plan, "--dt", repr(dt),
-        "--runs", str(a.runs), "--E", repr(a.E), "--R", repr(a.R), "--Cr", repr(a.Cr), "--vt", repr(a.vt),
-        "--mu", repr(a.mu), "--vf", repr(a.vf), "--kp", ",".join(map(repr, kp)), "--kd", ",".join(map(repr, kd)),
+        exe, "--model", model_xml, "--contact", contact, "--plan", plan, "--dt", repr(dt), "--runs", str(runs),
+        "--E", repr(law["E"]), "--R", repr(law["R"]), "--Cr", repr(law["Cr"]), "--vt", repr(law["vt"]),
+        "--mu", repr(law["mu"]), "--vf", repr(law["vf"]), "--friction", law["friction"], "--kb", repr(law["kb"]),
+        "--cb", repr(law["cb"]), "--kp", ",".join(map(repr, kp)), "--kd", ",".join(map(repr, kd)),
     ]
+    if law["implicit"]:
+        cmd.append("--implicit")
     if duration:
         cmd += ["--duration", repr(duration)]
     if trace:
@@ -123,25 +159,30 @@ def main() -> None:
     ap.add_argument("--plan", help="walking plan CSV (t + 12 joint columns); default: a synthetic one")
     ap.add_argument("--dt", type=float, default=0.001, help="time step of the cases, s")
     ap.add_argument("--stable-dt", type=float, default=0.0005,
-                    help="extra standing case with the Hertz law at this dt (0 = skip), s")
+                    help="extra cases of the first law at this dt (0 = skip), s")
     ap.add_argument("--stand-duration", type=float, default=10.0, help="s")
     ap.add_argument("--walk-duration", type=float, default=0.0, help="s (0 = the plan's length)")
     ap.add_argument("--runs", type=int, default=3, help="timed runs per case (the median is reported)")
-    ap.add_argument("--E", type=float, default=1e7, help="Young's modulus of the Hertz law, Pa")
-    ap.add_argument("--R", type=float, default=0.02, help="sphere radius in the Hertz constant, m")
-    ap.add_argument("--Cr", type=float, default=0.5, help="coefficient of restitution")
-    ap.add_argument("--vt", type=float, default=0.5, help="damping velocity scale v_t, m/s")
-    ap.add_argument("--mu", type=float, default=0.8, help="friction coefficient")
-    ap.add_argument("--vf", type=float, default=0.1, help="friction regularisation velocity v_f, m/s")
+    ap.add_argument("--laws", default="tanh,bristle", help=f"comma-separated presets among {', '.join(LAWS)}")
+    ap.add_argument("--E", type=float, help="Young's modulus of the Hertz law, Pa (preset: 1e7)")
+    ap.add_argument("--R", type=float, help="sphere radius in the Hertz constant, m (preset: 0.02)")
+    ap.add_argument("--Cr", type=float, help="coefficient of restitution (preset: 0.5)")
+    ap.add_argument("--vt", type=float, help="damping velocity scale v_t, m/s (presets: tanh 0.5, bristle 0.1)")
+    ap.add_argument("--mu", type=float, help="friction coefficient (preset: 0.8)")
+    ap.add_argument("--vf", type=float, help="tanh friction regularisation velocity v_f, m/s (preset: 0.1)")
+    ap.add_argument("--kb", type=float, help="bristle stiffness per sphere, N/m (preset: 5e4)")
+    ap.add_argument("--cb", type=float, help="bristle damping per sphere, N s/m (preset: 300)")
+    ap.add_argument("--explicit", action="store_true", help="every law fully explicit (no semi-implicit damping)")
     ap.add_argument("--gains", default=DEFAULT_GAINS, help="joint=kp/kd,... (N m/rad, N m s/rad)")
     ap.add_argument("--no-mjcontact", action="store_true", help="skip the MuJoCo-own-contact context rows")
     a = ap.parse_args()
 
     os.makedirs(a.out, exist_ok=True)
     kp, kd = parse_gains(a.gains)
+    laws = [law_of(n.strip(), a) for n in a.laws.split(",") if n.strip()]
     print(f"MuJoCo {mujoco.__version__} (libmujoco {mujoco.mj_versionString()}), out dir {a.out}")
 
-    models = mjmodel.write_models(a.urdf, a.out, a.dt, a.mu)
+    models = mjmodel.write_models(a.urdf, a.out, a.dt, laws[0]["mu"])
     summ = models["hertz"][1]
     print(f"model check vs {a.urdf}: OK: total mass {summ['total_mass']:.6f} kg, {summ['nbody']} bodies, "
           f"nq {summ['nq']} nv {summ['nv']}, {summ['spheres']} sole spheres; masses, COMs, inertia tensors, "
@@ -160,43 +201,55 @@ def main() -> None:
         walk_src = "synthetic stepping in place (bench/mujoco/synth_plan.py)"
 
     hx, mx = models["hertz"][0], models["mjcontact"][0]
-    cases = [("standing", "hertz", hx, stand_csv, a.dt), ("walking", "hertz", hx, walk_csv, a.dt)]
-    if a.stable_dt > 0 and a.stable_dt != a.dt:
-        cases.append(("standing", "hertz", hx, stand_csv, a.stable_dt))
-        cases.append(("walking", "hertz", hx, walk_csv, a.stable_dt))
+    cases = []  # (case, contact, xml, plan, dt, law)
+    for i, law in enumerate(laws):
+        cases += [("standing", "hertz", hx, stand_csv, a.dt, law), ("walking", "hertz", hx, walk_csv, a.dt, law)]
+        if i == 0 and a.stable_dt > 0 and a.stable_dt != a.dt:
+            cases += [("standing", "hertz", hx, stand_csv, a.stable_dt, law),
+                      ("walking", "hertz", hx, walk_csv, a.stable_dt, law)]
     if not a.no_mjcontact:
-        cases += [("standing", "mujoco", mx, stand_csv, a.dt), ("walking", "mujoco", mx, walk_csv, a.dt)]
+        cases += [("standing", "mujoco", mx, stand_csv, a.dt, laws[0]), ("walking", "mujoco", mx, walk_csv, a.dt, laws[0])]
+    # cost split: the same step without any ground (the robot falls; only the timing is used)
+    cases.append(("nofloor", "none", hx, stand_csv, a.dt, laws[0]))
 
-    law = dict(E=a.E, R=a.R, Cr=a.Cr, vt=a.vt, mu=a.mu, vf=a.vf)
     results = []
-    for name, contact, xml, plan, dt in cases:
+    for name, contact, xml, plan, dt, law in cases:
         dur = a.walk_duration if name == "walking" and a.walk_duration > 0 else None
-        tag = f"{name}_{contact}_dt{dt * 1e3:g}ms"
-        r = run_case(exe, xml, contact, plan, a, kp, kd, dt, dur, os.path.join(a.out, f"trace_{tag}.csv"))
-        r.update(case=name, tag=tag)
+        lname = law["name"] if contact == "hertz" else contact
+        tag = f"{name}_{lname}_dt{dt * 1e3:g}ms"
+        r = run_case(exe, xml, contact, plan, a.runs, law, kp, kd, dt, dur, os.path.join(a.out, f"trace_{tag}.csv"))
+        r.update(case=name, tag=tag, law_name=lname)
         if name == "standing" and contact == "hertz":
             r["static"] = hertz_static_check(r, law, summ["total_mass"])
         r["chatter"] = r["foot_angvel_rms_last_0_5s"] > CHATTER_RAD_S and name == "standing"
-        r["fell"] = r["trunk_z_min"] < 0.5 or r["tilt_max_rad"] > 0.5
+        r["fell"] = (r["trunk_z_min"] < 0.5 or r["tilt_max_rad"] > 0.5) and contact != "none"
         results.append(r)
 
-    print(f"\nlaw: E {a.E:g} Pa, R {a.R:g} m, Cr {a.Cr:g}, v_t {a.vt:g} m/s, mu {a.mu:g}, v_f {a.vf:g} m/s; "
-          f"gains {a.gains}; walking plan: {walk_src}")
+    print("\nlaws:")
+    for law in laws:
+        print("  " + law_text(law))
+    print(f"  mujoco: MuJoCo's own soft contacts (default solref/solimp, pyramidal cone, condim 3, friction "
+          f"{laws[0]['mu']:g}) between the 8 spheres and a floor plane")
+    print(f"gains {a.gains}; walking plan: {walk_src}")
     print(f"timing: thread CPU time of the step loop (servo + mj_step), median of {a.runs} runs\n")
-    hdr = f"{'case':9} {'contact':24} {'dt ms':>6} {'us/step':>8} {'runs (us)':>24} {'RTF':>7}  sanity"
+    hdr = f"{'case':9} {'contact':22} {'dt ms':>6} {'us/step':>8} {'runs (us)':>20} {'RTF':>6}  sanity"
     print(hdr)
     print("-" * len(hdr))
     for r in results:
-        cname = "Hertz in mjcb_passive" if r["contact"] == "hertz" else "MuJoCo soft, 8 contacts"
+        cname = {"hertz": f"Hertz ({r['law_name']})", "mujoco": "MuJoCo soft contacts",
+                 "none": "none (no ground)"}[r["contact"]]
         runs = "/".join(f"{x:.2f}" for x in r["cpu_us_per_step"])
+        head = f"{r['case']:9} {cname:22} {r['dt'] * 1e3:6.2f} {r['us_per_step']:8.2f} {runs:>20} {r['rtf']:5.0f}x"
+        if r["contact"] == "none":
+            print(f"{head}  servo + mj_step without any contact: the cost of everything but the ground")
+            continue
         te = r["trunk_end"]
         san = (f"trunk z end {te[2]:.4f} m (min {r['trunk_z_min']:.4f}), drift ({te[0]:+.3f}, {te[1]:+.3f}) m, "
                f"tilt max {r['tilt_max_rad']:.3f} rad, foot w_rms {r['foot_angvel_rms_last_0_5s']:.2g} rad/s")
         if r["case"] == "walking":
             san += f", single support {r['steps_single_support']}/{r['steps']} steps"
         flags = (" FELL" if r["fell"] else "") + (" CHATTER" if r["chatter"] else "")
-        print(f"{r['case']:9} {cname:24} {r['dt'] * 1e3:6.2f} {r['us_per_step']:8.2f} {runs:>24} "
-              f"{r['rtf']:6.0f}x  {san}{flags}")
+        print(f"{head}  {san}{flags}")
     print()
     for r in results:
         if "static" in r:
@@ -208,7 +261,7 @@ def main() -> None:
                   f"(equal share W/8: {s['delta_equal_share'] * 1e3:.4f} mm); worst sphere error "
                   f"{s['delta_rel_err_max'] * 100:.2f} %" + ("  [feet chatter: not static]" if r["chatter"] else ""))
     with open(os.path.join(a.out, "mujoco_results.json"), "w") as f:
-        json.dump(dict(mujoco=mujoco.__version__, law=law, gains=a.gains, walking_plan=walk_src,
+        json.dump(dict(mujoco=mujoco.__version__, laws=laws, gains=a.gains, walking_plan=walk_src,
                        cases=results), f, indent=1)
     print(f"\nwrote {os.path.join(a.out, 'mujoco_results.json')} and trace_*.csv (joint angles every 10 steps)")
 
