@@ -1,1 +1,18 @@
-//! sim
+//! The gaitlab simulator: a [`model::RobotModel`] in rapier3d-f64 with the paper's ground
+//! contact (App. C), driven by known joint torques or a joint servo, and measured.
+//!
+//! Layers: [`Mechanism`] (a tree of rigid bodies) → [`World`] (rapier multibody + our contact
+//! law + exact joint torques) → [`Simulation`] (the 12-joint robot: servo, saturation,
+//! measurement, fall detection). Tests and small scenes use [`World`] directly.
+
+mod contact;
+mod convert;
+mod dense;
+mod error;
+mod mechanism;
+mod world;
+
+pub use contact::{ContactParams, ContactPoint, FrictionParams, NormalForce, NormalLaw};
+pub use error::SimError;
+pub use mechanism::{BodySpec, JointSpec, Mechanism};
+pub use world::World;

@@ -1,0 +1,3 @@
+//! Step benchmarks (filled in below).
+
+fn main() {}

@@ -1,0 +1,704 @@
+//! A [`Mechanism`] in rapier3d-f64: reduced-coordinate multibody joints, our own ground
+//! contact applied as external forces, exact joint torques.
+//!
+//! Rapier is configured as the project's measurements require (`shared/notes/rapier.md`):
+//! one solver iteration, no sleeping, the default multibody joint damping zeroed, no colliders
+//! at all (so rapier generates no contact response), user forces reset every step.
+
+use model::Terrain;
+use nalgebra::{DMatrix, Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3};
+use rapier3d_f64::math::{Pose, Rotation, Vector};
+use rapier3d_f64::prelude::{
+    GenericJointBuilder, JointAxesMask, MassProperties, MultibodyIndex, PhysicsWorld,
+    RigidBodyBuilder, RigidBodyHandle,
+};
+
+use crate::contact::{ContactParams, ContactPoint, NormalLaw};
+use crate::convert::{mat_to_g, pose_to_g, pose_to_na, rot_to_g, to_g, to_na};
+use crate::dense::solve_in_place;
+use crate::error::SimError;
+use crate::mechanism::{JointSpec, Mechanism};
+
+/// A revolute joint as the world drives it.
+#[derive(Debug, Clone, Copy)]
+struct RevJoint {
+    /// Child body index.
+    body: usize,
+    /// Parent body index.
+    parent: usize,
+    /// Rotation of the joint frame in the parent body frame (its local X is the axis).
+    frame1_rot: Rotation,
+    /// Multibody link id of the child.
+    link: usize,
+}
+
+/// A contact sphere as the world tests it.
+#[derive(Debug, Clone, Copy)]
+struct SphereRef {
+    body: usize,
+    center: Vector3<f64>,
+    radius: f64,
+}
+
+/// Per-sphere quantities of the current step, before the implicit solve.
+#[derive(Debug, Clone, Copy, Default)]
+struct Pre {
+    /// Ground point where the force acts.
+    p: Vector3<f64>,
+    /// Upward ground normal.
+    n: Vector3<f64>,
+    /// Elastic normal force, N.
+    elastic: f64,
+    /// Bristle spring force (tangential), N.
+    spring_t: Vector3<f64>,
+    /// Damping force (normal bracket part + bristle damping), N.
+    damp: Vector3<f64>,
+    /// ∂(damping force)/∂(point velocity), 3×3, negative semidefinite.
+    d: Matrix3<f64>,
+    /// Lever from the body's centre of mass to `p`.
+    r: Vector3<f64>,
+}
+
+/// Reusable buffers of the contact-space solve (no per-step allocation).
+#[derive(Debug)]
+struct Scratch {
+    active: Vec<usize>,
+    pre: Vec<Pre>,
+    /// Contact Jacobian rows (3 per active sphere) × generalised velocities.
+    jac: DMatrix<f64>,
+    /// M⁻¹·Jᵀ.
+    minv_jt: DMatrix<f64>,
+    /// Contact-space inverse inertia W = J·M⁻¹·Jᵀ.
+    w: DMatrix<f64>,
+    a: Vec<f64>,
+    b: Vec<f64>,
+}
+
+/// A simulated [`Mechanism`] standing on a [`Terrain`].
+pub struct World {
+    pw: PhysicsWorld,
+    handles: Vec<RigidBodyHandle>,
+    /// Multibody link id of every body (None: standalone body).
+    link_ids: Vec<Option<usize>>,
+    mb: Option<MultibodyIndex>,
+    ndofs: usize,
+    joints: Vec<RevJoint>,
+    spheres: Vec<SphereRef>,
+    anchors: Vec<Option<Vector3<f64>>>,
+    contacts: Vec<ContactPoint>,
+    masses: Vec<f64>,
+    coms: Vec<Vector3<f64>>,
+    inertias: Vec<Matrix3<f64>>,
+    fixed_root: bool,
+    terrain: Terrain,
+    params: ContactParams,
+    dt: f64,
+    t: f64,
+    steps: u64,
+    scratch: Scratch,
+}
+
+impl std::fmt::Debug for World {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("World")
+            .field("bodies", &self.handles.len())
+            .field("joints", &self.joints.len())
+            .field("spheres", &self.spheres.len())
+            .field("ndofs", &self.ndofs)
+            .field("dt", &self.dt)
+            .field("t", &self.t)
+            .finish_non_exhaustive()
+    }
+}
+
+/// `iso` applied to the point `p`.
+fn point(iso: &Isometry3<f64>, p: &Vector3<f64>) -> Vector3<f64> {
+    iso.transform_point(&nalgebra::Point3::from(*p)).coords
+}
+
+/// `parent_from_child` of a revolute joint at angle `q`.
+fn revolute_transform(
+    parent_from_joint: &Isometry3<f64>,
+    axis: &nalgebra::Unit<Vector3<f64>>,
+    q: f64,
+) -> Isometry3<f64> {
+    parent_from_joint
+        * Isometry3::from_parts(
+            Translation3::identity(),
+            UnitQuaternion::from_axis_angle(axis, q),
+        )
+}
+
+impl World {
+    /// Builds the world. `q0[k]` is the angle of the `k`-th revolute joint in body order
+    /// ([`Mechanism::revolute_bodies`]); the root is placed at `world_from_root`; all velocities
+    /// start at zero.
+    pub fn new(
+        mech: &Mechanism,
+        terrain: &Terrain,
+        params: ContactParams,
+        dt: f64,
+        gravity: f64,
+        world_from_root: &Isometry3<f64>,
+        q0: &[f64],
+    ) -> Result<World, SimError> {
+        mech.validate()?;
+        if !(dt > 0.0 && dt.is_finite()) {
+            return Err(SimError::Config {
+                field: "dt",
+                value: dt,
+                message: "the time step must be positive".into(),
+            });
+        }
+        let revs = mech.revolute_bodies();
+        if q0.len() != revs.len() {
+            return Err(SimError::Config {
+                field: "q0.len",
+                value: q0.len() as f64,
+                message: format!("the mechanism has {} revolute joints", revs.len()),
+            });
+        }
+        let mut pw = PhysicsWorld::new();
+        pw.gravity = Vector::new(0.0, 0.0, -gravity);
+        pw.integration_parameters.dt = dt;
+        pw.integration_parameters.num_solver_iterations = 1;
+
+        // Body poses by forward kinematics.
+        let n = mech.bodies.len();
+        let mut poses = vec![Isometry3::identity(); n];
+        let mut qk = 0;
+        for (b, spec) in mech.bodies.iter().enumerate() {
+            poses[b] = match &spec.joint {
+                JointSpec::Root { .. } => *world_from_root,
+                JointSpec::Revolute {
+                    parent,
+                    parent_from_joint,
+                    axis,
+                } => {
+                    let q = q0[qk];
+                    qk += 1;
+                    poses[*parent] * revolute_transform(parent_from_joint, axis, q)
+                }
+                JointSpec::Fixed {
+                    parent,
+                    parent_from_joint,
+                } => poses[*parent] * parent_from_joint,
+            };
+        }
+        let fixed_root = matches!(mech.bodies[0].joint, JointSpec::Root { fixed: true });
+        let mut handles = Vec::with_capacity(n);
+        for (b, spec) in mech.bodies.iter().enumerate() {
+            let builder = if b == 0 && fixed_root {
+                RigidBodyBuilder::fixed()
+            } else {
+                RigidBodyBuilder::dynamic()
+            };
+            let rb = builder
+                .pose(pose_to_g(&poses[b]))
+                .can_sleep(false)
+                .additional_mass_properties(MassProperties::with_inertia_matrix(
+                    to_g(&spec.com),
+                    spec.mass,
+                    mat_to_g(&spec.inertia),
+                ))
+                .build();
+            handles.push(pw.bodies.insert(rb));
+        }
+        // Joints.
+        let mut joint_specs = Vec::new();
+        for (b, spec) in mech.bodies.iter().enumerate() {
+            match &spec.joint {
+                JointSpec::Root { .. } => {}
+                JointSpec::Revolute {
+                    parent,
+                    parent_from_joint,
+                    axis,
+                } => {
+                    let q_axis = UnitQuaternion::rotation_between(&Vector3::x(), axis)
+                        .unwrap_or_else(|| {
+                            UnitQuaternion::from_axis_angle(
+                                &Vector3::z_axis(),
+                                std::f64::consts::PI,
+                            )
+                        });
+                    let f1 = Isometry3::from_parts(
+                        parent_from_joint.translation,
+                        parent_from_joint.rotation * q_axis,
+                    );
+                    let f2 = Isometry3::from_parts(Translation3::identity(), q_axis);
+                    let data = GenericJointBuilder::new(JointAxesMask::LOCKED_REVOLUTE_AXES)
+                        .local_frame1(pose_to_g(&f1))
+                        .local_frame2(pose_to_g(&f2))
+                        .build();
+                    if pw
+                        .multibody_joints
+                        .insert(handles[*parent], handles[b], data, true)
+                        .is_none()
+                    {
+                        return Err(SimError::Mechanism {
+                            body: b,
+                            message: "rapier refused the joint".into(),
+                        });
+                    }
+                    joint_specs.push((b, *parent, rot_to_g(&f1.rotation)));
+                }
+                JointSpec::Fixed {
+                    parent,
+                    parent_from_joint,
+                } => {
+                    let data = GenericJointBuilder::new(JointAxesMask::LOCKED_FIXED_AXES)
+                        .local_frame1(pose_to_g(parent_from_joint))
+                        .local_frame2(Pose::IDENTITY)
+                        .build();
+                    if pw
+                        .multibody_joints
+                        .insert(handles[*parent], handles[b], data, true)
+                        .is_none()
+                    {
+                        return Err(SimError::Mechanism {
+                            body: b,
+                            message: "rapier refused the joint".into(),
+                        });
+                    }
+                }
+            }
+        }
+        let mb = pw
+            .multibody_joints
+            .rigid_body_link(handles[0])
+            .map(|l| l.multibody);
+        let link_ids: Vec<Option<usize>> = handles
+            .iter()
+            .map(|h| pw.multibody_joints.rigid_body_link(*h).map(|l| l.id))
+            .collect();
+        let mut ndofs = 0;
+        let mut joints = Vec::with_capacity(joint_specs.len());
+        for (b, parent, frame1_rot) in joint_specs {
+            joints.push(RevJoint {
+                body: b,
+                parent,
+                frame1_rot,
+                link: link_ids[b].unwrap_or(usize::MAX),
+            });
+        }
+        if let Some(mbi) = mb {
+            let bodies = &pw.bodies;
+            let Some(m) = pw.multibody_joints.get_multibody_mut(mbi) else {
+                return Err(SimError::Mechanism {
+                    body: 0,
+                    message: "multibody missing after insertion".into(),
+                });
+            };
+            // Resolve the root type (free or fixed) and take the root pose.
+            m.forward_kinematics(bodies, true);
+            m.damping_mut().fill(0.0);
+            ndofs = m.ndofs();
+            let mut disp = vec![0.0; ndofs];
+            for (k, j) in joints.iter().enumerate() {
+                let Some(link) = m.link(j.link) else {
+                    return Err(SimError::Mechanism {
+                        body: j.body,
+                        message: "joint not found in the multibody".into(),
+                    });
+                };
+                disp[link.assembly_id()] = q0[k];
+            }
+            m.apply_displacements(&disp);
+            m.forward_kinematics(bodies, true);
+            m.update_rigid_bodies(&mut pw.bodies, true);
+        }
+        let mut spheres = Vec::new();
+        let mut contacts = Vec::new();
+        for (b, spec) in mech.bodies.iter().enumerate() {
+            for (k, s) in spec.spheres.iter().enumerate() {
+                spheres.push(SphereRef {
+                    body: b,
+                    center: s.center,
+                    radius: s.radius,
+                });
+                contacts.push(ContactPoint {
+                    side: spec.side,
+                    sphere: k,
+                    body: b,
+                    in_contact: false,
+                    position: Vector3::zeros(),
+                    penetration: 0.0,
+                    normal: Vector3::z(),
+                    force: Vector3::zeros(),
+                    sliding: false,
+                });
+            }
+        }
+        let ns = spheres.len();
+        let scratch = Scratch {
+            active: Vec::with_capacity(ns),
+            pre: vec![Pre::default(); ns],
+            jac: DMatrix::zeros(3 * ns, ndofs),
+            minv_jt: DMatrix::zeros(ndofs, 3 * ns),
+            w: DMatrix::zeros(3 * ns, 3 * ns),
+            a: vec![0.0; 9 * ns * ns],
+            b: vec![0.0; 3 * ns],
+        };
+        let mut world = World {
+            pw,
+            handles,
+            link_ids,
+            mb,
+            ndofs,
+            joints,
+            anchors: vec![None; ns],
+            spheres,
+            contacts,
+            masses: mech.bodies.iter().map(|b| b.mass).collect(),
+            coms: mech.bodies.iter().map(|b| b.com).collect(),
+            inertias: mech.bodies.iter().map(|b| b.inertia).collect(),
+            fixed_root,
+            terrain: terrain.clone(),
+            params,
+            dt,
+            t: 0.0,
+            steps: 0,
+            scratch,
+        };
+        world.update_geometry();
+        Ok(world)
+    }
+
+    /// Time step, s.
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+
+    /// Simulated time, s.
+    pub fn t(&self) -> f64 {
+        self.t
+    }
+
+    /// Number of revolute joints.
+    pub fn num_joints(&self) -> usize {
+        self.joints.len()
+    }
+
+    /// Number of bodies.
+    pub fn num_bodies(&self) -> usize {
+        self.handles.len()
+    }
+
+    /// Generalised velocity dimension of the multibody (6 + joints for a free root).
+    pub fn ndofs(&self) -> usize {
+        self.ndofs
+    }
+
+    /// The contact parameters in use.
+    pub fn contact_params(&self) -> &ContactParams {
+        &self.params
+    }
+
+    /// One entry per contact sphere (body order, then sphere order): the forces applied in the
+    /// last step, computed from the poses at the start of that step.
+    pub fn contacts(&self) -> &[ContactPoint] {
+        &self.contacts
+    }
+
+    /// Angle of revolute joint `k`, rad (not wrapped).
+    pub fn q(&self, k: usize) -> f64 {
+        let j = &self.joints[k];
+        self.multibody()
+            .and_then(|m| m.link(j.link))
+            .map_or(0.0, |l| l.joint().coords()[3])
+    }
+
+    /// Angular velocity of revolute joint `k`, rad/s.
+    pub fn qd(&self, k: usize) -> f64 {
+        let j = &self.joints[k];
+        self.multibody()
+            .and_then(|m| m.link(j.link).map(|l| m.joint_velocity(l)[0]))
+            .unwrap_or(0.0)
+    }
+
+    /// World-frame axis of revolute joint `k`.
+    pub fn joint_axis(&self, k: usize) -> Vector3<f64> {
+        let j = &self.joints[k];
+        let rp = *self.pw.bodies[self.handles[j.parent]].rotation();
+        to_na((rp * j.frame1_rot) * Vector::X)
+    }
+
+    /// `world_from_body` of body `b`.
+    pub fn body_pose(&self, b: usize) -> Isometry3<f64> {
+        pose_to_na(self.pw.bodies[self.handles[b]].position())
+    }
+
+    /// World position of body `b`'s centre of mass, m.
+    pub fn body_com(&self, b: usize) -> Vector3<f64> {
+        point(&self.body_pose(b), &self.coms[b])
+    }
+
+    /// Linear velocity of body `b`'s centre of mass and its angular velocity, world frame.
+    pub fn body_velocity(&self, b: usize) -> (Vector3<f64>, Vector3<f64>) {
+        let rb = &self.pw.bodies[self.handles[b]];
+        (to_na(rb.linvel()), to_na(rb.angvel()))
+    }
+
+    /// Mass of body `b`, kg.
+    pub fn body_mass(&self, b: usize) -> f64 {
+        self.masses[b]
+    }
+
+    /// World-frame inertia of body `b` about its centre of mass, kg·m².
+    pub fn body_inertia_world(&self, b: usize) -> Matrix3<f64> {
+        let r = self.body_pose(b).rotation.to_rotation_matrix();
+        r.matrix() * self.inertias[b] * r.matrix().transpose()
+    }
+
+    /// Sets the velocity of a standalone body (a mechanism without joints, such as
+    /// [`Mechanism::block`]): centre-of-mass linear and angular velocity, world frame.
+    /// Bodies that belong to a multibody are left untouched (returns `false`).
+    pub fn set_body_velocity(&mut self, b: usize, lin: &Vector3<f64>, ang: &Vector3<f64>) -> bool {
+        if self.link_ids[b].is_some() {
+            return false;
+        }
+        match self.pw.bodies.get_mut(self.handles[b]) {
+            Some(rb) => {
+                rb.set_linvel(to_g(lin), true);
+                rb.set_angvel(to_g(ang), true);
+                true
+            }
+            None => false,
+        }
+    }
+
+    fn multibody(&self) -> Option<&rapier3d_f64::prelude::Multibody> {
+        self.mb.map(|i| &self.pw.multibody_joints[i])
+    }
+
+    /// Advances one step with joint torques `tau` (N·m, revolute-joint order): computes the
+    /// contact forces from the current state, applies them and the torques, steps rapier.
+    ///
+    /// # Panics
+    /// If `tau` is shorter than [`World::num_joints`].
+    pub fn step(&mut self, tau: &[f64]) {
+        for (_, rb) in self.pw.bodies.iter_mut() {
+            rb.reset_forces(false);
+            rb.reset_torques(false);
+        }
+        self.compute_contacts();
+        for c in &self.contacts {
+            if c.in_contact
+                && let Some(rb) = self.pw.bodies.get_mut(self.handles[c.body])
+            {
+                rb.add_force_at_point(to_g(&c.force), to_g(&c.position), false);
+            }
+        }
+        for (k, j) in self.joints.iter().enumerate() {
+            let rp = *self.pw.bodies[self.handles[j.parent]].rotation();
+            let a = (rp * j.frame1_rot) * Vector::X;
+            if let Some(rb) = self.pw.bodies.get_mut(self.handles[j.body]) {
+                rb.add_torque(a * tau[k], false);
+            }
+            if !(j.parent == 0 && self.fixed_root)
+                && let Some(rb) = self.pw.bodies.get_mut(self.handles[j.parent])
+            {
+                rb.add_torque(-a * tau[k], false);
+            }
+        }
+        self.pw.step();
+        self.t += self.dt;
+        self.steps += 1;
+    }
+
+    /// Fills the contact geometry (position, penetration, normal) of every sphere for the
+    /// current poses, without forces (used at construction, before any step).
+    fn update_geometry(&mut self) {
+        for (i, s) in self.spheres.iter().enumerate() {
+            let pose = pose_to_na(self.pw.bodies[self.handles[s.body]].position());
+            let c = point(&pose, &s.center);
+            let surf = self.terrain.surface(c.x, c.y);
+            let d = (c.z - surf.z) * surf.normal.z;
+            let cp = &mut self.contacts[i];
+            cp.position = c - d * surf.normal;
+            cp.normal = surf.normal;
+            cp.penetration = s.radius - d;
+            cp.in_contact = false;
+            cp.force = Vector3::zeros();
+            cp.sliding = false;
+        }
+    }
+
+    /// The contact law for every sphere at the current state, with the damping terms solved
+    /// semi-implicitly in contact space when enabled.
+    fn compute_contacts(&mut self) {
+        let p = self.params;
+        let kb = p.friction.stiffness;
+        let cb = p.friction.damping;
+        self.scratch.active.clear();
+        for (i, s) in self.spheres.iter().enumerate() {
+            let rb = &self.pw.bodies[self.handles[s.body]];
+            let pose = pose_to_na(rb.position());
+            let c = point(&pose, &s.center);
+            let surf = self.terrain.surface(c.x, c.y);
+            let n = surf.normal;
+            let d = (c.z - surf.z) * n.z;
+            let delta = s.radius - d;
+            let cp = &mut self.contacts[i];
+            cp.position = c - d * n;
+            cp.normal = n;
+            cp.penetration = delta;
+            cp.sliding = false;
+            if delta <= 0.0 {
+                cp.in_contact = false;
+                cp.force = Vector3::zeros();
+                self.anchors[i] = None;
+                continue;
+            }
+            cp.in_contact = true;
+            let pt = cp.position;
+            let v = to_na(rb.velocity_at_point(to_g(&pt)));
+            let vn = v.dot(&n);
+            let v_p = -vn;
+            let nf = p.normal_force(s.radius, delta, v_p);
+            let vt = v - vn * n;
+            let anchor = *self.anchors[i].get_or_insert(pt);
+            let z = pt - anchor;
+            let zt = z - z.dot(&n) * n;
+            let nn = n * n.transpose();
+            let pre = &mut self.scratch.pre[i];
+            pre.p = pt;
+            pre.n = n;
+            pre.elastic = nf.elastic;
+            pre.spring_t = -kb * zt;
+            pre.damp = (nf.total - nf.elastic) * n - cb * vt;
+            pre.d = -nf.slope * nn - cb * (Matrix3::identity() - nn);
+            let com = point(&pose, &self.coms[s.body]);
+            pre.r = pt - com;
+            self.scratch.active.push(i);
+        }
+        if p.implicit_damping && !self.scratch.active.is_empty() && self.steps > 0 {
+            self.implicit_damping();
+        }
+        for &i in &self.scratch.active {
+            let pre = &self.scratch.pre[i];
+            let n = pre.n;
+            let mut fnorm = pre.elastic + pre.damp.dot(&n);
+            if matches!(p.model, NormalLaw::Hertz) {
+                fnorm = fnorm.max(0.0);
+            }
+            let mut ft = pre.spring_t + (pre.damp - pre.damp.dot(&n) * n);
+            let limit = p.mu * fnorm.max(0.0);
+            let mag = ft.norm();
+            let cp = &mut self.contacts[i];
+            if mag > limit {
+                ft *= if mag > 0.0 { limit / mag } else { 0.0 };
+                // Drag the anchor so that the bristle spring alone carries the sliding force.
+                self.anchors[i] = Some(pre.p + ft / kb);
+                cp.sliding = true;
+            }
+            cp.force = fnorm * n + ft;
+        }
+    }
+
+    /// Replaces the explicit damping forces f_e by the solution of (I − dt·D·W)·f = f_e, where
+    /// D = ∂f/∂v (per sphere, 3×3) and W = J·M⁻¹·Jᵀ is the contact-space inverse inertia:
+    /// the damping force evaluated at the velocity it itself produces by the end of the step
+    /// (backward Euler for the damping, explicit for the elastic part).
+    fn implicit_damping(&mut self) {
+        let sc = &mut self.scratch;
+        let m = sc.active.len();
+        let nn = 3 * m;
+        sc.w.fill(0.0);
+        // Multibody part.
+        if let Some(mbi) = self.mb
+            && self.ndofs > 0
+        {
+            let mbody = &self.pw.multibody_joints[mbi];
+            let nd = self.ndofs;
+            for (a, &i) in sc.active.iter().enumerate() {
+                let body = self.spheres[i].body;
+                let r = sc.pre[i].r;
+                match self.link_ids[body] {
+                    Some(lid) => {
+                        let bj = mbody.body_jacobian(lid);
+                        if bj.ncols() != nd {
+                            return;
+                        }
+                        for col in 0..nd {
+                            let jv = Vector3::new(bj[(0, col)], bj[(1, col)], bj[(2, col)]);
+                            let jw = Vector3::new(bj[(3, col)], bj[(4, col)], bj[(5, col)]);
+                            let jp = jv + jw.cross(&r);
+                            for k in 0..3 {
+                                sc.jac[(3 * a + k, col)] = jp[k];
+                            }
+                        }
+                    }
+                    None => {
+                        for k in 0..3 {
+                            sc.jac.row_mut(3 * a + k).fill(0.0);
+                        }
+                    }
+                }
+            }
+            {
+                let jac = sc.jac.rows(0, nn);
+                let mut x = sc.minv_jt.columns_mut(0, nn);
+                x.tr_copy_from(&jac);
+                if !mbody.inv_augmented_mass().solve_mut(&mut x) {
+                    return;
+                }
+            }
+            let jac = sc.jac.rows(0, nn);
+            let x = sc.minv_jt.columns(0, nn);
+            let mut w = sc.w.view_mut((0, 0), (nn, nn));
+            w.gemm(1.0, &jac, &x, 0.0);
+        }
+        // Standalone bodies (not in the multibody): rigid-body inverse inertia.
+        for (a, &i) in sc.active.iter().enumerate() {
+            let bi = self.spheres[i].body;
+            if self.link_ids[bi].is_some() || self.masses[bi] <= 0.0 {
+                continue;
+            }
+            let rot = pose_to_na(self.pw.bodies[self.handles[bi]].position())
+                .rotation
+                .to_rotation_matrix();
+            let iw = rot.matrix() * self.inertias[bi] * rot.matrix().transpose();
+            let Some(iinv) = iw.try_inverse() else {
+                continue;
+            };
+            let ri = sc.pre[i].r.cross_matrix();
+            for (b, &j) in sc.active.iter().enumerate() {
+                if self.spheres[j].body != bi {
+                    continue;
+                }
+                let rj = sc.pre[j].r.cross_matrix();
+                let wij = Matrix3::identity() / self.masses[bi] - ri * iinv * rj;
+                for r in 0..3 {
+                    for c in 0..3 {
+                        sc.w[(3 * a + r, 3 * b + c)] = wij[(r, c)];
+                    }
+                }
+            }
+        }
+        // A = I − dt·D·W, b = f_e.
+        let dt = self.dt;
+        for (a, &i) in sc.active.iter().enumerate() {
+            let d = sc.pre[i].d;
+            for r in 0..3 {
+                let row = 3 * a + r;
+                for col in 0..nn {
+                    let mut s = 0.0;
+                    for k in 0..3 {
+                        s += d[(r, k)] * sc.w[(3 * a + k, col)];
+                    }
+                    sc.a[row * nn + col] = if row == col { 1.0 } else { 0.0 } - dt * s;
+                }
+                sc.b[row] = sc.pre[i].damp[r];
+            }
+        }
+        if solve_in_place(&mut sc.a[..nn * nn], &mut sc.b[..nn], nn) {
+            for (a, &i) in sc.active.iter().enumerate() {
+                let f = Vector3::new(sc.b[3 * a], sc.b[3 * a + 1], sc.b[3 * a + 2]);
+                if f.iter().all(|v| v.is_finite()) {
+                    sc.pre[i].damp = f;
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,3 @@
+//! Integration tests of the simulator against physics with known answers.
+
+mod bodies;
