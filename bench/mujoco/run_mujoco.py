@@ -11,6 +11,8 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import re
+import shutil
 import statistics
 import subprocess
 import sys
@@ -152,6 +154,39 @@ def run_case(exe: str, model_xml: str, contact: str, plan: str, runs: int, law: 
     return res
 
 
+def callgrind_per_step(cmd: list[str], dt: float, d1: float, d2: float, out_dir: str, tag: str) -> dict | None:
+    """Instructions per step (valgrind --tool=callgrind), independent of machine load.
+
+    Runs the driver with --runs 1 for durations d1 and d2 (each run = one timed pass + one
+    diagnostic pass) and divides the difference by the step difference, so loading and setup
+    cancel out. Also returns the inclusive share of the contact callback (hertz_passive)."""
+    if not shutil.which("valgrind") or not shutil.which("callgrind_annotate"):
+        return None
+    base = [x for x in cmd]
+    i = base.index("--runs")
+    base[i + 1] = "1"
+    if "--trace" in base:
+        j = base.index("--trace")
+        del base[j:j + 2]
+    if "--duration" in base:
+        j = base.index("--duration")
+        del base[j:j + 2]
+    tot, cb = [], []
+    for dur in (d1, d2):
+        f = os.path.join(out_dir, f"callgrind_{tag}_{dur:g}s.out")
+        subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={f}"] + base + ["--duration", repr(dur)],
+                       check=True, capture_output=True)
+        ann = subprocess.run(["callgrind_annotate", "--inclusive=yes", f], check=True, capture_output=True,
+                             text=True).stdout
+        m = re.search(r"([\d,]+)\s+(?:\([^)]*\)\s+)?PROGRAM TOTALS", ann)
+        tot.append(int(m.group(1).replace(",", "")))
+        m = re.search(r"^\s*([\d,]+)\s+(?:\([^)]*\)\s+)?\S*:hertz_passive\b", ann, re.M)
+        cb.append(int(m.group(1).replace(",", "")) if m else 0)
+    steps = 2 * (round(d2 / dt) - round(d1 / dt))
+    return dict(ir_per_step=(tot[1] - tot[0]) / steps, contact_ir_per_step=(cb[1] - cb[0]) / steps,
+                window=[d1, d2])
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--urdf", default="assets/huang2001_biped.urdf")
@@ -175,6 +210,7 @@ def main() -> None:
     ap.add_argument("--explicit", action="store_true", help="every law fully explicit (no semi-implicit damping)")
     ap.add_argument("--gains", default=DEFAULT_GAINS, help="joint=kp/kd,... (N m/rad, N m s/rad)")
     ap.add_argument("--no-mjcontact", action="store_true", help="skip the MuJoCo-own-contact context rows")
+    ap.add_argument("--no-callgrind", action="store_true", help="skip the instruction counts (valgrind)")
     a = ap.parse_args()
 
     os.makedirs(a.out, exist_ok=True)
@@ -219,6 +255,10 @@ def main() -> None:
         tag = f"{name}_{lname}_dt{dt * 1e3:g}ms"
         r = run_case(exe, xml, contact, plan, a.runs, law, kp, kd, dt, dur, os.path.join(a.out, f"trace_{tag}.csv"))
         r.update(case=name, tag=tag, law_name=lname)
+        if not a.no_callgrind:
+            total = r["duration"]
+            d1, d2 = (0.2 * total, total) if name == "walking" else (0.2 * total, 0.6 * total)
+            r["callgrind"] = callgrind_per_step(r["command"].split(" "), dt, d1, d2, a.out, tag)
         if name == "standing" and contact == "hertz":
             r["static"] = hertz_static_check(r, law, summ["total_mass"])
         r["chatter"] = r["foot_angvel_rms_last_0_5s"] > CHATTER_RAD_S and name == "standing"
@@ -231,15 +271,22 @@ def main() -> None:
     print(f"  mujoco: MuJoCo's own soft contacts (default solref/solimp, pyramidal cone, condim 3, friction "
           f"{laws[0]['mu']:g}) between the 8 spheres and a floor plane")
     print(f"gains {a.gains}; walking plan: {walk_src}")
-    print(f"timing: thread CPU time of the step loop (servo + mj_step), median of {a.runs} runs\n")
-    hdr = f"{'case':9} {'contact':22} {'dt ms':>6} {'us/step':>8} {'runs (us)':>20} {'RTF':>6}  sanity"
+    print(f"timing: thread CPU time of the step loop (servo + mj_step), median of {a.runs} runs; kIr/step: "
+          f"thousands of instructions per step (callgrind, load-independent), contact = share in the callback\n")
+    hdr = (f"{'case':9} {'contact':22} {'dt ms':>6} {'us/step':>8} {'runs (us)':>20} {'RTF':>6} "
+           f"{'kIr/step':>8} {'contact':>7}  sanity")
     print(hdr)
     print("-" * len(hdr))
     for r in results:
         cname = {"hertz": f"Hertz ({r['law_name']})", "mujoco": "MuJoCo soft contacts",
                  "none": "none (no ground)"}[r["contact"]]
         runs = "/".join(f"{x:.2f}" for x in r["cpu_us_per_step"])
-        head = f"{r['case']:9} {cname:22} {r['dt'] * 1e3:6.2f} {r['us_per_step']:8.2f} {runs:>20} {r['rtf']:5.0f}x"
+        cg = r.get("callgrind")
+        share = (f"{100 * cg['contact_ir_per_step'] / cg['ir_per_step']:6.0f}%" if cg and r["contact"] == "hertz"
+                 else f"{'-':>7}")
+        cgs = f"{cg['ir_per_step'] / 1e3:8.1f} {share}" if cg else f"{'-':>8} {'-':>7}"
+        head = (f"{r['case']:9} {cname:22} {r['dt'] * 1e3:6.2f} {r['us_per_step']:8.2f} {runs:>20} "
+                f"{r['rtf']:5.0f}x {cgs}")
         if r["contact"] == "none":
             print(f"{head}  servo + mj_step without any contact: the cost of everything but the ground")
             continue
