@@ -1,15 +1,23 @@
 //! `gaitlab`: plan biped walking patterns (Huang et al. 2001) and prove them in simulation.
 //!
 //! A thin front end: argument parsing, then a call into the harness; errors are mapped to
-//! exit codes (0 success, 2 bad input, 1 a run that started and then failed).
+//! exit codes (0 success, 2 bad input — nothing written, 1 a run that started and then failed
+//! — its log is valid).
 
+use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
 
-use clap::{Parser, Subcommand};
+use clap::{Args, Parser, Subcommand};
+use harness::{HarnessError, LoadedScenario, RunOptions};
 
 #[derive(Debug, Parser)]
-#[command(name = "gaitlab", version, about = "Plan biped walking patterns (Huang et al. 2001) and prove them in a dynamic simulation")]
+#[command(
+    name = "gaitlab",
+    version,
+    about = "Plan biped walking patterns (Huang et al. 2001) and prove them in a dynamic simulation"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -17,6 +25,43 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// Plan and simulate a scenario (default: the built-in Fig. 5 level-ground walk) and write
+    /// its MCAP log and summary.
+    Run {
+        /// Scenario file (`scenarios/*.toml`); omitted: the built-in default.
+        scenario: Option<PathBuf>,
+        /// MCAP log to write.
+        #[arg(short, long, default_value = "run.mcap")]
+        output: PathBuf,
+        /// summary.json to write.
+        #[arg(long, default_value = "summary.json")]
+        summary: PathBuf,
+        /// Simulated time, s (default: the plan's duration plus the scenario's settle time).
+        #[arg(long)]
+        duration: Option<f64>,
+    },
+    /// Plan a scenario and write the walking pattern as CSV (and plots).
+    Plan {
+        /// Scenario file; omitted: the built-in default.
+        scenario: Option<PathBuf>,
+        /// CSV to write.
+        #[arg(short, long, default_value = "plan.csv")]
+        output: PathBuf,
+        /// Folder for SVG plots in the style of the paper's Fig. 5(b)–(e).
+        #[arg(long)]
+        plot: Option<PathBuf>,
+        /// Rate of the CSV rows, Hz.
+        #[arg(long, default_value_t = 1000.0)]
+        rate: f64,
+    },
+    /// Run a parameter study (actuator sizing): a base scenario and a grid over its keys.
+    Sweep(SweepArgs),
+    /// Scenario files.
+    Scenario {
+        /// Print the built-in default scenario as commented TOML.
+        #[arg(long)]
+        print_default: bool,
+    },
     /// Print a summary of the robot model (default: the shipped Table I biped).
     Model {
         /// URDF file to read instead of the shipped one.
@@ -24,26 +69,168 @@ enum Command {
     },
 }
 
+#[derive(Debug, Args)]
+#[command(args_conflicts_with_subcommands = true)]
+struct SweepArgs {
+    #[command(subcommand)]
+    command: Option<SweepCommand>,
+    /// Sweep file (`scenarios/sweeps/*.toml`).
+    file: Option<PathBuf>,
+    /// Output folder.
+    #[arg(short, long, default_value = "sweep-out")]
+    output: PathBuf,
+    /// Run only every N-th case from I (`I/N`, 0 <= I < N), for job arrays; join with `merge`.
+    #[arg(long)]
+    shard: Option<String>,
+    /// Worker threads (default: all cores).
+    #[arg(short, long)]
+    jobs: Option<usize>,
+}
+
+#[derive(Debug, Subcommand)]
+enum SweepCommand {
+    /// Join the output folders of several shards into one.
+    Merge {
+        /// Shard output folders.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Merged output folder.
+        #[arg(short, long, default_value = "sweep-out")]
+        output: PathBuf,
+    },
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match run(cli) {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(code) => code,
         Err(e) => {
-            eprintln!("error: {e:#}");
-            ExitCode::from(2)
+            eprintln!("error: {e}");
+            ExitCode::from(e.exit_code())
         }
     }
 }
 
-fn run(cli: Cli) -> anyhow::Result<()> {
+fn load(path: &Option<PathBuf>) -> Result<LoadedScenario, HarnessError> {
+    match path {
+        Some(p) => LoadedScenario::from_file(p),
+        None => Ok(LoadedScenario::builtin_default()),
+    }
+}
+
+fn run(cli: Cli) -> Result<ExitCode, HarnessError> {
     match cli.command {
+        Command::Run {
+            scenario,
+            output,
+            summary,
+            duration,
+        } => {
+            let sc = load(&scenario)?;
+            if let Some(d) = duration {
+                if !(d.is_finite() && d > 0.0) {
+                    return Err(HarnessError::input(format!(
+                        "--duration {d}: must be a positive number of seconds"
+                    )));
+                }
+            }
+            static STOP: AtomicBool = AtomicBool::new(false);
+            // Ctrl-C / SIGTERM: stop stepping, finalise the log, exit 1.
+            let _ = ctrlc::set_handler(|| STOP.store(true, Ordering::Relaxed));
+            let tty = std::io::stderr().is_terminal();
+            let bar = |t: f64, total: f64| {
+                let frac = (t / total).clamp(0.0, 1.0);
+                let n = (frac * 40.0) as usize;
+                eprint!(
+                    "\r[{}{}] {:5.1}% t = {t:6.2} s",
+                    "#".repeat(n),
+                    " ".repeat(40 - n),
+                    frac * 100.0
+                );
+            };
+            let opts = RunOptions {
+                mcap: Some(output.clone()),
+                summary: Some(summary.clone()),
+                duration,
+                stop: Some(&STOP),
+                progress: if tty { Some(&bar) } else { None },
+                series_hz: None,
+            };
+            let outcome = harness::run(&sc, &opts)?;
+            if tty {
+                eprintln!();
+            }
+            println!("{}", outcome.paragraph());
+            println!("Wrote {} and {}.", output.display(), summary.display());
+            Ok(if outcome.summary.fell || outcome.interrupted {
+                ExitCode::from(1)
+            } else {
+                ExitCode::SUCCESS
+            })
+        }
+        Command::Plan {
+            scenario,
+            output,
+            plot,
+            rate,
+        } => {
+            let sc = load(&scenario)?;
+            let report = harness::plan_to_files(&sc, &output, plot.as_deref(), rate)?;
+            println!("{report}");
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Sweep(args) => {
+            if let Some(SweepCommand::Merge { dirs, output }) = args.command {
+                println!("{}", harness::merge(&dirs, &output)?);
+                return Ok(ExitCode::SUCCESS);
+            }
+            let Some(file) = args.file else {
+                return Err(HarnessError::input(
+                    "gaitlab sweep: name a sweep file, e.g. scenarios/sweeps/fig7_foot_clearance.toml",
+                ));
+            };
+            let sweep = harness::Sweep::from_file(&file)?;
+            let shard = args
+                .shard
+                .as_deref()
+                .map(harness::Shard::parse)
+                .transpose()?;
+            let jobs = match args.jobs {
+                Some(0) => return Err(HarnessError::input("--jobs 0: need at least 1 worker")),
+                Some(j) => j,
+                None => std::thread::available_parallelism().map_or(1, |n| n.get()),
+            };
+            let tty = std::io::stderr().is_terminal();
+            let bar = |done: usize, total: usize| eprint!("\r{done}/{total} cases");
+            let opts = harness::SweepOptions {
+                jobs,
+                shard,
+                progress: if tty { Some(&bar) } else { None },
+            };
+            let report = harness::run_sweep(&sweep, &args.output, &opts)?;
+            if tty {
+                eprintln!();
+            }
+            println!("{report}");
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Scenario { print_default } => {
+            if print_default {
+                print!("{}", harness::DEFAULT_SCENARIO_TOML);
+                Ok(ExitCode::SUCCESS)
+            } else {
+                Err(HarnessError::input(
+                    "gaitlab scenario: say what to do, e.g. --print-default",
+                ))
+            }
+        }
         Command::Model { urdf } => {
             let m = match urdf {
                 Some(p) => model::RobotModel::from_urdf_file(p)?,
                 None => model::RobotModel::default_biped(),
             };
             print!("{}", harness::model_summary(&m));
-            Ok(())
+            Ok(ExitCode::SUCCESS)
         }
     }
 }

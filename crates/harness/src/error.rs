@@ -50,11 +50,16 @@ impl HarnessError {
 
     /// Shorthand for an input error.
     pub fn input(message: impl Into<String>) -> HarnessError {
-        HarnessError::Input { message: message.into() }
+        HarnessError::Input {
+            message: message.into(),
+        }
     }
 
     /// Shorthand for an I/O error on `path`.
     pub fn io(path: &std::path::Path, e: impl std::fmt::Display) -> HarnessError {
-        HarnessError::Io { path: path.display().to_string(), message: e.to_string() }
+        HarnessError::Io {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        }
     }
 }

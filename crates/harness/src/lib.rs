@@ -1,8 +1,28 @@
-//! The harness: scenario → plan → simulation → MCAP log and summaries; sweeps.
-//!
-//! It is the only crate that writes files.
+//! gaitlab's harness: scenario → plan → simulation → MCAP log and summary; sweeps. It is the
+//! only crate that writes files.
 
+mod error;
 pub mod log;
 mod model_report;
+mod output;
+mod plan_output;
+pub mod plot;
+mod resolve;
+mod run;
+mod scenario;
+mod summary;
+mod sweep;
 
+pub use error::HarnessError;
 pub use model_report::model_summary;
+pub use output::{PendingFile, write_atomic};
+pub use plan_output::{csv_header, pattern_csv, pattern_plots, plan_to_files};
+pub use resolve::{Resolved, resolve};
+pub use run::{RunOptions, RunOutcome, SeriesRow, plan, run, sha256_hex, simulate};
+pub use scenario::{LoadedScenario, ScenarioFile};
+pub use summary::{JointStats, JointSummary, Summary};
+pub use sweep::{Case, MAX_CASES, Shard, Sweep, SweepOptions, finalize, merge, run_sweep};
+
+/// The built-in default scenario (the paper's Fig. 5), as commented TOML: the text of
+/// `scenarios/level_ground.toml`, which `gaitlab run` uses when given no scenario.
+pub const DEFAULT_SCENARIO_TOML: &str = include_str!("../../../scenarios/level_ground.toml");

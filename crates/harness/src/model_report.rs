@@ -14,8 +14,17 @@ pub fn model_summary(m: &RobotModel) -> String {
 
 fn write_summary(s: &mut String, m: &RobotModel) -> std::fmt::Result {
     writeln!(s, "robot {} ({})", m.name, m.source_name)?;
-    writeln!(s, "links: {}, total mass {:.3} kg", m.links.len(), m.total_mass())?;
-    writeln!(s, "  {:<20} {:>8} {:>24} {:>30}", "link", "mass kg", "com m (link frame)", "inertia diag kg m^2")?;
+    writeln!(
+        s,
+        "links: {}, total mass {:.3} kg",
+        m.links.len(),
+        m.total_mass()
+    )?;
+    writeln!(
+        s,
+        "  {:<20} {:>8} {:>24} {:>30}",
+        "link", "mass kg", "com m (link frame)", "inertia diag kg m^2"
+    )?;
     for l in &m.links {
         writeln!(
             s,
@@ -31,7 +40,11 @@ fn write_summary(s: &mut String, m: &RobotModel) -> std::fmt::Result {
         )?;
     }
     writeln!(s, "joints: {} actuated", JOINT_NAMES.len())?;
-    writeln!(s, "  {:<16} {:>14} {:>18} {:>10} {:>10}", "joint", "axis", "limits rad", "effort N m", "vel rad/s")?;
+    writeln!(
+        s,
+        "  {:<16} {:>14} {:>18} {:>10} {:>10}",
+        "joint", "axis", "limits rad", "effort N m", "vel rad/s"
+    )?;
     for i in 0..JOINT_NAMES.len() {
         let j = m.actuated_joint(i);
         writeln!(

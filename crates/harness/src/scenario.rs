@@ -14,7 +14,7 @@ use toml::Spanned;
 use crate::error::HarnessError;
 
 /// A number with its place in the file.
-pub type Num = Option<Spanned<f64>>;
+pub(crate) type Num = Option<Spanned<f64>>;
 
 /// A parsed scenario file, before defaults are applied.
 #[derive(Debug, Clone, Default, Deserialize)]
@@ -245,13 +245,16 @@ pub struct LoadedScenario {
 }
 
 impl LoadedScenario {
-    /// The built-in default scenario (Fig. 5, level ground, 10 steps).
+    /// The built-in default scenario (Fig. 5, level ground, 10 steps): the embedded text of
+    /// `scenarios/level_ground.toml`.
     pub fn builtin_default() -> LoadedScenario {
-        LoadedScenario {
-            source_name: "<built-in default>".into(),
-            base_dir: PathBuf::from("."),
-            text: String::new(),
-            file: ScenarioFile { name: Some("default".into()), ..ScenarioFile::default() },
+        match Self::from_str(
+            crate::DEFAULT_SCENARIO_TOML,
+            "<built-in default: scenarios/level_ground.toml>",
+        ) {
+            Ok(s) => s,
+            // The embedded file is parsed by the test suite; failing here is a build bug.
+            Err(e) => panic!("the embedded default scenario is invalid: {e}"),
         }
     }
 
@@ -261,7 +264,10 @@ impl LoadedScenario {
             message: format!("{}: cannot read scenario: {e}", path.display()),
         })?;
         let mut s = Self::from_str(&text, &path.display().to_string())?;
-        s.base_dir = path.parent().map(Path::to_path_buf).unwrap_or_else(|| PathBuf::from("."));
+        s.base_dir = path
+            .parent()
+            .map(Path::to_path_buf)
+            .unwrap_or_else(|| PathBuf::from("."));
         if s.file.name.is_none() {
             s.file.name = path.file_stem().map(|n| n.to_string_lossy().into_owned());
         }
@@ -273,7 +279,12 @@ impl LoadedScenario {
         let file: ScenarioFile = toml::from_str(text).map_err(|e| HarnessError::Input {
             message: format!("{source_name}: {}", toml_error(text, &e)),
         })?;
-        Ok(LoadedScenario { source_name: source_name.into(), base_dir: PathBuf::from("."), text: text.into(), file })
+        Ok(LoadedScenario {
+            source_name: source_name.into(),
+            base_dir: PathBuf::from("."),
+            text: text.into(),
+            file,
+        })
     }
 
     /// The scenario's name.
@@ -288,7 +299,11 @@ impl LoadedScenario {
 }
 
 fn line_of(text: &str, offset: usize) -> usize {
-    text.as_bytes()[..offset.min(text.len())].iter().filter(|&&b| b == b'\n').count() + 1
+    text.as_bytes()[..offset.min(text.len())]
+        .iter()
+        .filter(|&&b| b == b'\n')
+        .count()
+        + 1
 }
 
 fn toml_error(text: &str, e: &toml::de::Error) -> String {

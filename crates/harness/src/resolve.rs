@@ -1,0 +1,589 @@
+//! Scenario file → typed, range-checked inputs for the planner and the simulator.
+
+use std::f64::consts::FRAC_PI_2;
+
+use model::{Patch, RobotModel, Terrain};
+use planner::{GaitParams, HipHeight, SearchMethod, Stance};
+use toml::Spanned;
+
+use crate::error::HarnessError;
+use crate::scenario::{LoadedScenario, Num};
+
+/// Everything a run needs, checked.
+#[derive(Debug, Clone)]
+pub struct Resolved {
+    /// Scenario name.
+    pub name: String,
+    /// The robot.
+    pub model: RobotModel,
+    /// Walking parameters.
+    pub gait: GaitParams,
+    /// The ground.
+    pub terrain: Terrain,
+    /// Simulator settings.
+    pub sim: sim::SimConfig,
+    /// Time simulated after the plan ends, s.
+    pub settle: f64,
+    /// Total simulated time, s (`None`: plan duration + settle).
+    pub duration: Option<f64>,
+    /// Log rate of `/tf` and `/joint_states`, Hz (`None`: every step).
+    pub log_rate_hz: Option<f64>,
+}
+
+/// Range checks with messages that name the file, the line, the key and the allowed range.
+struct Checker<'a> {
+    sc: &'a LoadedScenario,
+}
+
+/// An interval bound: value and whether it is included.
+#[derive(Clone, Copy)]
+enum Bound {
+    Open(f64),
+    Closed(f64),
+    None,
+}
+
+impl Checker<'_> {
+    fn at(&self, span: std::ops::Range<usize>) -> String {
+        if self.sc.text.is_empty() {
+            self.sc.source_name.clone()
+        } else {
+            format!(
+                "{}: line {}",
+                self.sc.source_name,
+                self.sc.line_of(span.start)
+            )
+        }
+    }
+
+    /// The value of `num` (or `default`), checked against `(lo, hi)`.
+    fn num(
+        &self,
+        key: &str,
+        num: &Num,
+        default: f64,
+        lo: Bound,
+        hi: Bound,
+        unit: &str,
+    ) -> Result<f64, HarnessError> {
+        let Some(s) = num else { return Ok(default) };
+        let v = *s.get_ref();
+        let ok_lo = match lo {
+            Bound::Open(l) => v > l,
+            Bound::Closed(l) => v >= l,
+            Bound::None => true,
+        };
+        let ok_hi = match hi {
+            Bound::Open(h) => v < h,
+            Bound::Closed(h) => v <= h,
+            Bound::None => true,
+        };
+        if v.is_finite() && ok_lo && ok_hi {
+            return Ok(v);
+        }
+        let range = |b: Bound, left: bool| match (b, left) {
+            (Bound::Open(x), true) => format!("({x}"),
+            (Bound::Closed(x), true) => format!("[{x}"),
+            (Bound::None, true) => "(-inf".to_string(),
+            (Bound::Open(x), false) => format!("{x})"),
+            (Bound::Closed(x), false) => format!("{x}]"),
+            (Bound::None, false) => "inf)".to_string(),
+        };
+        Err(HarnessError::input(format!(
+            "{}: {key} = {v} is out of range: allowed {}, {} {unit}",
+            self.at(s.span()),
+            range(lo, true),
+            range(hi, false)
+        )))
+    }
+
+    fn int(
+        &self,
+        key: &str,
+        num: &Option<Spanned<i64>>,
+        default: usize,
+        lo: i64,
+        hi: i64,
+    ) -> Result<usize, HarnessError> {
+        let Some(s) = num else { return Ok(default) };
+        let v = *s.get_ref();
+        if v < lo || v > hi {
+            return Err(HarnessError::input(format!(
+                "{}: {key} = {v} is out of range: allowed {lo} to {hi}",
+                self.at(s.span())
+            )));
+        }
+        Ok(v as usize)
+    }
+
+    fn choice<'c>(
+        &self,
+        key: &str,
+        s: &'c Option<Spanned<String>>,
+        default: &'c str,
+        allowed: &[&str],
+    ) -> Result<&'c str, HarnessError> {
+        let Some(s) = s else { return Ok(default) };
+        let v = s.get_ref().as_str();
+        if allowed.contains(&v) {
+            Ok(v)
+        } else {
+            Err(HarnessError::input(format!(
+                "{}: {key} = \"{v}\" is not allowed: one of {}",
+                self.at(s.span()),
+                allowed
+                    .iter()
+                    .map(|a| format!("\"{a}\""))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )))
+        }
+    }
+}
+
+/// Loads the robot, applies defaults and checks every range.
+pub fn resolve(sc: &LoadedScenario) -> Result<Resolved, HarnessError> {
+    let c = Checker { sc };
+    let f = &sc.file;
+    let model = match &f.robot.urdf {
+        Some(p) => RobotModel::from_urdf_file(sc.base_dir.join(p))?,
+        None => RobotModel::default_biped(),
+    };
+    let gait = resolve_gait(&c, &model)?;
+    let terrain = resolve_terrain(&c, &gait)?;
+    let sim = resolve_sim(&c, &model)?;
+    let s = &f.sim;
+    let settle = c.num(
+        "sim.settle",
+        &s.settle,
+        1.0,
+        Bound::Closed(0.0),
+        Bound::Closed(600.0),
+        "s",
+    )?;
+    let duration = match &s.duration {
+        None => None,
+        Some(_) => Some(c.num(
+            "sim.duration",
+            &s.duration,
+            0.0,
+            Bound::Open(0.0),
+            Bound::Closed(3600.0),
+            "s",
+        )?),
+    };
+    let log_rate_hz = match &f.output.log_rate_hz {
+        None => None,
+        Some(_) => Some(c.num(
+            "output.log_rate_hz",
+            &f.output.log_rate_hz,
+            0.0,
+            Bound::Open(0.0),
+            Bound::Closed(1.0 / sim.dt),
+            "Hz (at most 1/dt)",
+        )?),
+    };
+    Ok(Resolved {
+        name: sc.name().to_string(),
+        model,
+        gait,
+        terrain,
+        sim,
+        settle,
+        duration,
+        log_rate_hz,
+    })
+}
+
+fn resolve_gait(c: &Checker<'_>, model: &RobotModel) -> Result<GaitParams, HarnessError> {
+    let g = &c.sc.file.gait;
+    let mut p = GaitParams::for_model(model);
+    let reach = model.legs[0].reach().min(model.legs[1].reach());
+    p.steps = c.int("gait.steps", &g.steps, p.steps, 3, 1000)?;
+    p.ds = c.num(
+        "gait.ds",
+        &g.ds,
+        p.ds,
+        Bound::Closed(0.0),
+        Bound::Open(2.0 * reach),
+        "m (less than twice the leg reach)",
+    )?;
+    p.tc = c.num(
+        "gait.tc",
+        &g.tc,
+        p.tc,
+        Bound::Open(0.0),
+        Bound::Closed(10.0),
+        "s",
+    )?;
+    p.td = c.num(
+        "gait.td",
+        &g.td,
+        p.td,
+        Bound::Open(0.0),
+        Bound::Open(p.tc),
+        "s (0 < td < tc)",
+    )?;
+    p.tm = c.num(
+        "gait.tm",
+        &g.tm,
+        p.tm.clamp(p.td + 1e-3, p.tc - 1e-3),
+        Bound::Open(p.td),
+        Bound::Open(p.tc),
+        "s (the apex lies inside the swing, td < tm < tc)",
+    )?;
+    p.q_b = c.num(
+        "gait.q_b",
+        &g.q_b,
+        p.q_b,
+        Bound::Open(-FRAC_PI_2),
+        Bound::Open(FRAC_PI_2),
+        "rad (|q_b| < pi/2)",
+    )?;
+    p.q_f = c.num(
+        "gait.q_f",
+        &g.q_f,
+        p.q_f,
+        Bound::Open(-FRAC_PI_2),
+        Bound::Open(FRAC_PI_2),
+        "rad (|q_f| < pi/2)",
+    )?;
+    p.l_ao = c.num(
+        "gait.l_ao",
+        &g.l_ao,
+        p.l_ao,
+        Bound::Open(0.0),
+        Bound::Open(2.0 * p.ds.max(1e-9)),
+        "m (inside the stride, 0 < l_ao < 2 ds)",
+    )?;
+    let sole = model.soles[0];
+    p.h_ao = c.num(
+        "gait.h_ao",
+        &g.h_ao,
+        p.h_ao,
+        Bound::Open(sole.l_an),
+        Bound::Closed(reach),
+        "m (the ankle apex must clear the ground by more than the ankle height l_an)",
+    )?;
+    let com = model.trunk_com_height();
+    let max_hip = com + reach + sole.l_an;
+    p.h_hmax = c.num(
+        "gait.h_hmax",
+        &g.h_hmax,
+        p.h_hmax,
+        Bound::Open(com + sole.l_an),
+        Bound::Closed(max_hip),
+        "m (trunk mass-centre height the stretched leg can reach)",
+    )?;
+    p.h_hmin = c.num(
+        "gait.h_hmin",
+        &g.h_hmin,
+        p.h_hmin.min(p.h_hmax),
+        Bound::Open(com + sole.l_an),
+        Bound::Closed(p.h_hmax),
+        "m (at most h_hmax)",
+    )?;
+    p.step_width = c.num(
+        "gait.step_width",
+        &g.step_width,
+        p.step_width,
+        Bound::Closed(0.0),
+        Bound::Closed(1.0),
+        "m",
+    )?;
+    p.hip_height = match c.choice(
+        "gait.hip_height",
+        &g.hip_height,
+        "fixed",
+        &["fixed", "auto"],
+    )? {
+        "auto" => HipHeight::Auto {
+            min_h_hmax: com + sole.l_an + 0.05,
+            resolution: 0.002,
+        },
+        _ => HipHeight::Fixed,
+    };
+    p.start_stance = match c.choice(
+        "gait.start_stance",
+        &g.start_stance,
+        "together",
+        &["together", "apart"],
+    )? {
+        "apart" => Stance::FeetApart,
+        _ => Stance::FeetTogether,
+    };
+    let s = &c.sc.file.search;
+    p.search.method = match c.choice(
+        "search.method",
+        &s.method,
+        "refined",
+        &["refined", "exhaustive"],
+    )? {
+        "exhaustive" => SearchMethod::Exhaustive,
+        _ => SearchMethod::CoarseToFine,
+    };
+    // The grid spans (0, ds/2) per axis: bound its size so a typo cannot ask for 10^12 plans.
+    let min_res = p.ds / 2.0 / 200.0;
+    let r = c.num(
+        "search.resolution",
+        &s.resolution,
+        p.search.resolution_x.max(min_res),
+        Bound::Closed(min_res),
+        Bound::Closed(p.ds.max(1e-6)),
+        "m (at most 200 grid points per parameter)",
+    )?;
+    p.search.resolution_x = r;
+    p.search.resolution_y = r;
+    Ok(p)
+}
+
+fn resolve_terrain(c: &Checker<'_>, gait: &GaitParams) -> Result<Terrain, HarnessError> {
+    let t = &c.sc.file.terrain;
+    let mut terrain = Terrain::flat();
+    let half = 1.0;
+    match c.choice(
+        "terrain.kind",
+        &t.kind,
+        "flat",
+        &["flat", "slopes", "stairs", "patches"],
+    )? {
+        "slopes" => {
+            let lim = Bound::Open(FRAC_PI_2 / 2.0);
+            let neg = Bound::Open(-FRAC_PI_2 / 2.0);
+            let left = c.num(
+                "terrain.left_slope",
+                &t.left_slope,
+                0.2,
+                neg,
+                lim,
+                "rad (|slope| < pi/4)",
+            )?;
+            let right = c.num(
+                "terrain.right_slope",
+                &t.right_slope,
+                -0.2,
+                neg,
+                lim,
+                "rad (|slope| < pi/4)",
+            )?;
+            let len = c.num(
+                "terrain.patch_length",
+                &t.patch_length,
+                0.3,
+                Bound::Open(0.0),
+                Bound::Closed(gait.ds.max(1e-6) * 2.0),
+                "m",
+            )?;
+            // One sloped patch at every multiple of D_s in each foot's lane (the footholds
+            // of both start stances), tilted about the foothold's ankle x so that the
+            // ground there stays at z = 0. A foot never steps on the other lane's patches.
+            let n = gait.steps as i64 + 4;
+            for k in -2..=n {
+                let xc = k as f64 * gait.ds;
+                for (slope, y0, y1) in [(left, 0.0, half), (right, -half, 0.0)] {
+                    terrain.patches.push(Patch {
+                        x_min: xc - len / 2.0,
+                        x_max: xc + len / 2.0,
+                        y_min: y0,
+                        y_max: y1,
+                        z0: 0.0,
+                        x_ref: xc,
+                        slope,
+                    });
+                }
+            }
+        }
+        "stairs" => {
+            let x_start = c.num(
+                "terrain.x_start",
+                &t.x_start,
+                0.25,
+                Bound::None,
+                Bound::None,
+                "m",
+            )?;
+            let tread = c.num(
+                "terrain.tread",
+                &t.tread,
+                gait.ds,
+                Bound::Open(0.0),
+                Bound::Closed(5.0),
+                "m",
+            )?;
+            let rise = c.num(
+                "terrain.rise",
+                &t.rise,
+                0.05,
+                Bound::Closed(-0.5),
+                Bound::Closed(0.5),
+                "m",
+            )?;
+            let count = c.int("terrain.count", &t.count, 4, 1, 1000)?;
+            terrain = Terrain::stairs(x_start, tread, rise, count, 10.0, half);
+        }
+        _ => {}
+    }
+    for (i, p) in t.patch.iter().enumerate() {
+        let key = |k: &str| format!("terrain.patch[{i}].{k}");
+        let x_min = *p.x_min.get_ref();
+        let x_max = c.num(
+            &key("x_max"),
+            &Some(p.x_max.clone()),
+            0.0,
+            Bound::Open(x_min),
+            Bound::None,
+            "m (greater than x_min)",
+        )?;
+        let y_min = c.num(
+            &key("y_min"),
+            &p.y_min,
+            -half,
+            Bound::None,
+            Bound::None,
+            "m",
+        )?;
+        let y_max = c.num(
+            &key("y_max"),
+            &p.y_max,
+            half,
+            Bound::Open(y_min),
+            Bound::None,
+            "m (greater than y_min)",
+        )?;
+        let z0 = c.num(
+            &key("z0"),
+            &Some(p.z0.clone()),
+            0.0,
+            Bound::Closed(-1.0),
+            Bound::Closed(1.0),
+            "m",
+        )?;
+        let x_ref = c.num(
+            &key("x_ref"),
+            &p.x_ref,
+            x_min,
+            Bound::None,
+            Bound::None,
+            "m",
+        )?;
+        let slope = c.num(
+            &key("slope"),
+            &p.slope,
+            0.0,
+            Bound::Open(-FRAC_PI_2 / 2.0),
+            Bound::Open(FRAC_PI_2 / 2.0),
+            "rad",
+        )?;
+        terrain.patches.push(Patch {
+            x_min,
+            x_max,
+            y_min,
+            y_max,
+            z0,
+            x_ref,
+            slope,
+        });
+    }
+    Ok(terrain)
+}
+
+fn resolve_sim(c: &Checker<'_>, model: &RobotModel) -> Result<sim::SimConfig, HarnessError> {
+    let f = &c.sc.file;
+    let mut cfg = sim::SimConfig::default_for(model);
+    cfg.dt = c.num(
+        "sim.dt",
+        &f.sim.dt,
+        cfg.dt,
+        Bound::Open(0.0),
+        Bound::Closed(0.01),
+        "s",
+    )?;
+    cfg.gains = sim::ServoGains::default_for(model, cfg.dt);
+    let k = &f.contact;
+    let d = cfg.contact;
+    cfg.contact.e_m = c.num(
+        "contact.e_m",
+        &k.e_m,
+        d.e_m,
+        Bound::Open(0.0),
+        Bound::Closed(1e12),
+        "Pa",
+    )?;
+    cfg.contact.cr = c.num(
+        "contact.cr",
+        &k.cr,
+        d.cr,
+        Bound::Closed(0.0),
+        Bound::Closed(1.0),
+        "",
+    )?;
+    cfg.contact.v_t = c.num(
+        "contact.v_t",
+        &k.v_t,
+        d.v_t,
+        Bound::Open(0.0),
+        Bound::Closed(100.0),
+        "m/s",
+    )?;
+    cfg.contact.mu = c.num(
+        "contact.mu",
+        &k.mu,
+        d.mu,
+        Bound::Open(0.0),
+        Bound::Closed(10.0),
+        "",
+    )?;
+    match c.choice("contact.law", &k.law, "hertz", &["hertz", "spring_damper"])? {
+        "spring_damper" => {
+            let kf = c.num(
+                "contact.k_f",
+                &k.k_f,
+                1.0e5,
+                Bound::Open(0.0),
+                Bound::Closed(1e10),
+                "N/m",
+            )?;
+            let df = c.num(
+                "contact.d_f",
+                &k.d_f,
+                1.0e3,
+                Bound::Closed(0.0),
+                Bound::Closed(1e8),
+                "N s/m",
+            )?;
+            cfg.contact.model = sim::NormalLaw::SpringDamper { k: kf, d: df };
+        }
+        _ => cfg.contact.model = sim::NormalLaw::Hertz,
+    }
+    for (table, gains, key) in [
+        (&f.servo.kp, &mut cfg.gains.kp, "servo.kp"),
+        (&f.servo.kd, &mut cfg.gains.kd, "servo.kd"),
+    ] {
+        for (k, (name, num)) in table.entries().into_iter().enumerate() {
+            if num.is_some() {
+                // The explicit servo is stable only for Kd < 2 I / dt (I: the distal inertia
+                // about the joint axis).
+                let inertia = sim::joint_inertia(model, k).min(sim::joint_inertia(model, k + 6));
+                let (hi, unit) = if key == "servo.kd" {
+                    (
+                        Bound::Open(2.0 * inertia / cfg.dt),
+                        "N m s/rad (Kd < 2 I / dt for the explicit servo)",
+                    )
+                } else {
+                    (Bound::Closed(1e6), "N m/rad")
+                };
+                let v = c.num(
+                    &format!("{key}.{name}"),
+                    num,
+                    0.0,
+                    Bound::Closed(0.0),
+                    hi,
+                    unit,
+                )?;
+                gains[k] = v;
+                gains[k + 6] = v;
+            }
+        }
+    }
+    Ok(cfg)
+}

@@ -1,0 +1,381 @@
+//! `gaitlab run`: scenario → plan → simulation with the joint servo tracking the plan →
+//! MCAP log and `summary.json`.
+
+use std::io::Write;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use model::{NUM_JOINTS, Side};
+use planner::{Planner, WalkingPattern};
+use sha2::{Digest, Sha256};
+use sim::{Command, SimError, Simulation};
+
+use crate::error::HarnessError;
+use crate::log::{LogEvent, LogTick, Recorder, RecorderOptions, SupportPhase};
+use crate::output::{PendingFile, write_atomic};
+use crate::resolve::{Resolved, resolve};
+use crate::scenario::LoadedScenario;
+use crate::summary::{JointStats, Summary};
+
+/// What to write and how to report progress.
+#[derive(Default)]
+pub struct RunOptions<'a> {
+    /// MCAP log path (`None`: no log).
+    pub mcap: Option<PathBuf>,
+    /// `summary.json` path (`None`: not written).
+    pub summary: Option<PathBuf>,
+    /// Override of the simulated time, s.
+    pub duration: Option<f64>,
+    /// Set from another thread (Ctrl-C) to stop the run early; the log is still finalised.
+    pub stop: Option<&'a AtomicBool>,
+    /// Called now and then with (simulated time, total time), s.
+    pub progress: Option<&'a (dyn Fn(f64, f64) + Sync)>,
+    /// Keep a time series of every joint's torque and speed at this rate (for sweeps), Hz.
+    pub series_hz: Option<f64>,
+}
+
+impl std::fmt::Debug for RunOptions<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("RunOptions")
+            .field("mcap", &self.mcap)
+            .field("summary", &self.summary)
+            .field("duration", &self.duration)
+            .field("series_hz", &self.series_hz)
+            .finish_non_exhaustive()
+    }
+}
+
+/// One row of the kept time series.
+#[derive(Debug, Clone, Copy)]
+pub struct SeriesRow {
+    /// Sim time, s.
+    pub t: f64,
+    /// Applied torques, N m.
+    pub tau: [f64; NUM_JOINTS],
+    /// Joint speeds, rad/s.
+    pub qd: [f64; NUM_JOINTS],
+}
+
+/// The result of a run.
+#[derive(Debug, Clone)]
+pub struct RunOutcome {
+    /// What `summary.json` holds.
+    pub summary: Summary,
+    /// Whether the run was stopped from outside before its end.
+    pub interrupted: bool,
+    /// The time series asked for by [`RunOptions::series_hz`].
+    pub series: Vec<SeriesRow>,
+}
+
+impl RunOutcome {
+    /// One paragraph for stdout.
+    pub fn paragraph(&self) -> String {
+        let s = &self.summary;
+        let knee = &s.joints["l_knee"];
+        let mut p = if s.fell {
+            format!(
+                "{}: FELL at t = {:.3} s after {}/{} steps: {}.",
+                s.scenario,
+                s.fall_time_s.unwrap_or(0.0),
+                s.steps_completed,
+                s.steps_planned,
+                s.fall_reason.as_deref().unwrap_or("")
+            )
+        } else {
+            format!(
+                "{}: walked {}/{} steps, {:.3} m in {:.2} s simulated.",
+                s.scenario, s.steps_completed, s.steps_planned, s.distance_m, s.duration_s
+            )
+        };
+        if self.interrupted {
+            p.push_str(" Interrupted: the log holds what ran.");
+        }
+        p.push_str(&format!(
+            " Margin planned min {:.4} m, measured min {}; ZMP rms error {}. Left knee peak torque {:.1} N m, peak speed {:.2} rad/s.",
+            s.min_margin_planned_m,
+            fmt_opt(s.min_margin_measured_m, "m"),
+            fmt_opt(s.zmp_rms_error_m, "m"),
+            knee.peak_torque_nm,
+            knee.peak_speed_rad_s
+        ));
+        p
+    }
+}
+
+fn fmt_opt(v: Option<f64>, unit: &str) -> String {
+    v.map_or_else(|| "n/a".to_string(), |v| format!("{v:.4} {unit}"))
+}
+
+/// SHA-256 of bytes as lowercase hex.
+pub fn sha256_hex(bytes: &[u8]) -> String {
+    let d = Sha256::digest(bytes);
+    d.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// Plans a resolved scenario.
+pub fn plan(sc: &LoadedScenario, r: &Resolved) -> Result<WalkingPattern, HarnessError> {
+    Planner::plan(&r.model, &r.gait, &r.terrain).map_err(|error| HarnessError::Plan {
+        source_name: sc.source_name.clone(),
+        error,
+    })
+}
+
+/// Runs a scenario end to end. Bad input fails before any file is created.
+pub fn run(sc: &LoadedScenario, opts: &RunOptions<'_>) -> Result<RunOutcome, HarnessError> {
+    let r = resolve(sc)?;
+    let pattern = plan(sc, &r)?;
+    simulate(sc, &r, &pattern, opts)
+}
+
+/// Simulates a planned pattern and writes the outputs.
+pub fn simulate(
+    sc: &LoadedScenario,
+    r: &Resolved,
+    pattern: &WalkingPattern,
+    opts: &RunOptions<'_>,
+) -> Result<RunOutcome, HarnessError> {
+    let model = &r.model;
+    let dt = r.sim.dt;
+    let plan_end = pattern.duration();
+    let total = opts.duration.or(r.duration).unwrap_or(plan_end + r.settle);
+    let n_steps = (total / dt).round() as u64;
+    let s0 = pattern.sample(0.0);
+    let mut simulation =
+        Simulation::new(model, &r.terrain, r.sim.clone(), s0.world_from_trunk, &s0.q).map_err(
+            |e| {
+                HarnessError::input(format!(
+                    "{}: cannot start the simulation: {e}",
+                    sc.source_name
+                ))
+            },
+        )?;
+
+    let mut log = match &opts.mcap {
+        Some(path) => {
+            let (pending, w) = PendingFile::create(path)?;
+            let mut ro = RecorderOptions::default();
+            if let Some(rate) = r.log_rate_hz {
+                ro.tf_rate_hz = Some(rate);
+            }
+            let rec = Recorder::new(w, model, ro).map_err(|e| HarnessError::io(path, e))?;
+            Some((pending, rec))
+        }
+        None => None,
+    };
+    let log_err = |e: crate::log::LogError| HarnessError::Io {
+        path: opts
+            .mcap
+            .as_ref()
+            .map(|p| p.display().to_string())
+            .unwrap_or_default(),
+        message: e.to_string(),
+    };
+
+    let mut stats = JointStats::default();
+    let mut min_margin_measured: Option<f64> = None;
+    let mut zmp_sq = 0.0;
+    let mut zmp_n = 0u64;
+    let mut fall: Option<(f64, String)> = None;
+    let mut first_zmp_exit: Option<f64> = None;
+    let mut interrupted = false;
+    let x0 = simulation.state().world_from_link[model::RobotModel::ROOT]
+        .translation
+        .x;
+    let mut last_support = None;
+    let mut last_step = usize::MAX;
+    let mut prev_sat = [false; NUM_JOINTS];
+    let series_every = opts
+        .series_hz
+        .map(|hz| (1.0 / (hz * dt)).round().max(1.0) as u64);
+    let mut series = Vec::new();
+    let mut poly_buf: Vec<[f64; 2]> = Vec::with_capacity(16);
+    let progress_every = (0.1 / dt).round().max(1.0) as u64;
+
+    for n in 1..=n_steps {
+        if opts.stop.is_some_and(|s| s.load(Ordering::Relaxed)) {
+            interrupted = true;
+            break;
+        }
+        let t_ref = (n as f64 * dt).min(plan_end);
+        let reference = pattern.sample(t_ref);
+        let result = simulation.step(Command::Servo {
+            q: &reference.q,
+            qd: &reference.qd,
+            tau_ff: None,
+        });
+        let st = match result {
+            Ok(st) => st,
+            Err(SimError::Fell { t, reason } | SimError::Diverged { t, reason }) => {
+                fall = Some((t, reason));
+                break;
+            }
+            Err(e) => {
+                fall = Some((simulation.state().t, e.to_string()));
+                break;
+            }
+        };
+        let in_plan = n as f64 * dt <= plan_end + 1e-12;
+        let mut err = [0.0; NUM_JOINTS];
+        for i in 0..NUM_JOINTS {
+            err[i] = st.q[i] - reference.q[i];
+        }
+        stats.add(&st.tau, &st.qd, &err, &st.saturated);
+        if in_plan {
+            if let Some(m) = st.margin {
+                min_margin_measured = Some(min_margin_measured.map_or(m, |v| v.min(m)));
+                if m < 0.0 && first_zmp_exit.is_none() {
+                    first_zmp_exit = Some(st.t);
+                }
+            }
+            if let Some(z) = st.zmp {
+                let d = z - reference.zmp;
+                zmp_sq += d.x * d.x + d.y * d.y;
+                zmp_n += 1;
+            }
+        }
+        if let Some((_, rec)) = log.as_mut() {
+            if reference.step != last_step || Some(reference.support) != last_support {
+                let phase = match reference.support {
+                    planner::Support::Double | planner::Support::Flight => SupportPhase::Double,
+                    planner::Support::Left => SupportPhase::Single {
+                        support: Side::Left,
+                    },
+                    planner::Support::Right => SupportPhase::Single {
+                        support: Side::Right,
+                    },
+                };
+                rec.event(
+                    st.t,
+                    &LogEvent::Phase {
+                        step: reference.step,
+                        phase,
+                    },
+                )
+                .map_err(log_err)?;
+                last_step = reference.step;
+                last_support = Some(reference.support);
+            }
+            for i in 0..NUM_JOINTS {
+                if st.saturated[i] && !prev_sat[i] {
+                    rec.event(
+                        st.t,
+                        &LogEvent::Saturation {
+                            joint: i,
+                            torque: st.tau[i],
+                        },
+                    )
+                    .map_err(log_err)?;
+                }
+            }
+            poly_buf.clear();
+            poly_buf.extend(st.support_polygon.iter().map(|v| [v.x, v.y]));
+            // The simulator gives foot wrenches in world axes; the log wants each foot's frame.
+            let foot_wrench = [Side::Left, Side::Right].map(|side| {
+                let (f, m) = st.foot_wrench[side.index()];
+                let r = st.world_from_link[model.feet[side.index()]].rotation;
+                (
+                    r.inverse_transform_vector(&f),
+                    r.inverse_transform_vector(&m),
+                )
+            });
+            rec.tick(&LogTick {
+                t: st.t,
+                world_from_link: &st.world_from_link,
+                q: &st.q,
+                qd: &st.qd,
+                tau: &st.tau,
+                q_planned: &reference.q,
+                qd_planned: &reference.qd,
+                zmp_measured: st.zmp,
+                zmp_planned: reference.zmp,
+                foot_wrench,
+                support_polygon_measured: poly_buf.as_slice(),
+                support_polygon_planned: reference.support_polygon.as_slice(),
+                margin_measured: st.margin,
+                margin_planned: reference.margin,
+            })
+            .map_err(log_err)?;
+        }
+        prev_sat = st.saturated;
+        if series_every.is_some_and(|k| n % k == 0) {
+            series.push(SeriesRow {
+                t: st.t,
+                tau: st.tau,
+                qd: st.qd,
+            });
+        }
+        if n % progress_every == 0 {
+            if let Some(p) = opts.progress {
+                p(st.t, total);
+            }
+        }
+    }
+
+    let st = simulation.state();
+    let t_end = st.t;
+    // Step k is complete once its swing foot is down flat: T_c + T_d after its heel-off.
+    let t_done = fall.as_ref().map_or(t_end, |f| f.0);
+    let g = pattern.gait();
+    let steps_completed = (0..pattern.steps())
+        .filter(|&k| pattern.step_time(k) + g.tc + g.td <= t_done + 1e-9)
+        .count();
+    let fall_reason = fall.as_ref().map(|(t, reason)| {
+        let mut why = reason.clone();
+        match first_zmp_exit {
+            Some(te) => why.push_str(&format!(
+                "; the measured ZMP first left the support polygon at t = {te:.3} s"
+            )),
+            None => why.push_str("; the measured ZMP never left the support polygon before"),
+        }
+        let _ = t;
+        why
+    });
+    if let Some((pending, mut rec)) = log.take() {
+        if let Some((t, reason)) = &fall {
+            rec.event(
+                *t,
+                &LogEvent::Fall {
+                    reason: fall_reason.clone().unwrap_or_else(|| reason.clone()),
+                },
+            )
+            .map_err(log_err)?;
+        }
+        if interrupted {
+            rec.event(t_end, &LogEvent::Info("run interrupted".into()))
+                .map_err(log_err)?;
+        }
+        let mut w = rec.finish().map_err(log_err)?;
+        w.flush()
+            .map_err(|e| HarnessError::io(pending.target(), e))?;
+        drop(w);
+        pending.commit()?;
+    }
+    let summary = Summary {
+        gaitlab_version: env!("CARGO_PKG_VERSION").to_string(),
+        scenario: r.name.clone(),
+        scenario_sha256: sha256_hex(sc.text.as_bytes()),
+        urdf_sha256: sha256_hex(model.urdf.as_bytes()),
+        fell: fall.is_some(),
+        fall_time_s: fall.as_ref().map(|f| f.0),
+        fall_reason,
+        duration_s: t_end,
+        distance_m: st.world_from_link[model::RobotModel::ROOT].translation.x - x0,
+        steps_planned: pattern.steps(),
+        steps_completed,
+        min_margin_planned_m: pattern.min_margin(),
+        min_margin_measured_m: min_margin_measured,
+        zmp_rms_error_m: (zmp_n > 0).then(|| (zmp_sq / zmp_n as f64).sqrt()),
+        joints: stats.finish(),
+    };
+    if let Some(path) = &opts.summary {
+        let mut text =
+            serde_json::to_string_pretty(&summary).map_err(|e| HarnessError::io(path, e))?;
+        text.push('\n');
+        write_atomic(path, text.as_bytes())?;
+    }
+    Ok(RunOutcome {
+        summary,
+        interrupted,
+        series,
+    })
+}

@@ -1,0 +1,746 @@
+//! `gaitlab sweep`: a base scenario and a grid over any of its keys; every case planned and
+//! simulated (in parallel, one simulation per thread), then tables and plots for sizing the
+//! actuators (the paper's Figs. 7–9).
+//!
+//! Layout of the output folder:
+//! - `cases/<id>/summary.json`, `cases/<id>/series.csv` (100 Hz torque and speed of every
+//!   joint), `cases/<id>/case.toml` (the scenario the case ran), optional `run.mcap`;
+//! - `summary.csv`, `peak_torque.svg`, `peak_speed.svg`, `timeseries_<joint>.svg`,
+//!   `torque_speed_<joint>.svg`, written by [`finalize`] from the case files alone, so that a
+//!   merge of shards gives the same bytes as one unsharded run.
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use model::{JOINT_NAMES, NUM_JOINTS, RobotModel};
+use serde::Deserialize;
+
+use crate::error::HarnessError;
+use crate::output::write_atomic;
+use crate::plot::{BarChart, Chart, Series};
+use crate::run::{RunOptions, run};
+use crate::scenario::LoadedScenario;
+use crate::summary::Summary;
+
+/// Most cases a sweep may have.
+pub const MAX_CASES: usize = 10_000;
+
+/// `[[axis]]` of a sweep file: one scenario key and its values.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct Axis {
+    /// Dotted scenario key, e.g. `gait.h_ao`; a table key (e.g. `gait`) takes inline-table
+    /// values whose keys are swept together.
+    pub key: String,
+    /// Explicit values.
+    pub values: Option<Vec<toml::Value>>,
+    /// `[start, stop, step]`: start, start + step, … up to stop (included within 1e-9).
+    pub range: Option<[f64; 3]>,
+}
+
+/// A sweep file.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct SweepFile {
+    /// Study name.
+    pub name: Option<String>,
+    /// What the study shows (documentation only).
+    #[allow(dead_code, reason = "read by people, not by the code")]
+    pub description: Option<String>,
+    /// Base scenario, relative to the sweep file (default: the built-in default).
+    pub base: Option<PathBuf>,
+    /// Write an MCAP log per case (default false).
+    #[serde(default)]
+    pub mcap: bool,
+    /// Joints whose time series are plotted (default: left hip pitch, knee, ankle pitch).
+    pub plot_joints: Option<Vec<String>>,
+    /// The grid axes (cross product; the first axis varies slowest).
+    pub axis: Vec<Axis>,
+}
+
+/// One case of a sweep.
+#[derive(Debug, Clone)]
+pub struct Case {
+    /// Index in the full grid.
+    pub index: usize,
+    /// `c0000`, `c0001`, …
+    pub id: String,
+    /// (key, value as TOML text) per axis.
+    pub values: Vec<(String, String)>,
+    /// The scenario text the case runs.
+    pub scenario_text: String,
+}
+
+/// A sweep file read and expanded.
+#[derive(Debug, Clone)]
+pub struct Sweep {
+    /// Study name.
+    pub name: String,
+    /// File it came from.
+    pub source_name: String,
+    /// Folder of the base scenario (relative paths in it resolve from there).
+    pub base_dir: PathBuf,
+    /// Per-case MCAP logs.
+    pub mcap: bool,
+    /// Joints whose time series are plotted.
+    pub plot_joints: Vec<String>,
+    /// Axis keys, in order.
+    pub keys: Vec<String>,
+    /// All cases.
+    pub cases: Vec<Case>,
+}
+
+fn set_dotted(table: &mut toml::Table, key: &str, value: toml::Value) -> Result<(), String> {
+    let parts: Vec<&str> = key.split('.').collect();
+    let mut t = table;
+    for p in &parts[..parts.len() - 1] {
+        let entry = t
+            .entry((*p).to_string())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        t = entry
+            .as_table_mut()
+            .ok_or_else(|| format!("`{p}` is not a table"))?;
+    }
+    let last = parts[parts.len() - 1];
+    // A table value is merged into an existing table (several keys swept together).
+    match (t.get_mut(last), value) {
+        (Some(toml::Value::Table(existing)), toml::Value::Table(new)) => {
+            for (k, v) in new {
+                existing.insert(k, v);
+            }
+        }
+        (_, value) => {
+            t.insert(last.to_string(), value);
+        }
+    }
+    Ok(())
+}
+
+impl Sweep {
+    /// Reads a sweep file and expands its grid; every case's scenario is parsed and checked
+    /// here, so a bad key or value fails before anything runs.
+    pub fn from_file(path: &Path) -> Result<Sweep, HarnessError> {
+        let src = path.display().to_string();
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| HarnessError::input(format!("{src}: cannot read sweep file: {e}")))?;
+        let file: SweepFile = toml::from_str(&text).map_err(|e| {
+            let line = e.span().map(|s| text[..s.start].matches('\n').count() + 1);
+            HarnessError::input(format!(
+                "{src}: {}{}",
+                line.map(|l| format!("line {l}: ")).unwrap_or_default(),
+                e.message().trim_end()
+            ))
+        })?;
+        let dir = path
+            .parent()
+            .map(Path::to_path_buf)
+            .unwrap_or_else(|| PathBuf::from("."));
+        let (base_text, base_dir) = match &file.base {
+            Some(b) => {
+                let p = dir.join(b);
+                let t = std::fs::read_to_string(&p).map_err(|e| {
+                    HarnessError::input(format!("{src}: base = {}: cannot read: {e}", b.display()))
+                })?;
+                (
+                    t,
+                    p.parent()
+                        .map(Path::to_path_buf)
+                        .unwrap_or_else(|| PathBuf::from(".")),
+                )
+            }
+            None => (crate::DEFAULT_SCENARIO_TOML.to_string(), PathBuf::from(".")),
+        };
+        let base: toml::Table = toml::from_str(&base_text).map_err(|e| {
+            HarnessError::input(format!("{src}: base scenario: {}", e.message().trim_end()))
+        })?;
+        if file.axis.is_empty() {
+            return Err(HarnessError::input(format!(
+                "{src}: a sweep needs at least one [[axis]]"
+            )));
+        }
+        let mut axes: Vec<(String, Vec<toml::Value>)> = Vec::new();
+        for (i, a) in file.axis.iter().enumerate() {
+            let vals = match (&a.values, a.range) {
+                (Some(v), None) if !v.is_empty() => v.clone(),
+                (None, Some([start, stop, step])) => {
+                    if !(step.is_finite()
+                        && step > 0.0
+                        && start.is_finite()
+                        && stop.is_finite()
+                        && stop >= start)
+                    {
+                        return Err(HarnessError::input(format!(
+                            "{src}: axis[{i}] ({}): range = [start, stop, step] needs step > 0 and stop >= start",
+                            a.key
+                        )));
+                    }
+                    let n = ((stop - start) / step + 1e-9).floor() as usize + 1;
+                    if n > MAX_CASES {
+                        return Err(HarnessError::input(format!(
+                            "{src}: axis[{i}] ({}): {n} values, allowed at most {MAX_CASES}",
+                            a.key
+                        )));
+                    }
+                    (0..n)
+                        .map(|k| toml::Value::Float(start + k as f64 * step))
+                        .collect()
+                }
+                _ => {
+                    return Err(HarnessError::input(format!(
+                        "{src}: axis[{i}] ({}): give either a non-empty `values` list or `range = [start, stop, step]`",
+                        a.key
+                    )));
+                }
+            };
+            axes.push((a.key.clone(), vals));
+        }
+        let total = axes
+            .iter()
+            .try_fold(1usize, |acc, (_, v)| acc.checked_mul(v.len()))
+            .unwrap_or(usize::MAX);
+        if total > MAX_CASES {
+            return Err(HarnessError::input(format!(
+                "{src}: the grid has {total} cases, allowed at most {MAX_CASES}"
+            )));
+        }
+        let mut cases = Vec::with_capacity(total);
+        for index in 0..total {
+            let mut rem = index;
+            let mut pick = vec![0usize; axes.len()];
+            for k in (0..axes.len()).rev() {
+                pick[k] = rem % axes[k].1.len();
+                rem /= axes[k].1.len();
+            }
+            let mut t = base.clone();
+            let mut values = Vec::new();
+            for (k, (key, vals)) in axes.iter().enumerate() {
+                let v = vals[pick[k]].clone();
+                set_dotted(&mut t, key, v.clone())
+                    .map_err(|e| HarnessError::input(format!("{src}: axis key {key}: {e}")))?;
+                values.push((key.clone(), v.to_string()));
+            }
+            let id = format!("c{index:04}");
+            t.insert(
+                "name".into(),
+                toml::Value::String(format!("{}-{id}", file.name.as_deref().unwrap_or("sweep"))),
+            );
+            let scenario_text =
+                toml::to_string(&t).map_err(|e| HarnessError::input(format!("{src}: {e}")))?;
+            let case_name = format!(
+                "{src} case {id} ({})",
+                values
+                    .iter()
+                    .map(|(k, v)| format!("{k} = {v}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            );
+            let mut sc = LoadedScenario::from_str(&scenario_text, &case_name)?;
+            sc.base_dir = base_dir.clone();
+            crate::resolve::resolve(&sc)?;
+            cases.push(Case {
+                index,
+                id,
+                values,
+                scenario_text,
+            });
+        }
+        let plot_joints = file.plot_joints.clone().unwrap_or_else(|| {
+            vec![
+                "l_hip_pitch".into(),
+                "l_knee".into(),
+                "l_ankle_pitch".into(),
+            ]
+        });
+        for j in &plot_joints {
+            if !JOINT_NAMES.contains(&j.as_str()) {
+                return Err(HarnessError::input(format!(
+                    "{src}: plot_joints: unknown joint \"{j}\" (one of {})",
+                    JOINT_NAMES.join(", ")
+                )));
+            }
+        }
+        Ok(Sweep {
+            name: file.name.clone().unwrap_or_else(|| {
+                path.file_stem()
+                    .map(|s| s.to_string_lossy().into_owned())
+                    .unwrap_or_default()
+            }),
+            source_name: src,
+            base_dir,
+            mcap: file.mcap,
+            plot_joints,
+            keys: axes.into_iter().map(|a| a.0).collect(),
+            cases,
+        })
+    }
+}
+
+/// `--shard I/N`: which cases this process runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Shard {
+    /// I, from 0.
+    pub index: usize,
+    /// N ≥ 1.
+    pub count: usize,
+}
+
+impl Shard {
+    /// Parses `I/N` with 0 ≤ I < N.
+    pub fn parse(s: &str) -> Result<Shard, HarnessError> {
+        let bad = || {
+            HarnessError::input(format!(
+                "--shard {s}: expected I/N with 0 <= I < N, e.g. 0/4"
+            ))
+        };
+        let (i, n) = s.split_once('/').ok_or_else(bad)?;
+        let (index, count): (usize, usize) = (
+            i.trim().parse().map_err(|_| bad())?,
+            n.trim().parse().map_err(|_| bad())?,
+        );
+        if count == 0 || index >= count {
+            return Err(bad());
+        }
+        Ok(Shard { index, count })
+    }
+}
+
+/// How a sweep runs.
+#[derive(Clone, Copy)]
+pub struct SweepOptions<'a> {
+    /// Worker threads (one simulation each).
+    pub jobs: usize,
+    /// Only every N-th case from I.
+    pub shard: Option<Shard>,
+    /// Called after each case with (cases done, cases to run).
+    pub progress: Option<&'a (dyn Fn(usize, usize) + Sync)>,
+}
+
+impl std::fmt::Debug for SweepOptions<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("SweepOptions")
+            .field("jobs", &self.jobs)
+            .field("shard", &self.shard)
+            .finish_non_exhaustive()
+    }
+}
+
+/// Runs the sweep's cases (or this shard's) into `out`, then writes the tables and plots of
+/// what `out` holds. Returns a short report.
+pub fn run_sweep(
+    sweep: &Sweep,
+    out: &Path,
+    opts: &SweepOptions<'_>,
+) -> Result<String, HarnessError> {
+    let todo: Vec<&Case> = sweep
+        .cases
+        .iter()
+        .filter(|c| opts.shard.is_none_or(|s| c.index % s.count == s.index))
+        .collect();
+    let next = AtomicUsize::new(0);
+    let done = AtomicUsize::new(0);
+    let first_error: Mutex<Option<HarnessError>> = Mutex::new(None);
+    std::thread::scope(|scope| {
+        for _ in 0..opts.jobs.max(1).min(todo.len().max(1)) {
+            scope.spawn(|| {
+                loop {
+                    let k = next.fetch_add(1, Ordering::Relaxed);
+                    let Some(case) = todo.get(k) else { break };
+                    if let Err(e) = run_case(sweep, case, out) {
+                        let mut g = first_error.lock().unwrap_or_else(|p| p.into_inner());
+                        g.get_or_insert(e);
+                    }
+                    let d = done.fetch_add(1, Ordering::Relaxed) + 1;
+                    if let Some(p) = opts.progress {
+                        p(d, todo.len());
+                    }
+                }
+            });
+        }
+    });
+    if let Some(e) = first_error.into_inner().unwrap_or_else(|p| p.into_inner()) {
+        return Err(e);
+    }
+    write_manifest(sweep, out)?;
+    finalize(out)
+}
+
+fn run_case(sweep: &Sweep, case: &Case, out: &Path) -> Result<(), HarnessError> {
+    let dir = out.join("cases").join(&case.id);
+    std::fs::create_dir_all(&dir).map_err(|e| HarnessError::io(&dir, e))?;
+    write_atomic(&dir.join("case.toml"), case.scenario_text.as_bytes())?;
+    let mut sc = LoadedScenario::from_str(
+        &case.scenario_text,
+        &format!("{} case {}", sweep.source_name, case.id),
+    )?;
+    sc.base_dir = sweep.base_dir.clone();
+    let opts = RunOptions {
+        mcap: sweep.mcap.then(|| dir.join("run.mcap")),
+        summary: Some(dir.join("summary.json")),
+        series_hz: Some(100.0),
+        ..RunOptions::default()
+    };
+    match run(&sc, &opts) {
+        Ok(outcome) => {
+            let mut csv = String::from("t");
+            for n in JOINT_NAMES {
+                let _ = write!(csv, ",{n}_torque_nm");
+            }
+            for n in JOINT_NAMES {
+                let _ = write!(csv, ",{n}_speed_rad_s");
+            }
+            csv.push('\n');
+            for row in &outcome.series {
+                let _ = write!(csv, "{}", row.t);
+                for v in row.tau.iter().chain(row.qd.iter()) {
+                    let _ = write!(csv, ",{v}");
+                }
+                csv.push('\n');
+            }
+            write_atomic(&dir.join("series.csv"), csv.as_bytes())
+        }
+        // A case that cannot be planned is a result of the study, not an abort.
+        Err(
+            e @ (HarnessError::Plan { .. } | HarnessError::Input { .. } | HarnessError::Model(_)),
+        ) => write_atomic(&dir.join("error.txt"), format!("{e}\n").as_bytes()),
+        Err(e) => Err(e),
+    }
+}
+
+/// `sweep.json` in the output: the keys, the plotted joints and every case of the grid.
+fn write_manifest(sweep: &Sweep, out: &Path) -> Result<(), HarnessError> {
+    #[derive(serde::Serialize)]
+    struct Manifest<'a> {
+        name: &'a str,
+        keys: &'a [String],
+        plot_joints: &'a [String],
+        cases: Vec<BTreeMap<&'a str, String>>,
+    }
+    let cases = sweep
+        .cases
+        .iter()
+        .map(|c| {
+            let mut m = BTreeMap::new();
+            m.insert("id", c.id.clone());
+            for (k, v) in &c.values {
+                m.insert(k.as_str(), v.clone());
+            }
+            m
+        })
+        .collect();
+    let m = Manifest {
+        name: &sweep.name,
+        keys: &sweep.keys,
+        plot_joints: &sweep.plot_joints,
+        cases,
+    };
+    let mut text = serde_json::to_string_pretty(&m).map_err(|e| HarnessError::io(out, e))?;
+    text.push('\n');
+    write_atomic(&out.join("sweep.json"), text.as_bytes())
+}
+
+#[derive(Debug, Deserialize)]
+struct ManifestIn {
+    name: String,
+    keys: Vec<String>,
+    plot_joints: Vec<String>,
+    cases: Vec<BTreeMap<String, String>>,
+}
+
+fn read_manifest(dir: &Path) -> Result<ManifestIn, HarnessError> {
+    let p = dir.join("sweep.json");
+    let text = std::fs::read_to_string(&p)
+        .map_err(|e| HarnessError::input(format!("{}: {e}", p.display())))?;
+    serde_json::from_str(&text).map_err(|e| HarnessError::input(format!("{}: {e}", p.display())))
+}
+
+/// `gaitlab sweep merge`: copies the case folders of several shard outputs into `out` and
+/// writes the tables and plots there. The shards must come from the same sweep file.
+pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<String, HarnessError> {
+    let first = dirs.first().ok_or_else(|| {
+        HarnessError::input("gaitlab sweep merge: name at least one shard folder")
+    })?;
+    let manifest_text = std::fs::read(first.join("sweep.json"))
+        .map_err(|e| HarnessError::input(format!("{}: {e}", first.join("sweep.json").display())))?;
+    for d in dirs {
+        let t = std::fs::read(d.join("sweep.json"))
+            .map_err(|e| HarnessError::input(format!("{}: {e}", d.join("sweep.json").display())))?;
+        if t != manifest_text {
+            return Err(HarnessError::input(format!(
+                "{}: sweep.json differs from {}: the shards are not of the same sweep",
+                d.display(),
+                first.display()
+            )));
+        }
+    }
+    std::fs::create_dir_all(out.join("cases")).map_err(|e| HarnessError::io(out, e))?;
+    write_atomic(&out.join("sweep.json"), &manifest_text)?;
+    for d in dirs {
+        let cases = d.join("cases");
+        let rd = std::fs::read_dir(&cases)
+            .map_err(|e| HarnessError::input(format!("{}: {e}", cases.display())))?;
+        let mut entries: Vec<PathBuf> = rd.filter_map(|e| e.ok().map(|e| e.path())).collect();
+        entries.sort();
+        for case in entries {
+            let target = out.join("cases").join(case.file_name().unwrap_or_default());
+            std::fs::create_dir_all(&target).map_err(|e| HarnessError::io(&target, e))?;
+            let rd = std::fs::read_dir(&case).map_err(|e| HarnessError::io(&case, e))?;
+            let mut files: Vec<PathBuf> = rd.filter_map(|e| e.ok().map(|e| e.path())).collect();
+            files.sort();
+            for f in files {
+                let bytes = std::fs::read(&f).map_err(|e| HarnessError::io(&f, e))?;
+                write_atomic(&target.join(f.file_name().unwrap_or_default()), &bytes)?;
+            }
+        }
+    }
+    finalize(out)
+}
+
+struct CaseData {
+    id: String,
+    values: Vec<String>,
+    summary: Option<Summary>,
+    error: Option<String>,
+    series: Vec<Vec<f64>>,
+}
+
+fn read_case(
+    dir: &Path,
+    id: &str,
+    keys: &[String],
+    row: &BTreeMap<String, String>,
+) -> Result<CaseData, HarnessError> {
+    let cdir = dir.join("cases").join(id);
+    let values = keys
+        .iter()
+        .map(|k| row.get(k).cloned().unwrap_or_default())
+        .collect();
+    let err_path = cdir.join("error.txt");
+    if let Ok(e) = std::fs::read_to_string(&err_path) {
+        return Ok(CaseData {
+            id: id.into(),
+            values,
+            summary: None,
+            error: Some(e.trim().to_string()),
+            series: Vec::new(),
+        });
+    }
+    let sp = cdir.join("summary.json");
+    let text = std::fs::read_to_string(&sp).map_err(|e| {
+        HarnessError::input(format!(
+            "{}: {e} (case not run: merge every shard)",
+            sp.display()
+        ))
+    })?;
+    let summary: Summary = serde_json::from_str(&text)
+        .map_err(|e| HarnessError::input(format!("{}: {e}", sp.display())))?;
+    let series_text = std::fs::read_to_string(cdir.join("series.csv")).unwrap_or_default();
+    let series = series_text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').filter_map(|v| v.parse::<f64>().ok()).collect())
+        .collect();
+    let error = summary.fall_reason.clone();
+    Ok(CaseData {
+        id: id.into(),
+        values,
+        summary: Some(summary),
+        error,
+        series,
+    })
+}
+
+fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+/// Writes `summary.csv` and the plots of every case found under `out/cases`, in grid order.
+pub fn finalize(out: &Path) -> Result<String, HarnessError> {
+    let m = read_manifest(out)?;
+    let mut cases = Vec::new();
+    for row in &m.cases {
+        let id = row.get("id").cloned().unwrap_or_default();
+        // A shard's folder holds only its own cases.
+        if out.join("cases").join(&id).is_dir() {
+            cases.push(read_case(out, &id, &m.keys, row)?);
+        }
+    }
+    // summary.csv: one row per case and joint; a case without a plan is one row with its reason.
+    let mut csv = String::from("case");
+    for k in &m.keys {
+        let _ = write!(csv, ",{k}");
+    }
+    csv.push_str(",joint,peak_torque_nm,peak_speed_rad_s,peak_power_w,rms_torque_nm,max_tracking_error_rad,saturations,fell,reason\n");
+    for c in &cases {
+        let prefix = std::iter::once(c.id.clone())
+            .chain(c.values.iter().cloned())
+            .collect::<Vec<_>>()
+            .join(",");
+        match &c.summary {
+            None => {
+                let _ = writeln!(
+                    csv,
+                    "{prefix},,,,,,,,,{}",
+                    csv_field(c.error.as_deref().unwrap_or(""))
+                );
+            }
+            Some(s) => {
+                for n in JOINT_NAMES {
+                    let j = &s.joints[n];
+                    let _ = writeln!(
+                        csv,
+                        "{prefix},{n},{},{},{},{},{},{},{},{}",
+                        j.peak_torque_nm,
+                        j.peak_speed_rad_s,
+                        j.peak_power_w,
+                        j.rms_torque_nm,
+                        j.max_tracking_error_rad,
+                        j.saturations,
+                        s.fell,
+                        csv_field(s.fall_reason.as_deref().unwrap_or(""))
+                    );
+                }
+            }
+        }
+    }
+    write_atomic(&out.join("summary.csv"), csv.as_bytes())?;
+    let label = |c: &CaseData| {
+        let v = m
+            .keys
+            .iter()
+            .zip(&c.values)
+            .map(|(k, v)| format!("{}={v}", k.rsplit('.').next().unwrap_or(k)))
+            .collect::<Vec<_>>()
+            .join(" ");
+        if c.summary.as_ref().is_some_and(|s| s.fell) {
+            format!("{v} (fell)")
+        } else {
+            v
+        }
+    };
+    let ran: Vec<&CaseData> = cases.iter().filter(|c| c.summary.is_some()).collect();
+    let categories: Vec<String> = JOINT_NAMES.iter().map(|s| s.to_string()).collect();
+    for (file, title, unit, pick) in [
+        (
+            "peak_torque.svg",
+            "Peak joint torque",
+            "N m",
+            (|j: &crate::summary::JointSummary| j.peak_torque_nm)
+                as fn(&crate::summary::JointSummary) -> f64,
+        ),
+        ("peak_speed.svg", "Peak joint speed", "rad/s", |j| {
+            j.peak_speed_rad_s
+        }),
+        ("peak_power.svg", "Peak joint power", "W", |j| {
+            j.peak_power_w
+        }),
+    ] {
+        let chart = BarChart {
+            title: format!("{}: {title}", m.name),
+            y_label: unit.into(),
+            categories: categories.clone(),
+            cases: ran
+                .iter()
+                .map(|c| {
+                    (
+                        label(c),
+                        JOINT_NAMES
+                            .iter()
+                            .map(|n| {
+                                pick(&c.summary.as_ref().map(|s| s.joints[*n]).unwrap_or_default())
+                            })
+                            .collect(),
+                    )
+                })
+                .collect(),
+        };
+        write_atomic(&out.join(file), chart.to_svg().as_bytes())?;
+    }
+    let limits = RobotModel::default_biped();
+    for jn in &m.plot_joints {
+        let Some(ji) = JOINT_NAMES.iter().position(|n| n == jn) else {
+            continue;
+        };
+        for (what, col, unit) in [
+            ("torque", 1 + ji, "N m"),
+            ("speed", 1 + NUM_JOINTS + ji, "rad/s"),
+        ] {
+            let chart = Chart {
+                title: format!("{}: {jn} {what}", m.name),
+                x_label: "t (s)".into(),
+                y_label: format!("{what} ({unit})"),
+                series: ran
+                    .iter()
+                    .map(|c| {
+                        Series::line(
+                            label(c),
+                            c.series
+                                .iter()
+                                .filter(|r| r.len() > col)
+                                .map(|r| (r[0], r[col]))
+                                .collect(),
+                        )
+                    })
+                    .collect(),
+                equal_axes: false,
+            };
+            write_atomic(
+                &out.join(format!("timeseries_{jn}_{what}.svg")),
+                chart.to_svg().as_bytes(),
+            )?;
+        }
+        // Torque–speed operating points against the URDF limits (the actuator's box).
+        let j = limits.actuated_joint(ji);
+        let mut series: Vec<Series> = ran
+            .iter()
+            .map(|c| Series {
+                label: label(c),
+                points: c
+                    .series
+                    .iter()
+                    .filter(|r| r.len() > 1 + NUM_JOINTS + ji)
+                    .map(|r| (r[1 + NUM_JOINTS + ji], r[1 + ji]))
+                    .collect(),
+                dots: true,
+                dashed: false,
+            })
+            .collect();
+        let (e, v) = (j.effort, j.velocity);
+        series.push(Series {
+            label: format!("URDF limit {e} N m, {v} rad/s"),
+            points: vec![(-v, -e), (v, -e), (v, e), (-v, e), (-v, -e)],
+            dots: false,
+            dashed: true,
+        });
+        let chart = Chart {
+            title: format!("{}: {jn} torque vs speed", m.name),
+            x_label: "speed (rad/s)".into(),
+            y_label: "torque (N m)".into(),
+            series,
+            equal_axes: false,
+        };
+        write_atomic(
+            &out.join(format!("torque_speed_{jn}.svg")),
+            chart.to_svg().as_bytes(),
+        )?;
+    }
+    let fell = ran
+        .iter()
+        .filter(|c| c.summary.as_ref().is_some_and(|s| s.fell))
+        .count();
+    Ok(format!(
+        "{}: {} cases, {} simulated ({} fell), {} without a feasible plan. Wrote {}/summary.csv and plots.",
+        m.name,
+        cases.len(),
+        ran.len(),
+        fell,
+        cases.len() - ran.len(),
+        out.display()
+    ))
+}

@@ -1,0 +1,12 @@
+#!/usr/bin/env bash
+# CI: a short real run of the default scenario, then the shared MCAP checker (Python mcap
+# reader with CRCs and ROS 2 decoding, Rerun's importer, rerun rrd verify) on its log.
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$root"
+out=target/ci-mcap
+mkdir -p "$out"
+# A 2 s run keeps the pure-Python decode short. Exit code 1 (the robot fell) would still leave
+# a valid log, but the default walk must not fall, so any non-zero exit fails CI.
+cargo run --release -q -p gaitlab -- run --duration 2 -o "$out/run.mcap" --summary "$out/summary.json"
+bash tools/mcap_check_venv.sh "$out/run.mcap"
