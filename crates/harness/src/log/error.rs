@@ -25,9 +25,9 @@ pub enum LogError {
         /// What is wrong with it.
         reason: &'static str,
     },
-    /// Messages must be written in time order (MCAP readers require `log_time` to be
-    /// non-decreasing per channel; the recorder enforces it for the whole log).
-    #[error("sim time {t_s} s is before the previous logged time {previous_s} s")]
+    /// Ticks must come in time order, and so must events (MCAP readers require `log_time` to
+    /// be non-decreasing per channel).
+    #[error("sim time {t_s} s is before the previous one of its kind, {previous_s} s")]
     TimeBackwards {
         /// The new sim time, s.
         t_s: f64,

@@ -47,8 +47,11 @@ pub struct Recorder<W: Write + Seek> {
     viz_period_ns: u64,
     next_tf_ns: u64,
     next_viz_ns: u64,
-    /// Last sim time written, ns.
-    last_ns: u64,
+    /// Sim time of the last tick, ns (ticks must not go back in time).
+    last_tick_ns: u64,
+    /// Sim time of the last event, ns (events must not go back in time; they may be earlier
+    /// than the last tick, e.g. a fall detected after the fact).
+    last_event_ns: u64,
     ticks: u64,
 }
 
@@ -57,7 +60,7 @@ impl<W: Write + Seek> std::fmt::Debug for Recorder<W> {
         f.debug_struct("Recorder")
             .field("links", &self.link_names.len())
             .field("ticks", &self.ticks)
-            .field("last_t_s", &(self.last_ns as f64 * 1e-9))
+            .field("last_tick_s", &(self.last_tick_ns as f64 * 1e-9))
             .finish_non_exhaustive()
     }
 }
@@ -135,7 +138,8 @@ impl<W: Write + Seek> Recorder<W> {
             viz_period_ns,
             next_tf_ns: 0,
             next_viz_ns: 0,
-            last_ns: 0,
+            last_tick_ns: 0,
+            last_event_ns: 0,
             ticks: 0,
         };
         encode::string(&mut rec.cdr, &model.urdf);
@@ -159,7 +163,8 @@ impl<W: Write + Seek> Recorder<W> {
                 got: tick.world_from_link.len(),
             });
         }
-        let (ns, stamp) = self.advance(tick.t)?;
+        let (ns, stamp) = self.stamp(tick.t, self.last_tick_ns)?;
+        self.last_tick_ns = ns;
 
         let tf_due = match self.tf_period_ns {
             None => true,
@@ -235,7 +240,8 @@ impl<W: Write + Seek> Recorder<W> {
         Ok(())
     }
 
-    /// Logs an event on `/events` at sim time `t` (not before the last tick or event).
+    /// Logs an event on `/events` at sim time `t`. Events must come in time order among
+    /// themselves; they may lie before the last tick (a fall found after the fact).
     pub fn event(&mut self, t: f64, ev: &LogEvent) -> Result<(), LogError> {
         if let LogEvent::Saturation { joint, .. } = ev {
             if *joint >= NUM_JOINTS {
@@ -245,7 +251,8 @@ impl<W: Write + Seek> Recorder<W> {
                 });
             }
         }
-        let (ns, stamp) = self.advance(t)?;
+        let (ns, stamp) = self.stamp(t, self.last_event_ns)?;
+        self.last_event_ns = ns;
         self.text.clear();
         let (level, name) = match ev {
             LogEvent::Phase { step, phase } => {
@@ -293,8 +300,9 @@ impl<W: Write + Seek> Recorder<W> {
         Ok(mcap.into_inner())
     }
 
-    /// Checks sim time `t` and makes it the latest; returns its sim ns and epoch stamp.
-    fn advance(&mut self, t: f64) -> Result<(u64, Stamp), LogError> {
+    /// Checks sim time `t` against the previous time `previous_ns` of its stream; returns its
+    /// sim ns and epoch stamp.
+    fn stamp(&self, t: f64, previous_ns: u64) -> Result<(u64, Stamp), LogError> {
         if !(0.0..=MAX_SIM_TIME_S).contains(&t) {
             return Err(LogError::BadTime {
                 t_s: t,
@@ -302,10 +310,10 @@ impl<W: Write + Seek> Recorder<W> {
             });
         }
         let ns = (t * 1e9).round() as u64;
-        if ns < self.last_ns {
+        if ns < previous_ns {
             return Err(LogError::TimeBackwards {
                 t_s: t,
-                previous_s: self.last_ns as f64 * 1e-9,
+                previous_s: previous_ns as f64 * 1e-9,
             });
         }
         let stamp = self
@@ -316,7 +324,6 @@ impl<W: Write + Seek> Recorder<W> {
                 t_s: t,
                 reason: "epoch offset + sim time exceeds the int32 seconds of a ROS 2 stamp",
             })?;
-        self.last_ns = ns;
         Ok((ns, stamp))
     }
 

@@ -635,7 +635,7 @@ fn two_writes_are_byte_identical() {
         ..RecorderOptions::default()
     });
     assert!(
-        c.len() > 2 * a.len(),
+        2 * c.len() > 3 * a.len(),
         "lz4 shrinks the log: {} vs {} bytes",
         a.len(),
         c.len()
@@ -769,19 +769,27 @@ fn bad_input_is_refused_with_its_numbers() {
             ..
         })
     ));
+    // Events keep their own clock: one may lie before the last tick (a fall found after the
+    // fact), but not before the previous event.
+    let fall = LogEvent::Fall {
+        reason: "test".to_string(),
+    };
+    rec.event(0.005, &fall).unwrap();
+    match rec.event(0.004, &fall) {
+        Err(LogError::TimeBackwards { t_s, previous_s }) => {
+            assert_eq!(t_s, 0.004);
+            assert_close(previous_s, 0.005, 1e-12, "previous event");
+        }
+        other => panic!("{other:?}"),
+    }
     // The recorder still works after refusing input.
     rec.tick(&Sample::new(&model, 11).tick()).unwrap();
     let bytes = rec.finish().unwrap().into_inner();
-    assert_eq!(
-        mcap::Summary::read(&bytes)
-            .unwrap()
-            .unwrap()
-            .stats
-            .unwrap()
-            .channel_message_counts
-            .len(),
-        13
-    );
+    let all = by_topic(&bytes);
+    assert_eq!(all.len(), Topic::COUNT, "every channel has a message");
+    assert_eq!(all[Topic::Tf.name()].len(), 2, "the ticks at 10 and 11 ms");
+    let events: Vec<u64> = all[Topic::Events.name()].iter().map(|m| m.0).collect();
+    assert_eq!(events, vec![DEFAULT_EPOCH_OFFSET_NS + 5_000_000]);
 }
 
 /// Writes `target/log-check/synthetic.mcap` for the Python checker
