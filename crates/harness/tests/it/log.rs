@@ -163,13 +163,17 @@ fn events() -> Vec<(usize, LogEvent)> {
             },
         ),
         (1500, LogEvent::Info("synthetic log".to_string())),
-        (
-            1999,
-            LogEvent::Fall {
-                reason: "trunk below 0.4 m".to_string(),
-            },
-        ),
     ]
+}
+
+/// Tick of the fall event, which is written after the last tick (as a run that recognises a
+/// fall late does) but stamped with this earlier tick's time.
+const FALL_TICK: usize = 1990;
+
+fn fall() -> LogEvent {
+    LogEvent::Fall {
+        reason: "trunk below 0.4 m".to_string(),
+    }
 }
 
 /// Writes the synthetic log into `writer`.
@@ -183,6 +187,7 @@ fn write_log<W: Write + Seek>(model: &RobotModel, opts: RecorderOptions, writer:
             rec.event(s.t, ev).unwrap();
         }
     }
+    rec.event(FALL_TICK as f64 / RATE_HZ, &fall()).unwrap();
     assert_eq!(rec.ticks(), TICKS as u64);
     rec.finish().unwrap()
 }
@@ -327,7 +332,7 @@ fn summary_has_every_channel_with_the_expected_message_counts() {
                 Topic::RobotDescription => 1,
                 Topic::ZmpMeasured | Topic::MarginMeasured => measured,
                 Topic::VizZmp | Topic::SupportPolygonMeasured | Topic::SupportPolygonPlanned => viz,
-                Topic::Events => events().len(),
+                Topic::Events => events().len() + 1,
                 _ => TICKS,
             };
             (t.name(), n)
@@ -601,6 +606,11 @@ fn one_message_of_each_channel_decodes_to_the_logged_values() {
     );
     assert_eq!(texts[3], (20, "synthetic log".to_string()));
     assert_eq!(texts[4], (40, "fall: trunk below 0.4 m".to_string()));
+    assert_eq!(
+        all[Topic::Events.name()][4].0,
+        epoch_ns(FALL_TICK),
+        "the fall keeps its own time, before the last tick"
+    );
 }
 
 #[test]
