@@ -1,1 +1,4 @@
-//! Cross-crate integration tests.
+//! Cross-crate integration tests: scenario files, bad input, runs, logs, determinism, sweeps.
+
+mod input;
+mod run;

@@ -1,0 +1,148 @@
+//! Bad input: clear errors naming file, line, key and range; exit code 2; no panic; nothing written.
+
+use harness::{HarnessError, LoadedScenario, RunOptions};
+use proptest::prelude::*;
+
+fn err_of(text: &str) -> HarnessError {
+    let sc = match LoadedScenario::from_str(text, "bad.toml") {
+        Ok(sc) => sc,
+        Err(e) => return e,
+    };
+    match harness::resolve(&sc) {
+        Ok(_) => panic!("accepted: {text}"),
+        Err(e) => e,
+    }
+}
+
+fn check(text: &str, needles: &[&str]) {
+    let e = err_of(text);
+    assert_eq!(e.exit_code(), 2, "{e}");
+    let msg = e.to_string();
+    assert!(msg.starts_with("bad.toml"), "names the file: {msg}");
+    for n in needles {
+        assert!(msg.contains(n), "{msg:?} lacks {n:?}");
+    }
+}
+
+#[test]
+fn every_shipped_scenario_resolves() {
+    for entry in std::fs::read_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios")).unwrap() {
+        let p = entry.unwrap().path();
+        if p.extension().is_some_and(|e| e == "toml") {
+            let sc = LoadedScenario::from_file(&p).unwrap();
+            harness::resolve(&sc).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+        }
+    }
+    for entry in std::fs::read_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/sweeps")).unwrap() {
+        let p = entry.unwrap().path();
+        harness::Sweep::from_file(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+    }
+}
+
+#[test]
+fn builtin_default_is_the_level_ground_file() {
+    let a = LoadedScenario::builtin_default();
+    let b = LoadedScenario::from_file(std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/level_ground.toml"))).unwrap();
+    assert_eq!(a.text, b.text);
+    let (ra, rb) = (harness::resolve(&a).unwrap(), harness::resolve(&b).unwrap());
+    assert_eq!(ra.gait, rb.gait);
+    assert_eq!(ra.sim, rb.sim);
+}
+
+#[test]
+fn unknown_key_names_line_and_key() {
+    check("[gait]\nds = 0.5\ntdd = 0.2\n", &["line 3", "tdd"]);
+    check("[gaitt]\n", &["line 1", "gaitt"]);
+}
+
+#[test]
+fn wrong_type_names_line() {
+    check("[gait]\n\nds = \"long\"\n", &["line 3"]);
+}
+
+#[test]
+fn ranges_name_key_and_allowed_range() {
+    check("[gait]\ntd = 0.95\n", &["line 2", "gait.td = 0.95", "(0, 0.9)"]);
+    check("[gait]\ntm = 0.1\n", &["gait.tm", "td < tm < tc"]);
+    check("[gait]\nq_b = -1.7\n", &["gait.q_b", "pi/2"]);
+    check("[gait]\nq_f = 1.6\n", &["gait.q_f"]);
+    check("[gait]\nh_ao = 0.05\n", &["gait.h_ao", "l_an"]);
+    check("[gait]\nh_hmax = 1.2\n", &["gait.h_hmax", "reach"]);
+    check("[gait]\nds = 1.3\n", &["gait.ds", "reach"]);
+    check("[gait]\nsteps = 0\n", &["gait.steps", "3 to 1000"]);
+    check("[contact]\ne_m = -1\n", &["contact.e_m"]);
+    check("[contact]\ncr = 1.5\n", &["contact.cr", "[0, 1]"]);
+    check("[contact]\nmu = 0\n", &["contact.mu"]);
+    check("[sim]\ndt = 0\n", &["sim.dt"]);
+    check("[search]\nresolution = 0.00001\n", &["search.resolution", "200 grid points"]);
+    check("[servo]\nkd = { hip_yaw = 1000.0 }\n", &["servo.kd.hip_yaw", "2 I / dt"]);
+    check("[terrain]\nkind = \"moon\"\n", &["terrain.kind", "\"flat\""]);
+}
+
+#[test]
+fn bad_urdf_is_an_input_error() {
+    let dir = std::env::temp_dir().join(format!("gaitlab-it-urdf-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("robot.urdf"), model::DEFAULT_URDF.replace("name=\"l_knee\"", "name=\"knee_l\"")).unwrap();
+    std::fs::write(dir.join("s.toml"), "[robot]\nurdf = \"robot.urdf\"\n").unwrap();
+    let sc = LoadedScenario::from_file(&dir.join("s.toml")).unwrap();
+    let e = harness::resolve(&sc).unwrap_err();
+    assert_eq!(e.exit_code(), 2);
+    assert!(e.to_string().contains("robot.urdf") && e.to_string().contains("l_knee"), "{e}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn bad_input_writes_nothing_and_keeps_existing_outputs() {
+    let dir = std::env::temp_dir().join(format!("gaitlab-it-nothing-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mcap = dir.join("run.mcap");
+    std::fs::write(&mcap, b"previous").unwrap();
+    let sc = LoadedScenario::from_str("[gait]\ntd = 2.0\n", "bad.toml").unwrap();
+    let opts = RunOptions { mcap: Some(mcap.clone()), summary: Some(dir.join("summary.json")), ..RunOptions::default() };
+    let e = harness::run(&sc, &opts).unwrap_err();
+    assert_eq!(e.exit_code(), 2);
+    assert_eq!(std::fs::read(&mcap).unwrap(), b"previous");
+    assert!(!dir.join("summary.json").exists());
+    let leftovers: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert_eq!(leftovers.len(), 1, "{leftovers:?}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 3000, ..ProptestConfig::default() })]
+
+    /// Arbitrary bytes never panic the scenario parser or the range checks.
+    #[test]
+    fn scenario_parser_never_panics(bytes in proptest::collection::vec(any::<u8>(), 0..400)) {
+        let text = String::from_utf8_lossy(&bytes);
+        if let Ok(sc) = LoadedScenario::from_str(&text, "fuzz.toml") {
+            let _ = harness::resolve(&sc);
+        }
+    }
+
+    /// Scenario-shaped text with random keys and values never panics either.
+    #[test]
+    fn scenario_values_never_panic(
+        section in prop::sample::select(vec!["gait", "contact", "sim", "search", "terrain", "servo", "output"]),
+        key in "[a-z_]{1,12}",
+        value in prop_oneof![any::<f64>().prop_map(|v| format!("{v:?}")), any::<i64>().prop_map(|v| v.to_string()), "\"[a-z]{0,8}\"".prop_map(|s| s)],
+    ) {
+        let text = format!("[{section}]\n{key} = {value}\n");
+        if let Ok(sc) = LoadedScenario::from_str(&text, "fuzz.toml") {
+            let _ = harness::resolve(&sc);
+        }
+    }
+
+    /// Arbitrary bytes, and the shipped URDF with random bytes flipped, never panic the URDF loader.
+    #[test]
+    fn urdf_loader_never_panics(bytes in proptest::collection::vec(any::<u8>(), 0..300), flips in proptest::collection::vec((0usize..10_000, any::<u8>()), 1..8)) {
+        let _ = model::RobotModel::from_urdf_str(&String::from_utf8_lossy(&bytes), "fuzz.urdf");
+        let mut u = model::DEFAULT_URDF.as_bytes().to_vec();
+        for (i, b) in flips {
+            let n = u.len();
+            u[i % n] = b;
+        }
+        let _ = model::RobotModel::from_urdf_str(&String::from_utf8_lossy(&u), "fuzz.urdf");
+    }
+}
