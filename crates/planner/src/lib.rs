@@ -10,3 +10,22 @@
 mod spline;
 
 pub use spline::{End, Spline, SplineError, solve_cyclic, solve_tridiagonal};
+mod body;
+mod error;
+mod foot;
+mod hip;
+mod margin;
+mod params;
+mod pattern;
+mod phases;
+mod search;
+mod zmp;
+
+pub use error::PlanError;
+pub use foot::Contact;
+pub use hip::HipParams;
+pub use margin::{convex_hull, signed_margin};
+pub use params::{FootEnds, GaitParams, HipHeight, PivotMode, SearchMethod, SearchParams, Stance};
+pub use pattern::{FootSample, PatternSample, Planner, Support, WalkingPattern};
+pub use phases::Phase;
+pub use zmp::{GRAVITY, zmp_from_poses};

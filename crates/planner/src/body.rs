@@ -1,0 +1,217 @@
+//! The planned whole body at one instant: trunk and foot poses from the hip and foot
+//! trajectories, joint angles from the model's analytic leg IK, link frames by forward
+//! kinematics, and the support polygon of the feet touching the ground.
+
+use model::{IkError, LegJoint, RobotModel, Side, Terrain};
+use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
+
+use crate::foot::{Contact, FootState, FootTrajectory};
+use crate::hip::{HipTrajectory, Motion3};
+
+/// Hip and foot states at one instant.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct BodyState {
+    pub(crate) hip: Motion3,
+    pub(crate) feet: [FootState; 2],
+}
+
+/// Anything that yields the hip motion at a time (whole-walk or steady-only).
+pub(crate) trait HipSource {
+    fn hip_at(&self, t: f64) -> Motion3;
+}
+
+impl HipSource for HipTrajectory {
+    fn hip_at(&self, t: f64) -> Motion3 {
+        self.eval(t)
+    }
+}
+
+/// Steady hip plus the ground offset being zero (used by the search window).
+impl HipSource for crate::hip::SteadyHip {
+    fn hip_at(&self, t: f64) -> Motion3 {
+        self.eval(t)
+    }
+}
+
+pub(crate) fn body_at(hip: &impl HipSource, feet: &[FootTrajectory; 2], t: f64) -> BodyState {
+    BodyState {
+        hip: hip.hip_at(t),
+        feet: [feet[0].eval(t), feet[1].eval(t)],
+    }
+}
+
+/// Sole contact spheres of a foot (centre in the foot frame, radius), and which form the toe
+/// and heel edges.
+#[derive(Debug, Clone)]
+pub(crate) struct SoleSpheres {
+    pub(crate) all: Vec<(Vector3<f64>, f64)>,
+    pub(crate) is_toe: Vec<bool>,
+    pub(crate) is_heel: Vec<bool>,
+}
+
+impl SoleSpheres {
+    pub(crate) fn new(model: &RobotModel, side: Side) -> Self {
+        let c = &model.links[model.feet[side.index()]].contacts;
+        let all: Vec<(Vector3<f64>, f64)> = c.iter().map(|s| (s.center, s.radius)).collect();
+        let xmax = all.iter().map(|s| s.0.x).fold(f64::NEG_INFINITY, f64::max);
+        let xmin = all.iter().map(|s| s.0.x).fold(f64::INFINITY, f64::min);
+        let is_toe = all.iter().map(|s| s.0.x > xmax - 1e-9).collect();
+        let is_heel = all.iter().map(|s| s.0.x < xmin + 1e-9).collect();
+        SoleSpheres {
+            all,
+            is_toe,
+            is_heel,
+        }
+    }
+}
+
+/// Poses, joint angles and frames of the planned body, and its ground contacts.
+#[derive(Debug, Clone)]
+pub(crate) struct Kin<'m> {
+    pub(crate) model: &'m RobotModel,
+    pub(crate) terrain: &'m Terrain,
+    pub(crate) tolerance: f64,
+    pub(crate) spheres: [SoleSpheres; 2],
+    trunk_com: Vector3<f64>,
+}
+
+impl<'m> Kin<'m> {
+    pub(crate) fn new(model: &'m RobotModel, terrain: &'m Terrain, tolerance: f64) -> Self {
+        Kin {
+            model,
+            terrain,
+            tolerance,
+            spheres: [
+                SoleSpheres::new(model, Side::Left),
+                SoleSpheres::new(model, Side::Right),
+            ],
+            trunk_com: model.links[RobotModel::ROOT].com,
+        }
+    }
+
+    /// Upright trunk whose mass centre is at the hip point.
+    pub(crate) fn world_from_trunk(&self, b: &BodyState) -> Isometry3<f64> {
+        let p = Vector3::new(b.hip[0][0], b.hip[1][0], b.hip[2][0]) - self.trunk_com;
+        Isometry3::from_parts(Translation3::from(p), UnitQuaternion::identity())
+    }
+
+    /// Foot frame (origin at the ankle centre); URDF pitch is −θ_a.
+    pub(crate) fn world_from_foot(f: &FootState) -> Isometry3<f64> {
+        Isometry3::from_parts(
+            Translation3::new(f.x[0], f.y, f.z[0]),
+            UnitQuaternion::from_axis_angle(&Vector3::y_axis(), -f.theta[0]),
+        )
+    }
+
+    /// Joint angles of both legs; the error names the leg.
+    pub(crate) fn ik(&self, b: &BodyState) -> Result<[f64; 12], (Side, IkError)> {
+        let trunk_inv = self.world_from_trunk(b).inverse();
+        let mut q = [0.0; 12];
+        for side in Side::BOTH {
+            let tf = trunk_inv * Self::world_from_foot(&b.feet[side.index()]);
+            let qs = self.model.leg_ik(side, &tf).map_err(|e| (side, e))?;
+            let i0 = LegJoint::HipYaw.index(side);
+            q[i0..i0 + 6].copy_from_slice(&qs);
+        }
+        Ok(q)
+    }
+
+    /// Bit mask of the touching sole spheres (bit 4 side + sphere) and the lowest points.
+    fn touching(&self, b: &BodyState, mut visit: impl FnMut(usize, [f64; 3])) -> u32 {
+        let mut mask = 0;
+        for side in Side::BOTH {
+            let f = &b.feet[side.index()];
+            if f.contact == Contact::Air {
+                continue;
+            }
+            let pose = Self::world_from_foot(f);
+            for (k, (c, r)) in self.spheres[side.index()].all.iter().enumerate() {
+                let w = pose * Point3::from(*c);
+                let low = [w.x, w.y, w.z - r];
+                if low[2] - self.terrain.height(low[0], low[1]) <= self.tolerance {
+                    mask |= 1 << (4 * side.index() + k);
+                    visit(side.index(), low);
+                }
+            }
+        }
+        mask
+    }
+
+    /// Mask of touching spheres (see [`Kin::contact_points`]).
+    pub(crate) fn contact_mask(&self, b: &BodyState) -> u32 {
+        self.touching(b, |_, _| {})
+    }
+
+    /// Ground contact points: the lowest points of the sole spheres within the tolerance of
+    /// the ground (feet planned in the air excluded). Returns their mean height and the
+    /// contact state of each foot.
+    pub(crate) fn contact_points(
+        &self,
+        b: &BodyState,
+        out: &mut Vec<[f64; 2]>,
+    ) -> (f64, [Contact; 2]) {
+        out.clear();
+        let mut zsum = 0.0;
+        let mask = self.touching(b, |_, p| {
+            out.push([p[0], p[1]]);
+            zsum += p[2];
+        });
+        let contact = |side: Side| {
+            let sp = &self.spheres[side.index()];
+            let m = (mask >> (4 * side.index())) & 0xf;
+            let set = |v: &Vec<bool>| {
+                v.iter()
+                    .enumerate()
+                    .fold(0u32, |acc, (k, &on)| if on { acc | 1 << k } else { acc })
+            };
+            if m == 0 {
+                Contact::Air
+            } else if m == set(&sp.is_toe) {
+                Contact::Toe
+            } else if m == set(&sp.is_heel) {
+                Contact::Heel
+            } else {
+                Contact::Flat
+            }
+        };
+        let z = if out.is_empty() {
+            0.0
+        } else {
+            zsum / out.len() as f64
+        };
+        (z, [contact(Side::Left), contact(Side::Right)])
+    }
+}
+
+/// Times in `[t0, t1]` just after a sole sphere stops touching the ground (where the support
+/// polygon shrinks): scanned at 1 ms, refined by bisection to 1 µs.
+pub(crate) fn contact_losses(
+    kin: &Kin<'_>,
+    hip: &impl HipSource,
+    feet: &[FootTrajectory; 2],
+    t0: f64,
+    t1: f64,
+) -> Vec<f64> {
+    let mask = |t: f64| kin.contact_mask(&body_at(hip, feet, t));
+    let n = ((t1 - t0) / 1e-3).ceil() as usize;
+    let mut out = Vec::new();
+    let mut prev = mask(t0);
+    for i in 1..=n {
+        let t = (t0 + i as f64 * 1e-3).min(t1);
+        let m = mask(t);
+        if prev & !m != 0 {
+            let (mut lo, mut hi) = (t - 1e-3, t);
+            while hi - lo > 1e-6 {
+                let mid = 0.5 * (lo + hi);
+                if prev & !mask(mid) != 0 {
+                    hi = mid;
+                } else {
+                    lo = mid;
+                }
+            }
+            out.push(hi);
+        }
+        prev = m;
+    }
+    out
+}

@@ -1,0 +1,461 @@
+//! Foot trajectories x_a(t), z_a(t), θ_a(t) (section III, eqs. 1–6) with exact geometry on
+//! sloped footholds.
+//!
+//! One swing of a foot starts with heel-off at `t0 = kT_c` and ends flat at `(k+1)T_c + T_d`.
+//! Knots (eqs. 1–3, level ground): `kT_c` flat on the start foothold; `kT_c + T_d` toe-off at
+//! angle q_b about the toe edge; `kT_c + T_m` apex (start + L_ao, H_ao); `(k+1)T_c` heel strike
+//! at angle q_f about the heel edge; `(k+1)T_c + T_d` flat on the end foothold. On a slope q_g
+//! the flat poses lie on the plane (θ_a = q_g) and the pivot poses are the rigid rotations of
+//! the flat foot about its toe / heel edge by q_b / q_f, which reduce to eqs. (2)–(3) on level
+//! ground. θ_a is positive toe-up (the figures' sign); the URDF pitch is −θ_a.
+
+use crate::params::{FootEnds, PivotMode};
+use crate::spline::{End, Spline};
+
+/// Which part of a foot touches the ground.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Contact {
+    /// Whole sole on the ground.
+    Flat,
+    /// Pivoting on the heel edge (heel strike to flat).
+    Heel,
+    /// Pivoting on the toe edge (heel-off to toe-off).
+    Toe,
+    /// Swinging.
+    Air,
+}
+
+/// Rotation of a sagittal vector (x, z) by the paper's foot angle θ (toe up).
+pub(crate) fn rot(theta: f64, p: [f64; 2]) -> [f64; 2] {
+    let (s, c) = theta.sin_cos();
+    [p[0] * c - p[1] * s, p[0] * s + p[1] * c]
+}
+
+/// Sole dimensions in the paper's terms (Fig. 1).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Sole {
+    /// l_an, m.
+    pub(crate) l_an: f64,
+    /// l_ab, m.
+    pub(crate) l_ab: f64,
+    /// l_af, m.
+    pub(crate) l_af: f64,
+}
+
+impl Sole {
+    pub(crate) fn toe(&self) -> [f64; 2] {
+        [self.l_af, -self.l_an]
+    }
+    pub(crate) fn heel(&self) -> [f64; 2] {
+        [-self.l_ab, -self.l_an]
+    }
+}
+
+/// A foothold: where a foot stands flat, and the ground plane under it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Foothold {
+    /// Ankle x, m (kD_s in eq. 2).
+    pub(crate) x: f64,
+    /// Ankle y (constant per foot), m.
+    pub(crate) y: f64,
+    /// Ground height h_g at the ankle's x, m (eq. 3).
+    pub(crate) ground_z: f64,
+    /// Ground angle q_g, rad (eq. 1; positive rises toward +x).
+    pub(crate) slope: f64,
+}
+
+impl Foothold {
+    /// Ankle (x, z) of the foot lying flat on the ground plane with the ankle at `self.x`.
+    pub(crate) fn flat_ankle(&self, sole: &Sole) -> [f64; 2] {
+        let q = self.slope;
+        // Sole centre below the ankle along the foot normal; it lies on the plane.
+        let xs = self.x + sole.l_an * q.sin();
+        let zs = self.ground_z + q.tan() * (xs - self.x);
+        [self.x, zs + sole.l_an * q.cos()]
+    }
+}
+
+/// Foot parameters shared by all swings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct FootParams {
+    pub(crate) tc: f64,
+    pub(crate) td: f64,
+    pub(crate) tm: f64,
+    pub(crate) q_b: f64,
+    pub(crate) q_f: f64,
+    /// L_ao of a full step (2 D_s long).
+    pub(crate) l_ao: f64,
+    pub(crate) full_stride: f64,
+    pub(crate) h_ao: f64,
+    pub(crate) pivot: PivotMode,
+    pub(crate) ends: FootEnds,
+    pub(crate) sole: Sole,
+}
+
+/// Sagittal state of a foot: ankle (x, z) and θ_a with their first two derivatives.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct FootState {
+    /// [x, ẋ, ẍ] of the ankle.
+    pub(crate) x: [f64; 3],
+    /// [z, ż, z̈] of the ankle.
+    pub(crate) z: [f64; 3],
+    /// [θ, θ̇, θ̈], paper sign.
+    pub(crate) theta: [f64; 3],
+    /// Ankle y, m.
+    pub(crate) y: f64,
+    /// Contact state.
+    pub(crate) contact: Contact,
+    /// Ground angle under the foot (start foothold until landing, then end foothold).
+    pub(crate) ground_slope: f64,
+}
+
+/// One swing: splines of x_a, z_a, θ_a between two footholds.
+#[derive(Debug, Clone)]
+pub(crate) struct Swing {
+    /// Heel-off time kT_c, s.
+    pub(crate) t0: f64,
+    pub(crate) from: Foothold,
+    pub(crate) to: Foothold,
+    /// Knot times of eqs. (1)–(3).
+    pub(crate) knots: [f64; 5],
+    /// Knot values (x, z, θ) at the five knots; θ at the apex is not a constraint (NaN).
+    pub(crate) values: [[f64; 3]; 5],
+    x: Spline,
+    z: Spline,
+    theta: Spline,
+    pivot: PivotMode,
+    sole: Sole,
+    toe0: [f64; 2],
+    heel4: [f64; 2],
+}
+
+fn rigid_about(pivot: [f64; 2], lever: [f64; 2], th: [f64; 3]) -> ([f64; 3], [f64; 3]) {
+    // ankle = pivot − R(θ) lever; d/dt R(θ) p = θ̇ R'(θ) p, R'(θ) p = R(θ + π/2) p, R'' = −R.
+    let r = rot(th[0], lever);
+    let r1 = rot(th[0] + std::f64::consts::FRAC_PI_2, lever);
+    let x = [
+        pivot[0] - r[0],
+        -th[1] * r1[0],
+        -(th[2] * r1[0] - th[1] * th[1] * r[0]),
+    ];
+    let z = [
+        pivot[1] - r[1],
+        -th[1] * r1[1],
+        -(th[2] * r1[1] - th[1] * th[1] * r[1]),
+    ];
+    (x, z)
+}
+
+impl Swing {
+    /// Builds the swing that lifts the heel at `t0` and lies flat on `to` at `t0 + T_c + T_d`.
+    pub(crate) fn new(p: &FootParams, t0: f64, from: Foothold, to: Foothold) -> Swing {
+        let sole = p.sole;
+        let a0 = from.flat_ankle(&sole);
+        let a4 = to.flat_ankle(&sole);
+        let th0 = from.slope;
+        let th1 = from.slope + p.q_b;
+        let th3 = to.slope + p.q_f;
+        let th4 = to.slope;
+        let toe0 = {
+            let r = rot(th0, sole.toe());
+            [a0[0] + r[0], a0[1] + r[1]]
+        };
+        let heel4 = {
+            let r = rot(th4, sole.heel());
+            [a4[0] + r[0], a4[1] + r[1]]
+        };
+        let a1 = {
+            let r = rot(th1, sole.toe());
+            [toe0[0] - r[0], toe0[1] - r[1]]
+        };
+        let a3 = {
+            let r = rot(th3, sole.heel());
+            [heel4[0] - r[0], heel4[1] - r[1]]
+        };
+        let scale = (to.x - from.x) / p.full_stride;
+        let apex = [
+            from.x + p.l_ao * scale,
+            from.ground_z.max(to.ground_z) + p.h_ao,
+        ];
+        let knots = [t0, t0 + p.td, t0 + p.tm, t0 + p.tc, t0 + p.tc + p.td];
+        let values = [
+            [a0[0], a0[1], th0],
+            [a1[0], a1[1], th1],
+            [apex[0], apex[1], f64::NAN],
+            [a3[0], a3[1], th3],
+            [a4[0], a4[1], th4],
+        ];
+        let end = match p.ends {
+            FootEnds::Clamped => End::Clamped(0.0),
+            FootEnds::ClampedC2 => End::ClampedC2 {
+                slope: 0.0,
+                accel: 0.0,
+            },
+        };
+        let th_t = [knots[0], knots[1], knots[3], knots[4]];
+        let theta = Spline::new(&th_t, &[th0, th1, th3, th4], end, end)
+            .expect("foot knots are increasing (checked by the planner)");
+        let (x, z) = match p.pivot {
+            PivotMode::Splined => {
+                let xs: Vec<f64> = values.iter().map(|v| v[0]).collect();
+                let zs: Vec<f64> = values.iter().map(|v| v[1]).collect();
+                (
+                    Spline::new(&knots, &xs, end, end).expect("increasing knots"),
+                    Spline::new(&knots, &zs, end, end).expect("increasing knots"),
+                )
+            }
+            PivotMode::FixedPivot => {
+                // The swing part joins the rigid pivot motions C² at toe-off and heel strike.
+                let (x1, z1) = rigid_about(toe0, sole.toe(), theta.eval(knots[1]));
+                let (x3, z3) = rigid_about(heel4, sole.heel(), theta.eval(knots[3]));
+                let tt = [knots[1], knots[2], knots[3]];
+                let xs = [a1[0], apex[0], a3[0]];
+                let zs = [a1[1], apex[1], a3[1]];
+                let c2 = |s: [f64; 3]| End::ClampedC2 {
+                    slope: s[1],
+                    accel: s[2],
+                };
+                (
+                    Spline::new(&tt, &xs, c2(x1), c2(x3)).expect("increasing knots"),
+                    Spline::new(&tt, &zs, c2(z1), c2(z3)).expect("increasing knots"),
+                )
+            }
+        };
+        Swing {
+            t0,
+            from,
+            to,
+            knots,
+            values,
+            x,
+            z,
+            theta,
+            pivot: p.pivot,
+            sole,
+            toe0,
+            heel4,
+        }
+    }
+
+    /// Time the foot lies flat again, s.
+    pub(crate) fn t_end(&self) -> f64 {
+        self.knots[4]
+    }
+
+    /// State at `t` in `[t0, t_end]`.
+    pub(crate) fn eval(&self, t: f64) -> FootState {
+        let th = self.theta.eval(t);
+        let k = &self.knots;
+        let (x, z) = match self.pivot {
+            PivotMode::FixedPivot if t <= k[1] => rigid_about(self.toe0, self.sole.toe(), th),
+            PivotMode::FixedPivot if t >= k[3] => rigid_about(self.heel4, self.sole.heel(), th),
+            _ => (self.x.eval(t), self.z.eval(t)),
+        };
+        let contact = if t <= k[0] {
+            Contact::Flat
+        } else if t <= k[1] {
+            Contact::Toe
+        } else if t < k[3] {
+            Contact::Air
+        } else if t < k[4] {
+            Contact::Heel
+        } else {
+            Contact::Flat
+        };
+        let ground_slope = if t < k[3] {
+            self.from.slope
+        } else {
+            self.to.slope
+        };
+        FootState {
+            x,
+            z,
+            theta: th,
+            y: self.from.y,
+            contact,
+            ground_slope,
+        }
+    }
+
+    /// Largest distance the toe edge moves from its flat position during toe-off, and the
+    /// heel edge from its final position during heel strike, m (sampled at 1000 points).
+    pub(crate) fn pivot_drift(&self) -> (f64, f64) {
+        let edge = |t: f64, lever: [f64; 2]| {
+            let s = self.eval(t);
+            let r = rot(s.theta[0], lever);
+            [s.x[0] + r[0], s.z[0] + r[1]]
+        };
+        let k = self.knots;
+        let n = 1000;
+        let (mut toe, mut heel) = (0.0f64, 0.0f64);
+        for i in 0..=n {
+            let f = i as f64 / n as f64;
+            let p = edge(k[0] + f * (k[1] - k[0]), self.sole.toe());
+            toe = toe.max(((p[0] - self.toe0[0]).powi(2) + (p[1] - self.toe0[1]).powi(2)).sqrt());
+            let q = edge(k[3] + f * (k[4] - k[3]), self.sole.heel());
+            heel =
+                heel.max(((q[0] - self.heel4[0]).powi(2) + (q[1] - self.heel4[1]).powi(2)).sqrt());
+        }
+        (toe, heel)
+    }
+
+    /// Highest ankle height during the swing above the higher foothold ground, m (sampled).
+    pub(crate) fn peak_height(&self) -> f64 {
+        let k = self.knots;
+        let n = 2000;
+        let mut best = f64::NEG_INFINITY;
+        for i in 0..=n {
+            let t = k[0] + (k[4] - k[0]) * i as f64 / n as f64;
+            best = best.max(self.eval(t).z[0]);
+        }
+        best - self.from.ground_z.max(self.to.ground_z)
+    }
+}
+
+/// The whole trajectory of one foot: an initial foothold and its swings in time order.
+#[derive(Debug, Clone)]
+pub(crate) struct FootTrajectory {
+    pub(crate) start: Foothold,
+    pub(crate) swings: Vec<Swing>,
+    sole: Sole,
+}
+
+impl FootTrajectory {
+    pub(crate) fn new(start: Foothold, swings: Vec<Swing>, sole: Sole) -> Self {
+        FootTrajectory {
+            start,
+            swings,
+            sole,
+        }
+    }
+
+    fn stationary(&self, f: &Foothold) -> FootState {
+        let a = f.flat_ankle(&self.sole);
+        FootState {
+            x: [a[0], 0.0, 0.0],
+            z: [a[1], 0.0, 0.0],
+            theta: [f.slope, 0.0, 0.0],
+            y: f.y,
+            contact: Contact::Flat,
+            ground_slope: f.slope,
+        }
+    }
+
+    /// State at any time (stationary outside the swings).
+    pub(crate) fn eval(&self, t: f64) -> FootState {
+        let mut hold = &self.start;
+        for s in &self.swings {
+            if t < s.t0 {
+                break;
+            }
+            if t <= s.t_end() {
+                return s.eval(t);
+            }
+            hold = &s.to;
+        }
+        self.stationary(hold)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    pub(crate) fn fig5_params(pivot: PivotMode, ends: FootEnds) -> FootParams {
+        FootParams {
+            tc: 0.9,
+            td: 0.18,
+            tm: 0.36,
+            q_b: -0.2,
+            q_f: 0.2,
+            l_ao: 0.25,
+            full_stride: 1.0,
+            h_ao: 0.16,
+            pivot,
+            ends,
+            sole: Sole {
+                l_an: 0.10,
+                l_ab: 0.10,
+                l_af: 0.13,
+            },
+        }
+    }
+
+    fn level(x: f64) -> Foothold {
+        Foothold {
+            x,
+            y: -0.09,
+            ground_z: 0.0,
+            slope: 0.0,
+        }
+    }
+
+    #[test]
+    fn level_knots_are_eqs_1_to_3() {
+        for ends in [FootEnds::Clamped, FootEnds::ClampedC2] {
+            for pivot in [PivotMode::Splined, PivotMode::FixedPivot] {
+                let p = fig5_params(pivot, ends);
+                let k = 2.0;
+                let ds = 0.5;
+                let s = Swing::new(&p, k * 0.9, level(k * ds), level((k + 2.0) * ds));
+                let (lan, lab, laf) = (0.10, 0.10, 0.13);
+                let (qb, qf) = (0.2f64, 0.2f64); // magnitudes in the paper's eq. (2)-(3) form
+                let x = [
+                    k * ds,
+                    k * ds + lan * qb.sin() + laf * (1.0 - qb.cos()),
+                    k * ds + 0.25,
+                    (k + 2.0) * ds - lan * qf.sin() - lab * (1.0 - qf.cos()),
+                    (k + 2.0) * ds,
+                ];
+                let z = [
+                    lan,
+                    laf * qb.sin() + lan * qb.cos(),
+                    0.16,
+                    lab * qf.sin() + lan * qf.cos(),
+                    lan,
+                ];
+                let th = [0.0, -0.2, f64::NAN, 0.2, 0.0];
+                for i in 0..5 {
+                    let st = s.eval(s.knots[i]);
+                    assert!((st.x[0] - x[i]).abs() < 1e-9, "{pivot:?} x knot {i}");
+                    assert!((st.z[0] - z[i]).abs() < 1e-9, "{pivot:?} z knot {i}");
+                    if !th[i].is_nan() {
+                        assert!((st.theta[0] - th[i]).abs() < 1e-9);
+                    }
+                }
+                // eqs. (4)–(6): zero velocity where the foot is flat.
+                for t in [s.knots[0], s.knots[4]] {
+                    let st = s.eval(t);
+                    assert!(st.x[1].abs() < 1e-9 && st.z[1].abs() < 1e-9);
+                    assert!(st.theta[1].abs() < 1e-9);
+                    if ends == FootEnds::ClampedC2 {
+                        assert!(st.x[2].abs() < 1e-7 && st.z[2].abs() < 1e-7);
+                        assert!(st.theta[2].abs() < 1e-7);
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn q_b_minus_one_lifts_the_heel() {
+        let mut p = fig5_params(PivotMode::Splined, FootEnds::ClampedC2);
+        p.q_b = -1.0;
+        let s = Swing::new(&p, 0.0, level(0.0), level(1.0));
+        let st = s.eval(p.td);
+        let heel = rot(st.theta[0], p.sole.heel());
+        let toe = rot(st.theta[0], p.sole.toe());
+        let heel_z = st.z[0] + heel[1];
+        let toe_z = st.z[0] + toe[1];
+        assert!(heel_z > 0.18, "heel at {heel_z}");
+        assert!(toe_z.abs() < 1e-9, "toe at {toe_z}");
+    }
+
+    #[test]
+    fn fixed_pivot_keeps_the_edges_still() {
+        let p = fig5_params(PivotMode::FixedPivot, FootEnds::ClampedC2);
+        let s = Swing::new(&p, 0.0, level(0.0), level(1.0));
+        let (toe, heel) = s.pivot_drift();
+        assert!(toe < 1e-12 && heel < 1e-12, "{toe} {heel}");
+    }
+}

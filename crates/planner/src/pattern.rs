@@ -1,0 +1,590 @@
+//! The planner entry point and the planned walking pattern: hip and foot trajectories, joint
+//! angles / velocities / accelerations, planned ZMP and stability margin at any time.
+
+use model::{RobotModel, Side, Terrain};
+use nalgebra::{Isometry3, Vector3};
+
+use crate::body::{BodyState, Kin, body_at, contact_losses};
+use crate::error::PlanError;
+use crate::foot::{Contact, FootTrajectory};
+use crate::hip::{HipParams, HipTrajectory};
+use crate::margin::{convex_hull, signed_margin};
+use crate::params::{GaitParams, HipHeight, Stance};
+use crate::phases::{Phase, Timeline};
+use crate::search::{Evaluator, search};
+use crate::zmp::{LinkFrame, link_frames, zmp_from_frames};
+
+/// Which feet bear weight.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Support {
+    /// Both feet touch the ground (flat or pivoting).
+    Double,
+    /// Only the left foot.
+    Left,
+    /// Only the right foot.
+    Right,
+    /// Neither (never planned; reported for completeness).
+    Flight,
+}
+
+/// One foot at one instant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FootSample {
+    /// Ankle centre (foot frame origin) in the world, m.
+    pub ankle: Vector3<f64>,
+    /// θ_a: foot angle, paper sign (positive toe up), rad; the URDF pitch is −θ_a.
+    pub theta_a: f64,
+    /// Foot link frame in the world.
+    pub world_from_foot: Isometry3<f64>,
+    /// Which part of the sole touches the ground.
+    pub contact: Contact,
+}
+
+/// The pattern at one instant.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PatternSample {
+    /// Time, s.
+    pub t: f64,
+    /// Start, steady or end phase.
+    pub phase: Phase,
+    /// Feet bearing weight.
+    pub support: Support,
+    /// Step index (0-based; 0 before the first step, K−1 after the last).
+    pub step: usize,
+    /// The paper's hip point: the trunk's centre of mass, m.
+    pub hip: Vector3<f64>,
+    /// Trunk link frame (upright).
+    pub world_from_trunk: Isometry3<f64>,
+    /// Feet, indexed by [`Side::index`].
+    pub feet: [FootSample; 2],
+    /// Joint angles in [`model::JOINT_NAMES`] order, rad.
+    pub q: [f64; 12],
+    /// Joint velocities, rad/s (central differences of the IK, h = 1 ms; zero at rest).
+    pub qd: [f64; 12],
+    /// Joint accelerations, rad/s².
+    pub qdd: [f64; 12],
+    /// Planned multibody ZMP (eqs. 13–14 corrected) on the plane of the contact points, m.
+    pub zmp: Vector3<f64>,
+    /// Stability margin d_zmp: signed distance from the ZMP to the support polygon boundary
+    /// (negative outside), m.
+    pub margin: f64,
+    /// Support polygon: convex hull of the contact points, counter-clockwise, (x, y) in m.
+    pub support_polygon: Vec<[f64; 2]>,
+}
+
+/// The walking pattern generator.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Planner;
+
+/// A planned walk. Sample it at any time or iterate it at a rate.
+#[derive(Debug, Clone)]
+pub struct WalkingPattern {
+    model: RobotModel,
+    terrain: Terrain,
+    timeline: Timeline,
+    feet: [FootTrajectory; 2],
+    hip: HipTrajectory,
+    optimum: HipParams,
+    h_hmax: f64,
+    h_hmin: f64,
+    steady_margin: f64,
+    min_margin: f64,
+    min_margin_t: f64,
+    evaluations: usize,
+}
+
+/// Finite-difference step of joint velocities / accelerations and of the sampled ZMP, s.
+const H: f64 = 1e-3;
+
+fn check(name: &'static str, value: f64, ok: bool, reason: &'static str) -> Result<(), PlanError> {
+    if ok && value.is_finite() {
+        Ok(())
+    } else {
+        Err(PlanError::InvalidParams {
+            name,
+            value,
+            reason,
+        })
+    }
+}
+
+fn validate(g: &GaitParams) -> Result<(), PlanError> {
+    let min_steps = match g.start_stance {
+        Stance::FeetTogether => 3,
+        Stance::FeetApart => 1,
+    };
+    check(
+        "steps",
+        g.steps as f64,
+        g.steps >= min_steps,
+        "at least 3 steps from feet together (half, steady, half), 1 from feet apart",
+    )?;
+    check("ds", g.ds, g.ds > 0.0, "must be positive")?;
+    check("tc", g.tc, g.tc > 0.0, "must be positive")?;
+    check("td", g.td, g.td > 0.0 && g.td < g.tc, "0 < T_d < T_c")?;
+    check("tm", g.tm, g.tm > g.td && g.tm < g.tc, "T_d < T_m < T_c")?;
+    check("h_hmin", g.h_hmin, g.h_hmin > 0.0, "must be positive")?;
+    check("h_hmax", g.h_hmax, g.h_hmax >= g.h_hmin, "H_hmax ≥ H_hmin")?;
+    check(
+        "step_width",
+        g.step_width,
+        g.step_width > 0.0,
+        "must be positive",
+    )?;
+    check(
+        "stand_time",
+        g.stand_time,
+        g.stand_time > g.td,
+        "must exceed T_d",
+    )?;
+    check(
+        "margin_dt",
+        g.margin_dt,
+        g.margin_dt > 0.0 && g.margin_dt <= 0.05,
+        "0 < dt ≤ 0.05 s",
+    )?;
+    check(
+        "search.dt",
+        g.search.dt,
+        g.search.dt > 0.0 && g.search.dt <= 0.1,
+        "0 < dt ≤ 0.1 s",
+    )?;
+    check("q_b", g.q_b, g.q_b.abs() < 1.5, "|q_b| < 1.5 rad")?;
+    check("q_f", g.q_f, g.q_f.abs() < 1.5, "|q_f| < 1.5 rad")?;
+    for (n, v) in [
+        ("search.resolution_x", g.search.resolution_x),
+        ("search.resolution_y", g.search.resolution_y),
+    ] {
+        check(n, v, v > 0.0, "must be positive")?;
+    }
+    Ok(())
+}
+
+impl Planner {
+    /// Plans the walk: foot trajectories, the search of eq. (12) for the hip parameters, the
+    /// start / steady / end hip trajectory, and a check of the IK (1 ms grid) and the margin
+    /// (`margin_dt` grid) over the whole walk.
+    pub fn plan(
+        model: &RobotModel,
+        gait: &GaitParams,
+        terrain: &Terrain,
+    ) -> Result<WalkingPattern, PlanError> {
+        validate(gait)?;
+        match gait.hip_height {
+            HipHeight::Fixed => plan_at(model, gait, terrain, gait.h_hmax, gait.h_hmin),
+            HipHeight::Auto {
+                min_h_hmax,
+                resolution,
+            } => {
+                check(
+                    "hip_height.resolution",
+                    resolution,
+                    resolution > 0.0,
+                    "must be positive",
+                )?;
+                let diff = gait.h_hmax - gait.h_hmin;
+                let at = |h: f64| plan_at(model, gait, terrain, h, h - diff);
+                let top = at(gait.h_hmax);
+                if top.is_ok() {
+                    return top;
+                }
+                // Walk down in coarse steps to a feasible height, then bisect.
+                let coarse = 0.02f64.max(resolution);
+                let mut hi = gait.h_hmax;
+                let mut lo = hi - coarse;
+                let mut found = None;
+                while lo >= min_h_hmax - 1e-12 {
+                    match at(lo) {
+                        Ok(p) => {
+                            found = Some(p);
+                            break;
+                        }
+                        Err(e) => {
+                            if lo - coarse < min_h_hmax - 1e-12 {
+                                return Err(PlanError::NoFeasibleHipHeight {
+                                    lowest_h_hmax: lo,
+                                    source: Box::new(e),
+                                });
+                            }
+                            hi = lo;
+                            lo -= coarse;
+                        }
+                    }
+                }
+                let Some(mut best) = found else {
+                    return Err(PlanError::NoFeasibleHipHeight {
+                        lowest_h_hmax: hi,
+                        source: Box::new(top.expect_err("top failed")),
+                    });
+                };
+                while hi - lo > resolution {
+                    let mid = 0.5 * (hi + lo);
+                    match at(mid) {
+                        Ok(p) => {
+                            best = p;
+                            lo = mid;
+                        }
+                        Err(_) => hi = mid,
+                    }
+                }
+                Ok(best)
+            }
+        }
+    }
+}
+
+fn plan_at(
+    model: &RobotModel,
+    gait: &GaitParams,
+    terrain: &Terrain,
+    h_hmax: f64,
+    h_hmin: f64,
+) -> Result<WalkingPattern, PlanError> {
+    let timeline = Timeline::new(model, gait, terrain);
+    let feet = timeline.feet();
+    let kin = Kin::new(model, terrain, gait.contact_tolerance);
+    let spec = timeline.steady_spec(h_hmax, h_hmin);
+    // Steady window: two steady steps (one lateral period).
+    let t_window = timeline.t_a;
+    let mut ev = Evaluator::new(&kin, &feet, spec, t_window, gait.search.dt);
+    let (optimum, steady_margin, evaluations) = match gait.search.fixed {
+        Some(p) => {
+            let m = ev.min_margin(&p).map_err(|f| PlanError::Ik {
+                t: f.t,
+                step: timeline.step_at(f.t),
+                leg: f.leg,
+                source: f.source,
+            })?;
+            (p, m, 1)
+        }
+        None => {
+            let out = search(&mut ev, &gait.search, 0.5 * gait.ds, 0.5 * gait.step_width);
+            match out.best {
+                Some((p, m)) => (p, m, out.evaluations),
+                None => {
+                    return Err(match out.closest_failure {
+                        Some(f) => PlanError::NoFeasibleHip {
+                            best: f.params,
+                            t: f.t,
+                            step: timeline.step_at(f.t),
+                            leg: f.leg,
+                            excess_m: f.excess,
+                            source: f.source,
+                        },
+                        None => PlanError::InvalidParams {
+                            name: "search.resolution_x",
+                            value: gait.search.resolution_x,
+                            reason: "the search grid is empty",
+                        },
+                    });
+                }
+            }
+        }
+    };
+    let hip = timeline.hip(&optimum, h_hmax, h_hmin);
+    let mut pattern = WalkingPattern {
+        model: model.clone(),
+        terrain: terrain.clone(),
+        timeline,
+        feet,
+        hip,
+        optimum,
+        h_hmax,
+        h_hmin,
+        steady_margin,
+        min_margin: f64::INFINITY,
+        min_margin_t: 0.0,
+        evaluations,
+    };
+    pattern.check_whole_walk(&kin)?;
+    Ok(pattern)
+}
+
+impl WalkingPattern {
+    fn body(&self, t: f64) -> BodyState {
+        body_at(&self.hip, &self.feet, t.clamp(0.0, self.duration()))
+    }
+
+    fn ik_error(&self, t: f64, leg: Side, e: model::IkError) -> PlanError {
+        PlanError::Ik {
+            t,
+            step: self.timeline.step_at(t),
+            leg,
+            source: e,
+        }
+    }
+
+    /// IK on a 1 ms grid, margin on the `margin_dt` grid.
+    fn check_whole_walk(&mut self, kin: &Kin<'_>) -> Result<(), PlanError> {
+        let t_end = self.duration();
+        let n_ik = (t_end / 1e-3).ceil() as usize;
+        for i in 0..=n_ik {
+            let t = (i as f64 * 1e-3).min(t_end);
+            let b = self.body(t);
+            if let Err((leg, e)) = kin.ik(&b) {
+                return Err(self.ik_error(t, leg, e));
+            }
+        }
+        let dt = self.timeline.gait.margin_dt;
+        let n = (t_end / dt).ceil() as usize;
+        let dt = t_end / n as f64;
+        let mut frames: [Vec<LinkFrame>; 3] = Default::default();
+        let mut poses = Vec::new();
+        let mut pts = Vec::new();
+        let mut bodies: [Option<BodyState>; 3] = [None; 3];
+        let (mut min, mut tmin) = (f64::INFINITY, 0.0);
+        for i in -1..=(n as isize + 1) {
+            let t = i as f64 * dt;
+            let slot = (i + 1) as usize % 3;
+            let b = self.body(t);
+            let q = kin
+                .ik(&b)
+                .map_err(|(leg, e)| self.ik_error(t.clamp(0.0, t_end), leg, e))?;
+            let wt = kin.world_from_trunk(&b);
+            poses.resize(self.model.links.len(), wt);
+            self.model.forward_kinematics_into(&wt, &q, &mut poses);
+            link_frames(&self.model, &poses, &mut frames[slot]);
+            bodies[slot] = Some(b);
+            if i >= 1 {
+                let c = i as usize;
+                let s = [(c - 1) % 3, c % 3, (c + 1) % 3];
+                let bc = bodies[s[1]].expect("sampled");
+                let (z_ref, _) = kin.contact_points(&bc, &mut pts);
+                let zmp = zmp_from_frames(
+                    &self.model,
+                    &frames[s[0]],
+                    &frames[s[1]],
+                    &frames[s[2]],
+                    dt,
+                    z_ref,
+                );
+                let m = signed_margin([zmp.x, zmp.y], &convex_hull(&pts));
+                if m < min {
+                    min = m;
+                    tmin = (c - 1) as f64 * dt;
+                }
+            }
+        }
+        for tc in contact_losses(kin, &self.hip, &self.feet, 0.0, t_end) {
+            let mut fr: [Vec<LinkFrame>; 3] = Default::default();
+            let mut bc = None;
+            for (k, t) in [tc - dt, tc, tc + dt].into_iter().enumerate() {
+                let b = self.body(t);
+                let q = kin
+                    .ik(&b)
+                    .map_err(|(leg, e)| self.ik_error(t.clamp(0.0, t_end), leg, e))?;
+                let wt = kin.world_from_trunk(&b);
+                self.model.forward_kinematics_into(&wt, &q, &mut poses);
+                link_frames(&self.model, &poses, &mut fr[k]);
+                if k == 1 {
+                    bc = Some(b);
+                }
+            }
+            let (z_ref, _) = kin.contact_points(&bc.expect("sampled"), &mut pts);
+            let zmp = zmp_from_frames(&self.model, &fr[0], &fr[1], &fr[2], dt, z_ref);
+            let m = signed_margin([zmp.x, zmp.y], &convex_hull(&pts));
+            if m < min {
+                min = m;
+                tmin = tc;
+            }
+        }
+        self.min_margin = min;
+        self.min_margin_t = tmin;
+        Ok(())
+    }
+
+    /// Total duration, s (`2 stand_time + K T_c`).
+    pub fn duration(&self) -> f64 {
+        self.timeline.t_end
+    }
+
+    /// Number of steps K.
+    pub fn steps(&self) -> usize {
+        self.timeline.gait.steps
+    }
+
+    /// The gait parameters the pattern was planned with.
+    pub fn gait(&self) -> &GaitParams {
+        &self.timeline.gait
+    }
+
+    /// The hip parameters chosen by the search (eq. 12).
+    pub fn optimum(&self) -> HipParams {
+        self.optimum
+    }
+
+    /// The hip heights used (H_hmax, H_hmin), m: the given ones, or those chosen by
+    /// [`HipHeight::Auto`].
+    pub fn hip_heights(&self) -> (f64, f64) {
+        (self.h_hmax, self.h_hmin)
+    }
+
+    /// Minimum stability margin over the steady window of the search, m.
+    pub fn steady_margin(&self) -> f64 {
+        self.steady_margin
+    }
+
+    /// Minimum stability margin over the whole walk (all phases, `margin_dt` grid), m.
+    pub fn min_margin(&self) -> f64 {
+        self.min_margin
+    }
+
+    /// Time of [`WalkingPattern::min_margin`], s.
+    pub fn min_margin_time(&self) -> f64 {
+        self.min_margin_t
+    }
+
+    /// Number of candidates the search evaluated.
+    pub fn search_evaluations(&self) -> usize {
+        self.evaluations
+    }
+
+    /// Start and end of the steady phase, s.
+    pub fn steady_interval(&self) -> (f64, f64) {
+        (self.timeline.t_a, self.timeline.t_b)
+    }
+
+    /// Heel-off time of step k, s.
+    pub fn step_time(&self, k: usize) -> f64 {
+        self.timeline.steps[k].t0
+    }
+
+    /// Highest ankle height over all swings, above the higher foothold of each swing, m
+    /// (the spline's maximum, not H_ao; sampled at 2000 points per swing).
+    pub fn peak_swing_height(&self) -> f64 {
+        self.feet
+            .iter()
+            .flat_map(|f| f.swings.iter())
+            .map(|s| s.peak_height())
+            .fold(f64::NEG_INFINITY, f64::max)
+    }
+
+    /// Largest drift of the toe edge during toe-off and of the heel edge during heel strike
+    /// over all swings, m (zero with [`crate::PivotMode::FixedPivot`]).
+    pub fn pivot_drift(&self) -> (f64, f64) {
+        let mut d = (0.0f64, 0.0f64);
+        for s in self.feet.iter().flat_map(|f| f.swings.iter()) {
+            let (a, b) = s.pivot_drift();
+            d = (d.0.max(a), d.1.max(b));
+        }
+        d
+    }
+
+    /// Knot times and values (x, z, θ_a; θ_a NaN at the apex) of every swing of a foot
+    /// (eqs. 1–3), for checks and plots.
+    pub fn foot_knots(&self, side: Side) -> Vec<([f64; 5], [[f64; 3]; 5])> {
+        self.feet[side.index()]
+            .swings
+            .iter()
+            .map(|s| (s.knots, s.values))
+            .collect()
+    }
+
+    /// Hip (trunk-COM) position, velocity and acceleration, per axis `[x, y, z][value, d, dd]`.
+    pub fn hip_motion(&self, t: f64) -> [[f64; 3]; 3] {
+        self.hip.eval(t)
+    }
+
+    /// Foot `[x, z, θ_a]` each with `[value, d, dd]`.
+    pub fn foot_motion(&self, side: Side, t: f64) -> [[f64; 3]; 3] {
+        let f = self.feet[side.index()].eval(t);
+        [f.x, f.z, f.theta]
+    }
+
+    /// The pattern at time `t` (clamped to `[0, duration]`). Joint angles come from the
+    /// limited IK, which [`Planner::plan`] checked on a 1 ms grid; between grid points a
+    /// limit violation falls back to the unlimited IK (and NaN if out of reach).
+    pub fn sample(&self, t: f64) -> PatternSample {
+        let t = t.clamp(0.0, self.duration());
+        let kin = Kin::new(
+            &self.model,
+            &self.terrain,
+            self.timeline.gait.contact_tolerance,
+        );
+        let at_rest = t <= 0.0 || t >= self.duration();
+        let hs = if at_rest {
+            [t, t, t]
+        } else {
+            [t - H, t, t + H]
+        };
+        let mut qs = [[0.0; 12]; 3];
+        let mut frames: [Vec<LinkFrame>; 3] = Default::default();
+        let mut bodies = Vec::with_capacity(3);
+        for k in 0..3 {
+            let b = self.body(hs[k]);
+            qs[k] = kin.ik(&b).unwrap_or_else(|_| self.unlimited_ik(&kin, &b));
+            let wt = kin.world_from_trunk(&b);
+            let poses = self.model.forward_kinematics(&wt, &qs[k]);
+            link_frames(&self.model, &poses, &mut frames[k]);
+            bodies.push(b);
+        }
+        let b = bodies[1];
+        let mut qd = [0.0; 12];
+        let mut qdd = [0.0; 12];
+        if !at_rest {
+            for j in 0..12 {
+                qd[j] = (qs[2][j] - qs[0][j]) / (2.0 * H);
+                qdd[j] = (qs[2][j] - 2.0 * qs[1][j] + qs[0][j]) / (H * H);
+            }
+        }
+        let mut pts = Vec::new();
+        let (z_ref, contacts) = kin.contact_points(&b, &mut pts);
+        let zmp = zmp_from_frames(&self.model, &frames[0], &frames[1], &frames[2], H, z_ref);
+        let hull = convex_hull(&pts);
+        let margin = signed_margin([zmp.x, zmp.y], &hull);
+        let feet = [0, 1].map(|i| {
+            let f = &b.feet[i];
+            FootSample {
+                ankle: Vector3::new(f.x[0], f.y, f.z[0]),
+                theta_a: f.theta[0],
+                world_from_foot: Kin::world_from_foot(f),
+                contact: contacts[i],
+            }
+        });
+        let touching = |i: usize| feet[i].contact != Contact::Air;
+        let support = match (touching(0), touching(1)) {
+            (true, true) => Support::Double,
+            (true, false) => Support::Left,
+            (false, true) => Support::Right,
+            (false, false) => Support::Flight,
+        };
+        PatternSample {
+            t,
+            phase: self.timeline.phase_at(t),
+            support,
+            step: self.timeline.step_at(t),
+            hip: Vector3::new(b.hip[0][0], b.hip[1][0], b.hip[2][0]),
+            world_from_trunk: kin.world_from_trunk(&b),
+            feet,
+            q: qs[1],
+            qd,
+            qdd,
+            zmp,
+            margin,
+            support_polygon: hull,
+        }
+    }
+
+    fn unlimited_ik(&self, kin: &Kin<'_>, b: &BodyState) -> [f64; 12] {
+        let trunk_inv = kin.world_from_trunk(b).inverse();
+        let mut q = [f64::NAN; 12];
+        for side in Side::BOTH {
+            let tf = trunk_inv * Kin::world_from_foot(&b.feet[side.index()]);
+            if let Ok(qs) = self.model.leg_ik_unlimited(side, &tf) {
+                q[side.index() * 6..side.index() * 6 + 6].copy_from_slice(&qs);
+            }
+        }
+        q
+    }
+
+    /// Samples at `rate_hz` from t = 0 to the end (inclusive when it falls on the grid).
+    pub fn iter(&self, rate_hz: f64) -> impl Iterator<Item = PatternSample> + '_ {
+        let n = (self.duration() * rate_hz + 1e-9).floor() as usize;
+        (0..=n).map(move |i| self.sample(i as f64 / rate_hz))
+    }
+
+    /// Samples at the default 1 kHz.
+    pub fn iter_1khz(&self) -> impl Iterator<Item = PatternSample> + '_ {
+        self.iter(1000.0)
+    }
+}

@@ -1,0 +1,382 @@
+//! The search of eqs. (11)–(12): maximise over (x_sd, x_ed, y_sd, y_ed) the minimum stability
+//! margin of the multibody ZMP over two steady steps (one period of the lateral motion).
+//!
+//! Ranges (eq. 11 and its lateral analogue): `0 < x_sd, x_ed < D_s / 2`,
+//! `0 < y_sd, y_ed < step_width / 2`, on grids of the given resolutions. A candidate whose IK
+//! fails at any sample is infeasible (not an error); if all are, the error reports the one
+//! that came closest.
+//!
+//! * Exhaustive: every grid point (the paper's Fig. 4).
+//! * Coarse-to-fine: a 7 × 7 grid in (x_sd, x_ed), then a 5 × 5 grid in (y_sd, y_ed), then a
+//!   pattern search on the 3⁴ − 1 neighbours in all four parameters with steps halving down
+//!   to one grid cell. Candidates are cut as soon as their running minimum falls below the
+//!   incumbent's (checked first at the incumbent's worst instant), which gives the same
+//!   optimum as evaluating them fully.
+
+use model::{IkError, Side};
+
+use crate::body::{BodyState, Kin, body_at, contact_losses};
+use crate::error::ik_excess;
+use crate::foot::FootTrajectory;
+use crate::hip::{HipParams, SteadyHip, SteadySpec};
+use crate::margin::{convex_hull, signed_margin};
+use crate::params::{SearchMethod, SearchParams};
+use crate::zmp::{LinkFrame, link_frames, zmp_from_frames};
+
+/// An infeasible candidate's first failure.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Failure {
+    pub(crate) params: HipParams,
+    pub(crate) t: f64,
+    pub(crate) leg: Side,
+    pub(crate) excess: f64,
+    pub(crate) source: IkError,
+}
+
+enum Eval {
+    Feasible { margin: f64, worst: f64 },
+    Pruned,
+    Infeasible(Failure),
+}
+
+/// Result of a search.
+#[derive(Debug, Clone)]
+pub(crate) struct SearchOutcome {
+    pub(crate) best: Option<(HipParams, f64)>,
+    pub(crate) closest_failure: Option<Failure>,
+    pub(crate) evaluations: usize,
+}
+
+/// Evaluates candidates over the steady window; reuses its buffers.
+pub(crate) struct Evaluator<'a> {
+    kin: &'a Kin<'a>,
+    feet: &'a [FootTrajectory; 2],
+    spec: SteadySpec,
+    t0: f64,
+    dt: f64,
+    n: usize,
+    critical: Vec<f64>,
+    poses: Vec<nalgebra::Isometry3<f64>>,
+    frames: [Vec<LinkFrame>; 3],
+    bodies: [Option<BodyState>; 3],
+    pts: Vec<[f64; 2]>,
+}
+
+impl std::fmt::Debug for Evaluator<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Evaluator")
+            .field("t0", &self.t0)
+            .field("n", &self.n)
+            .finish()
+    }
+}
+
+impl<'a> Evaluator<'a> {
+    /// Window `[t0, t0 + 2 T_c)` sampled every `dt` (rounded to a whole number of samples).
+    pub(crate) fn new(
+        kin: &'a Kin<'a>,
+        feet: &'a [FootTrajectory; 2],
+        spec: SteadySpec,
+        t0: f64,
+        dt: f64,
+    ) -> Self {
+        let n = ((2.0 * spec.tc / dt).round() as usize).max(4);
+        let probe = SteadyHip::new(spec, &HipParams::default());
+        let critical = contact_losses(kin, &probe, feet, t0, t0 + 2.0 * spec.tc);
+        Evaluator {
+            critical,
+            kin,
+            feet,
+            spec,
+            t0,
+            dt: 2.0 * spec.tc / n as f64,
+            n,
+            poses: Vec::with_capacity(kin.model.links.len()),
+            frames: Default::default(),
+            bodies: [None; 3],
+            pts: Vec::with_capacity(8),
+        }
+    }
+
+    /// Frames at time `t` into slot `slot`.
+    fn sample(&mut self, hip: &SteadyHip, t: f64, slot: usize) -> Result<(), Failure> {
+        let b = body_at(hip, self.feet, t);
+        let q = self.kin.ik(&b).map_err(|(leg, e)| Failure {
+            params: HipParams::default(),
+            t,
+            leg,
+            excess: ik_excess(&e),
+            source: e,
+        })?;
+        let wt = self.kin.world_from_trunk(&b);
+        self.poses.resize(self.kin.model.links.len(), wt);
+        self.kin
+            .model
+            .forward_kinematics_into(&wt, &q, &mut self.poses);
+        link_frames(self.kin.model, &self.poses, &mut self.frames[slot]);
+        self.bodies[slot] = Some(b);
+        Ok(())
+    }
+
+    /// Margin of the sample whose three frames are in slots (prev, cur, next).
+    fn margin(&mut self, slots: [usize; 3]) -> f64 {
+        let b = self.bodies[slots[1]].expect("sampled");
+        let (z_ref, _) = self.kin.contact_points(&b, &mut self.pts);
+        let zmp = zmp_from_frames(
+            self.kin.model,
+            &self.frames[slots[0]],
+            &self.frames[slots[1]],
+            &self.frames[slots[2]],
+            self.dt,
+            z_ref,
+        );
+        let hull = convex_hull(&self.pts);
+        signed_margin([zmp.x, zmp.y], &hull)
+    }
+
+    fn evaluate(&mut self, p: &HipParams, bound: f64, check_first: Option<f64>) -> Eval {
+        let hip = SteadyHip::new(self.spec, p);
+        let fail = |mut f: Failure| {
+            f.params = *p;
+            Eval::Infeasible(f)
+        };
+        let mut min = f64::INFINITY;
+        let mut worst = self.t0;
+        // The incumbent's worst instant and the contact losses first: they usually decide.
+        let extra: Vec<f64> = check_first
+            .into_iter()
+            .chain(self.critical.iter().copied())
+            .collect();
+        for t in extra {
+            for (k, tk) in [t - self.dt, t, t + self.dt].into_iter().enumerate() {
+                if let Err(f) = self.sample(&hip, tk, k) {
+                    return fail(f);
+                }
+            }
+            let m = self.margin([0, 1, 2]);
+            if m < min {
+                min = m;
+                worst = t;
+            }
+            if min < bound {
+                return Eval::Pruned;
+            }
+        }
+        for i in -1..=(self.n as isize) {
+            let slot = (i + 1) as usize % 3;
+            let t = self.t0 + i as f64 * self.dt;
+            if let Err(f) = self.sample(&hip, t, slot) {
+                return fail(f);
+            }
+            if i >= 1 {
+                let c = i as usize;
+                let s = [(c - 1) % 3, c % 3, (c + 1) % 3];
+                let m = self.margin(s);
+                if m < min {
+                    min = m;
+                    worst = self.t0 + (c - 1) as f64 * self.dt;
+                }
+                if min < bound {
+                    return Eval::Pruned;
+                }
+            }
+        }
+        Eval::Feasible { margin: min, worst }
+    }
+
+    /// Minimum margin of one candidate over the window (no pruning).
+    pub(crate) fn min_margin(&mut self, p: &HipParams) -> Result<f64, Failure> {
+        match self.evaluate(p, f64::NEG_INFINITY, None) {
+            Eval::Feasible { margin, .. } => Ok(margin),
+            Eval::Infeasible(f) => Err(f),
+            Eval::Pruned => unreachable!("no bound"),
+        }
+    }
+}
+
+/// Grid of one parameter: `res, 2 res, …` strictly inside `(0, upper)`.
+fn grid(upper: f64, res: f64) -> Vec<f64> {
+    let mut v = Vec::new();
+    let mut i = 1;
+    while (i as f64) * res < upper - 1e-12 {
+        v.push(i as f64 * res);
+        i += 1;
+    }
+    v
+}
+
+struct State {
+    visited: std::collections::HashSet<[usize; 4]>,
+    best: Option<(HipParams, f64, f64, [usize; 4])>,
+    closest: Option<Failure>,
+    evals: usize,
+}
+
+impl State {
+    fn try_point(&mut self, ev: &mut Evaluator<'_>, axes: &[Vec<f64>; 4], idx: [usize; 4]) {
+        let p = HipParams {
+            x_sd: axes[0][idx[0]],
+            x_ed: axes[1][idx[1]],
+            y_sd: axes[2][idx[2]],
+            y_ed: axes[3][idx[3]],
+        };
+        // A point seen before needs no second look: the bound only rises.
+        if !self.visited.insert(idx) {
+            return;
+        }
+        self.evals += 1;
+        let (bound, first) = match &self.best {
+            Some((_, m, w, _)) => (*m, Some(*w)),
+            None => (f64::NEG_INFINITY, None),
+        };
+        match ev.evaluate(&p, bound, first) {
+            Eval::Feasible { margin, worst } => {
+                let better = match &self.best {
+                    None => true,
+                    Some((_, m, _, bi)) => margin > *m || (margin == *m && idx < *bi),
+                };
+                if better {
+                    self.best = Some((p, margin, worst, idx));
+                }
+            }
+            Eval::Pruned => {}
+            Eval::Infeasible(f) => {
+                if self.closest.as_ref().is_none_or(|c| f.excess < c.excess) {
+                    self.closest = Some(f);
+                }
+            }
+        }
+    }
+}
+
+/// Runs the search of eq. (12) on the evaluator's window.
+pub(crate) fn search(
+    ev: &mut Evaluator<'_>,
+    sp: &SearchParams,
+    x_upper: f64,
+    y_upper: f64,
+) -> SearchOutcome {
+    let axes = [
+        grid(x_upper, sp.resolution_x),
+        grid(x_upper, sp.resolution_x),
+        grid(y_upper, sp.resolution_y),
+        grid(y_upper, sp.resolution_y),
+    ];
+    let mut st = State {
+        visited: Default::default(),
+        best: None,
+        closest: None,
+        evals: 0,
+    };
+    if axes.iter().any(|a| a.is_empty()) {
+        return SearchOutcome {
+            best: None,
+            closest_failure: None,
+            evaluations: 0,
+        };
+    }
+    let len = [axes[0].len(), axes[1].len(), axes[2].len(), axes[3].len()];
+    match sp.method {
+        SearchMethod::Exhaustive => {
+            for a in 0..len[0] {
+                for b in 0..len[1] {
+                    for c in 0..len[2] {
+                        for d in 0..len[3] {
+                            st.try_point(ev, &axes, [a, b, c, d]);
+                        }
+                    }
+                }
+            }
+        }
+        SearchMethod::CoarseToFine => {
+            let coarse = |n: usize, k: usize| -> Vec<usize> {
+                let mut v: Vec<usize> = (0..k)
+                    .map(|j| ((n as f64) * (j as f64 + 1.0) / (k as f64 + 1.0)) as usize)
+                    .map(|i| i.min(n - 1))
+                    .collect();
+                v.dedup();
+                v
+            };
+            let cx = coarse(len[0], 7);
+            let cy = coarse(len[2], 5);
+            let mid = [len[0] / 2, len[1] / 2, len[2] / 2, len[3] / 2];
+            for &a in &cx {
+                for &b in &cx {
+                    st.try_point(ev, &axes, [a, b, mid[2], mid[3]]);
+                }
+            }
+            let bx = st
+                .best
+                .as_ref()
+                .map_or([mid[0], mid[1]], |b| [b.3[0], b.3[1]]);
+            for &c in &cy {
+                for &d in &cy {
+                    st.try_point(ev, &axes, [bx[0], bx[1], c, d]);
+                }
+            }
+            if st.best.is_none() {
+                // Nothing feasible on the coarse grids: fall back to the full grid.
+                for a in 0..len[0] {
+                    for b in 0..len[1] {
+                        for c in 0..len[2] {
+                            for d in 0..len[3] {
+                                st.try_point(ev, &axes, [a, b, c, d]);
+                            }
+                        }
+                    }
+                }
+            }
+            let pow2_below = |n: usize| {
+                let mut s = 1;
+                while s * 2 <= n.max(1) {
+                    s *= 2;
+                }
+                s
+            };
+            let mut step = [
+                pow2_below(len[0] / 8),
+                pow2_below(len[0] / 8),
+                pow2_below(len[2] / 6),
+                pow2_below(len[2] / 6),
+            ];
+            while let Some(centre) = st.best.as_ref().map(|b| b.3) {
+                let before = centre;
+                for code in 0..81usize {
+                    if code == 40 {
+                        continue;
+                    }
+                    let mut idx = [0usize; 4];
+                    let mut ok = true;
+                    let mut c = code;
+                    for k in 0..4 {
+                        let d = (c % 3) as isize - 1;
+                        c /= 3;
+                        let v = centre[k] as isize + d * step[k] as isize;
+                        if v < 0 || v >= len[k] as isize {
+                            ok = false;
+                            break;
+                        }
+                        idx[k] = v as usize;
+                    }
+                    if ok {
+                        st.try_point(ev, &axes, idx);
+                    }
+                }
+                let after = st.best.as_ref().map(|b| b.3).expect("kept");
+                if after == before {
+                    if step.iter().all(|&s| s == 1) {
+                        break;
+                    }
+                    for s in &mut step {
+                        *s = (*s / 2).max(1);
+                    }
+                }
+            }
+        }
+    }
+    SearchOutcome {
+        best: st.best.map(|b| (b.0, b.1)),
+        closest_failure: st.closest,
+        evaluations: st.evals,
+    }
+}

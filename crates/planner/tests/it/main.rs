@@ -1,0 +1,3 @@
+//! Integration tests of the planner on the shipped Table I biped.
+
+mod plan;
