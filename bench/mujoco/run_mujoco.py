@@ -248,6 +248,7 @@ def main() -> None:
     # cost split: the same step without any ground (the robot falls; only the timing is used)
     cases.append(("nofloor", "none", hx, stand_csv, a.dt, laws[0]))
 
+    load_start = os.getloadavg()
     results = []
     for name, contact, xml, plan, dt, law in cases:
         dur = a.walk_duration if name == "walking" and a.walk_duration > 0 else None
@@ -271,6 +272,10 @@ def main() -> None:
     print(f"  mujoco: MuJoCo's own soft contacts (default solref/solimp, pyramidal cone, condim 3, friction "
           f"{laws[0]['mu']:g}) between the 8 spheres and a floor plane")
     print(f"gains {a.gains}; walking plan: {walk_src}")
+    load_end = os.getloadavg()
+    print(f"machine: {os.cpu_count()} CPUs, load average (1 min) {load_start[0]:.2f} at the start, "
+          f"{load_end[0]:.2f} at the end (thread CPU times grow when other jobs share the cores; "
+          f"instruction counts do not)")
     print(f"timing: thread CPU time of the step loop (servo + mj_step), median of {a.runs} runs; kIr/step: "
           f"thousands of instructions per step (callgrind, load-independent), contact = share in the callback\n")
     hdr = (f"{'case':9} {'contact':22} {'dt ms':>6} {'us/step':>8} {'runs (us)':>20} {'RTF':>6} "
@@ -309,7 +314,7 @@ def main() -> None:
                   f"{s['delta_rel_err_max'] * 100:.2f} %" + ("  [feet chatter: not static]" if r["chatter"] else ""))
     with open(os.path.join(a.out, "mujoco_results.json"), "w") as f:
         json.dump(dict(mujoco=mujoco.__version__, laws=laws, gains=a.gains, walking_plan=walk_src,
-                       cases=results), f, indent=1)
+                       loadavg=[load_start, load_end], cases=results), f, indent=1)
     print(f"\nwrote {os.path.join(a.out, 'mujoco_results.json')} and trace_*.csv (joint angles every 10 steps)")
 
 
