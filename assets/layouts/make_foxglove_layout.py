@@ -1,4 +1,6 @@
-"""Writes gaitlab.foxglove-layout.json (beside this file), the Foxglove layout for gaitlab logs.
+"""Writes the Foxglove layout for gaitlab logs beside this file: gaitlab.foxglove-layout.json
+(Foxglove's current format) and gaitlab.lichtblick-layout.json (the classic format that
+Lichtblick and older Foxglove versions import).
 
 usage: python assets/layouts/make_foxglove_layout.py      (needs `pip install foxglove-sdk==0.30.3`)
 
@@ -7,6 +9,7 @@ URDF from /robot_description posed by /tf, the ZMP points (/viz/zmp) and the sup
 plots of joint torque and speed, ZMP measured vs planned (x and y), the stability margins and
 the vertical contact forces; the /events log.
 """
+import copy
 from pathlib import Path
 
 import foxglove.layouts as fl
@@ -101,12 +104,61 @@ def layout():
     ]))
 
 
+# Classic layout format (Lichtblick, older Foxglove): panels in `configById` under ids
+# "<PanelType>!<name>", arranged by a binary mosaic tree. Panel types differ from the new format.
+CLASSIC_TYPE = {"ThreeDee": "3D", "Plot": "Plot", "Log": "RosOut"}
+
+
+def to_classic(new):
+    """The same layout in the classic `configById` + `layout` format."""
+    config_by_id = {}
+    counter = {}
+
+    def panel(p):
+        kind = CLASSIC_TYPE[p["panelType"]]
+        counter[kind] = counter.get(kind, 0) + 1
+        pid = f"{kind}!gaitlab{counter[kind]}"
+        cfg = copy.deepcopy(p.get("config", {}))
+        if kind == "3D":
+            # Lichtblick builds the URDF from a visible /robot_description topic; its custom
+            # URDF layer is left out so the robot is not drawn twice.
+            cfg["layers"] = {k: v for k, v in cfg.get("layers", {}).items()
+                             if v.get("layerId") != "foxglove.Urdf"}
+            cfg.setdefault("topics", {})["/robot_description"] = {"visible": True}
+        if "title" in p:
+            cfg["foxglovePanelTitle"] = p["title"]
+        config_by_id[pid] = cfg
+        return pid
+
+    def tree(node):
+        if node.get("type") == "panel":
+            return panel(node)
+        items = node["items"]
+        direction = node["direction"]
+        # fold the n-ary split into nested binary splits with the same proportions
+        def fold(its):
+            if len(its) == 1:
+                return tree(its[0]["content"])
+            first, rest = its[0], its[1:]
+            total = sum(x.get("proportion", 1) for x in its)
+            return {"direction": direction, "first": tree(first["content"]), "second": fold(rest),
+                    "splitPercentage": round(100 * first.get("proportion", 1) / total, 2)}
+        return fold(items)
+
+    mosaic = tree(new["content"])
+    return {"configById": config_by_id, "globalVariables": {}, "userNodes": {},
+            "playbackConfig": {"speed": 1}, "layout": mosaic}
+
+
 def main():
     import json
-    out = Path(__file__).resolve().parent / "gaitlab.foxglove-layout.json"
-    text = json.dumps(json.loads(layout().to_json()), indent=2) + "\n"
-    out.write_text(text)
-    print(f"wrote {out} ({len(text)} bytes)")
+    here = Path(__file__).resolve().parent
+    new = json.loads(layout().to_json())
+    for name, doc in [("gaitlab.foxglove-layout.json", new),
+                      ("gaitlab.lichtblick-layout.json", to_classic(new))]:
+        text = json.dumps(doc, indent=2) + "\n"
+        (here / name).write_text(text)
+        print(f"wrote {here / name} ({len(text)} bytes)")
 
 
 if __name__ == "__main__":
