@@ -140,6 +140,19 @@ impl ContactParams {
         }
     }
 
+    /// Damping part of the normal force, F_n − elastic, and its slope ∂/∂v_p, for an elastic
+    /// part `elastic` (N) at penetration velocity `v_p` (m/s).
+    pub fn damping_force(&self, elastic: f64, v_p: f64) -> (f64, f64) {
+        match self.model {
+            NormalLaw::Hertz => {
+                let k = self.damping_factor();
+                let (s, ds) = self.bracket(v_p);
+                (elastic * k * s, elastic * k * ds)
+            }
+            NormalLaw::SpringDamper { d, .. } => (d * v_p, d),
+        }
+    }
+
     /// Static penetration of one sphere of radius `r` carrying `load` N: the δ* with
     /// elastic force = load, m. Hertz: δ* = (load / K)^(2/3).
     pub fn static_penetration(&self, r: f64, load: f64) -> f64 {

@@ -5,12 +5,22 @@
 //! law + exact joint torques) → [`Simulation`] (the 12-joint robot: servo, saturation,
 //! measurement, fall detection). Tests and small scenes use [`World`] directly.
 
+mod config;
 mod contact;
 mod convert;
 mod dense;
 mod error;
 mod mechanism;
+mod polygon;
+mod servo;
+mod simulation;
+mod state;
 mod world;
+
+pub use config::{DEFAULT_DT, FallLimits, STANDARD_GRAVITY, SimConfig};
+pub use servo::{Command, ServoGains, joint_inertia};
+pub use simulation::{Simulation, foot_contacts};
+pub use state::SimState;
 
 pub use contact::{ContactParams, ContactPoint, FrictionParams, NormalForce, NormalLaw};
 pub use error::SimError;

@@ -53,10 +53,10 @@ struct Pre {
     spring_t: Vector3<f64>,
     /// Damping force (normal bracket part + bristle damping), N.
     damp: Vector3<f64>,
-    /// ∂(damping force)/∂(point velocity), 3×3, negative semidefinite.
-    d: Matrix3<f64>,
     /// Lever from the body's centre of mass to `p`.
     r: Vector3<f64>,
+    /// Velocity of the body at `p`.
+    v: Vector3<f64>,
 }
 
 /// Reusable buffers of the contact-space solve (no per-step allocation).
@@ -72,6 +72,12 @@ struct Scratch {
     w: DMatrix<f64>,
     a: Vec<f64>,
     b: Vec<f64>,
+    /// Newton iterate: stacked damping forces.
+    f: Vec<f64>,
+    /// Line-search trial iterate.
+    ft: Vec<f64>,
+    /// Residual.
+    r: Vec<f64>,
 }
 
 /// A simulated [`Mechanism`] standing on a [`Terrain`].
@@ -338,6 +344,9 @@ impl World {
             w: DMatrix::zeros(3 * ns, 3 * ns),
             a: vec![0.0; 9 * ns * ns],
             b: vec![0.0; 3 * ns],
+            f: vec![0.0; 3 * ns],
+            ft: vec![0.0; 3 * ns],
+            r: vec![0.0; 3 * ns],
         };
         let mut world = World {
             pw,
@@ -560,16 +569,15 @@ impl World {
             let anchor = *self.anchors[i].get_or_insert(pt);
             let z = pt - anchor;
             let zt = z - z.dot(&n) * n;
-            let nn = n * n.transpose();
             let pre = &mut self.scratch.pre[i];
             pre.p = pt;
             pre.n = n;
             pre.elastic = nf.elastic;
             pre.spring_t = -kb * zt;
             pre.damp = (nf.total - nf.elastic) * n - cb * vt;
-            pre.d = -nf.slope * nn - cb * (Matrix3::identity() - nn);
             let com = point(&pose, &self.coms[s.body]);
             pre.r = pt - com;
+            pre.v = v;
             self.scratch.active.push(i);
         }
         if p.implicit_damping && !self.scratch.active.is_empty() && self.steps > 0 {
@@ -676,29 +684,139 @@ impl World {
                 }
             }
         }
-        // A = I − dt·D·W, b = f_e.
+        // Newton on R(f) = f − g(v + dt·W·f): the damping force evaluated at the velocity it
+        // produces by the end of the step, started from the explicit force g(v), with a
+        // backtracking line search on |R|² (the bracket saturates at v_t, where plain Newton
+        // cycles).
         let dt = self.dt;
-        for (a, &i) in sc.active.iter().enumerate() {
-            let d = sc.pre[i].d;
+        let params = self.params;
+        for a in 0..m {
+            let i = sc.active[a];
+            let (g, _) = damping(&params, &sc.pre[i], &sc.pre[i].v);
             for r in 0..3 {
-                let row = 3 * a + r;
-                for col in 0..nn {
-                    let mut s = 0.0;
-                    for k in 0..3 {
-                        s += d[(r, k)] * sc.w[(3 * a + k, col)];
-                    }
-                    sc.a[row * nn + col] = if row == col { 1.0 } else { 0.0 } - dt * s;
-                }
-                sc.b[row] = sc.pre[i].damp[r];
+                sc.f[3 * a + r] = g[r];
             }
         }
-        if solve_in_place(&mut sc.a[..nn * nn], &mut sc.b[..nn], nn) {
+        let mut norm = residual(
+            &params,
+            &sc.pre,
+            &sc.active,
+            &sc.w,
+            dt,
+            &sc.f,
+            &mut sc.r,
+            Some(&mut sc.a),
+        );
+        for _ in 0..NEWTON_ITERATIONS {
+            let f_max = sc.f[..nn].iter().fold(0.0f64, |x, v| x.max(v.abs()));
+            if norm.sqrt() <= NEWTON_TOLERANCE * (1.0 + f_max) {
+                break;
+            }
+            for k in 0..nn {
+                sc.b[k] = -sc.r[k];
+            }
+            if !solve_in_place(&mut sc.a[..nn * nn], &mut sc.b[..nn], nn) {
+                break;
+            }
+            let mut step = 1.0;
+            let mut accepted = false;
+            for _ in 0..LINE_SEARCH_HALVINGS {
+                for k in 0..nn {
+                    sc.ft[k] = sc.f[k] + step * sc.b[k];
+                }
+                let trial = residual(
+                    &params, &sc.pre, &sc.active, &sc.w, dt, &sc.ft, &mut sc.r, None,
+                );
+                if trial < (1.0 - 1e-4 * step) * norm {
+                    accepted = true;
+                    break;
+                }
+                step *= 0.5;
+            }
+            if !accepted {
+                break;
+            }
+            sc.f[..nn].copy_from_slice(&sc.ft[..nn]);
+            norm = residual(
+                &params,
+                &sc.pre,
+                &sc.active,
+                &sc.w,
+                dt,
+                &sc.f,
+                &mut sc.r,
+                Some(&mut sc.a),
+            );
+        }
+        if sc.f[..nn].iter().all(|v| v.is_finite()) {
             for (a, &i) in sc.active.iter().enumerate() {
-                let f = Vector3::new(sc.b[3 * a], sc.b[3 * a + 1], sc.b[3 * a + 2]);
-                if f.iter().all(|v| v.is_finite()) {
-                    sc.pre[i].damp = f;
+                sc.pre[i].damp = Vector3::new(sc.f[3 * a], sc.f[3 * a + 1], sc.f[3 * a + 2]);
+            }
+        }
+    }
+}
+
+/// R(f) = f − g(v + dt·W·f) into `r`; returns |R|². With `a`, also fills the Newton matrix
+/// A = ∂R/∂f = I − dt·D·W (row-major).
+fn residual(
+    params: &ContactParams,
+    pre: &[Pre],
+    active: &[usize],
+    w: &DMatrix<f64>,
+    dt: f64,
+    f: &[f64],
+    r: &mut [f64],
+    mut a: Option<&mut Vec<f64>>,
+) -> f64 {
+    let nn = 3 * active.len();
+    let mut norm = 0.0;
+    for (ai, &i) in active.iter().enumerate() {
+        let mut u = pre[i].v;
+        for k in 0..3 {
+            let row = 3 * ai + k;
+            let mut s = 0.0;
+            for col in 0..nn {
+                s += w[(row, col)] * f[col];
+            }
+            u[k] += dt * s;
+        }
+        let (g, d) = damping(params, &pre[i], &u);
+        for k in 0..3 {
+            let row = 3 * ai + k;
+            let res = f[row] - g[k];
+            r[row] = res;
+            norm += res * res;
+            if let Some(a) = a.as_deref_mut() {
+                for col in 0..nn {
+                    let mut s = 0.0;
+                    for l in 0..3 {
+                        s += d[(k, l)] * w[(3 * ai + l, col)];
+                    }
+                    a[row * nn + col] = if row == col { 1.0 } else { 0.0 } - dt * s;
                 }
             }
         }
     }
+    norm
+}
+
+/// Halvings of the Newton step tried by the line search.
+const LINE_SEARCH_HALVINGS: usize = 12;
+/// Newton iterations of the semi-implicit damping solve (at most).
+const NEWTON_ITERATIONS: usize = 12;
+/// Relative residual at which the Newton iterations stop.
+const NEWTON_TOLERANCE: f64 = 1e-9;
+
+/// Damping force of one sphere (normal bracket part + bristle damping) at point velocity `u`,
+/// and its derivative ∂f/∂u.
+fn damping(params: &ContactParams, pre: &Pre, u: &Vector3<f64>) -> (Vector3<f64>, Matrix3<f64>) {
+    let n = pre.n;
+    let un = u.dot(&n);
+    let (fnorm, slope) = params.damping_force(pre.elastic, -un);
+    let cb = params.friction.damping;
+    let nn = n * n.transpose();
+    (
+        fnorm * n - cb * (u - un * n),
+        -slope * nn - cb * (Matrix3::identity() - nn),
+    )
 }

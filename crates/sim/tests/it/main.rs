@@ -1,3 +1,5 @@
 //! Integration tests of the simulator against physics with known answers.
 
 mod bodies;
+mod common;
+mod robot;

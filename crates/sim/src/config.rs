@@ -1,0 +1,71 @@
+//! Simulation configuration: time step, gravity, contact, servo gains, fall limits.
+
+use model::RobotModel;
+
+use crate::contact::ContactParams;
+use crate::servo::ServoGains;
+
+/// The default time step, s. Chosen by the stability study in `docs/simulator.md`: with the
+/// semi-implicit contact damping the standing feet do not chatter at this step (test
+/// `robot::feet_do_not_chatter_at_the_default_step`).
+pub const DEFAULT_DT: f64 = 1.0e-3;
+
+/// Standard gravity, m/s².
+pub const STANDARD_GRAVITY: f64 = 9.81;
+
+/// When a run counts as fallen or diverged.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FallLimits {
+    /// Lowest allowed height of the trunk frame origin (the hip-joint line) above the ground
+    /// under it, m. Default 0.35 (standing: about 0.68).
+    pub min_trunk_height: f64,
+    /// Largest allowed angle between the trunk's z axis and the vertical, rad. Default 0.8.
+    pub max_tilt: f64,
+    /// Largest allowed linear speed of any link's centre of mass, m/s (divergence). Default 20.
+    pub max_speed: f64,
+    /// Largest allowed angular speed of any link, rad/s (divergence). Default 200.
+    pub max_angular_speed: f64,
+}
+
+impl Default for FallLimits {
+    fn default() -> Self {
+        FallLimits {
+            min_trunk_height: 0.35,
+            max_tilt: 0.8,
+            max_speed: 20.0,
+            max_angular_speed: 200.0,
+        }
+    }
+}
+
+/// Everything [`crate::Simulation::new`] needs besides the robot, the ground and the start.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimConfig {
+    /// Time step, s.
+    pub dt: f64,
+    /// Gravity g (acting along −z), m/s².
+    pub gravity: f64,
+    /// Ground contact.
+    pub contact: ContactParams,
+    /// Joint servo gains.
+    pub gains: ServoGains,
+    /// Fall and divergence detection.
+    pub fall: FallLimits,
+    /// Weld the trunk to the world (for bench tests of the legs); default `false`.
+    pub fixed_base: bool,
+}
+
+impl SimConfig {
+    /// Defaults for `model`: [`DEFAULT_DT`], standard gravity, rubber-sole contact, gains from
+    /// [`ServoGains::default_for`], default fall limits, floating trunk.
+    pub fn default_for(model: &RobotModel) -> SimConfig {
+        SimConfig {
+            dt: DEFAULT_DT,
+            gravity: STANDARD_GRAVITY,
+            contact: ContactParams::default(),
+            gains: ServoGains::default_for(model, DEFAULT_DT),
+            fall: FallLimits::default(),
+            fixed_base: false,
+        }
+    }
+}

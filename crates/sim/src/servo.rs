@@ -1,0 +1,100 @@
+//! Joint commands and the PD servo's gains.
+
+use model::{JOINT_NAMES, LegJoint, NUM_JOINTS, RobotModel};
+use nalgebra::{Isometry3, Point3};
+
+/// What drives the joints for one step.
+#[derive(Debug, Clone, Copy)]
+pub enum Command<'a> {
+    /// Joint torques, N·m (saturated at the URDF effort limit).
+    Torque(&'a [f64; NUM_JOINTS]),
+    /// PD servo: τ = Kp·(q − q_meas) + Kd·(q̇ − q̇_meas) + τ_ff, then saturated.
+    Servo {
+        /// Target joint angles, rad.
+        q: &'a [f64; NUM_JOINTS],
+        /// Target joint velocities, rad/s.
+        qd: &'a [f64; NUM_JOINTS],
+        /// Optional feed-forward torque, N·m.
+        tau_ff: Option<&'a [f64; NUM_JOINTS]>,
+    },
+}
+
+/// Per-joint PD gains, in [`JOINT_NAMES`] order.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ServoGains {
+    /// Kp, N·m/rad.
+    pub kp: [f64; NUM_JOINTS],
+    /// Kd, N·m·s/rad.
+    pub kd: [f64; NUM_JOINTS],
+}
+
+/// Nominal (Kp, Kd) per leg joint before the step-size limits.
+fn nominal(j: LegJoint) -> (f64, f64) {
+    match j {
+        LegJoint::HipYaw => (300.0, 5.0),
+        LegJoint::HipRoll | LegJoint::HipPitch | LegJoint::Knee => (800.0, 40.0),
+        LegJoint::AnklePitch | LegJoint::AnkleRoll => (600.0, 10.0),
+    }
+}
+
+const LEG: [LegJoint; 6] = [
+    LegJoint::HipYaw,
+    LegJoint::HipRoll,
+    LegJoint::HipPitch,
+    LegJoint::Knee,
+    LegJoint::AnklePitch,
+    LegJoint::AnkleRoll,
+];
+
+impl ServoGains {
+    /// Gains for `model` at time step `dt`: nominal values (hip yaw 300/5, hip roll, hip pitch
+    /// and knee 800/40, ankles 600/10, in N·m/rad and N·m·s/rad) limited for the explicit servo to
+    /// Kd ≤ I/dt (half the stability bound 2I/dt) and Kp ≤ 0.5·I/dt² (ω·dt ≤ 0.7), where I is
+    /// [`joint_inertia`] (the distal subtree about the joint axis in the zero posture).
+    pub fn default_for(model: &RobotModel, dt: f64) -> ServoGains {
+        let mut kp = [0.0; NUM_JOINTS];
+        let mut kd = [0.0; NUM_JOINTS];
+        for i in 0..NUM_JOINTS {
+            let (p, d) = nominal(LEG[i % 6]);
+            let inertia = joint_inertia(model, i);
+            kd[i] = d.min(inertia / dt);
+            kp[i] = p.min(0.5 * inertia / (dt * dt));
+        }
+        ServoGains { kp, kd }
+    }
+}
+
+/// Inertia of everything distal to actuated joint `i` ([`JOINT_NAMES`] order) about the
+/// joint's axis, at the zero posture, kg·m²: Σ aᵀ·I_c·a + m·|a × (c − o)|².
+pub fn joint_inertia(model: &RobotModel, i: usize) -> f64 {
+    debug_assert!(i < JOINT_NAMES.len());
+    let q = [0.0; NUM_JOINTS];
+    let poses = model.forward_kinematics(&Isometry3::identity(), &q);
+    let ji = model.actuated[i];
+    let joint = &model.joints[ji];
+    let child_pose = poses[joint.child];
+    let o = child_pose.translation.vector;
+    let a = child_pose.rotation * joint.axis.into_inner();
+    let mut sum = 0.0;
+    for (li, link) in model.links.iter().enumerate() {
+        // Is `li` in the subtree of the joint's child?
+        let mut k = li;
+        let inside = loop {
+            if k == joint.child {
+                break true;
+            }
+            match model.links[k].parent_joint {
+                Some(pj) => k = model.joints[pj].parent,
+                None => break false,
+            }
+        };
+        if !inside {
+            continue;
+        }
+        let r = poses[li].rotation.to_rotation_matrix();
+        let iw = r.matrix() * link.inertia * r.matrix().transpose();
+        let c = (poses[li] * Point3::from(link.com)).coords;
+        sum += a.dot(&(iw * a)) + link.mass * a.cross(&(c - o)).norm_squared();
+    }
+    sum
+}

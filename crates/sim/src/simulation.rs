@@ -1,0 +1,407 @@
+//! The 12-joint robot in a [`World`]: servo, saturation, measurement, fall detection.
+
+use model::{NUM_JOINTS, RobotModel, Terrain};
+use nalgebra::{Isometry3, Point3, Vector2, Vector3};
+
+use crate::config::SimConfig;
+use crate::contact::ContactPoint;
+use crate::error::SimError;
+use crate::mechanism::Mechanism;
+use crate::polygon::{convex_hull, signed_distance};
+use crate::servo::Command;
+use crate::state::SimState;
+use crate::world::World;
+
+/// Spheres closer than this to the lowest one (m) count as touching when the robot is placed.
+const PLACE_TOLERANCE: f64 = 1e-3;
+
+/// A running simulation of the robot.
+#[derive(Debug)]
+pub struct Simulation {
+    world: World,
+    cfg: SimConfig,
+    terrain: Terrain,
+    /// World joint index of actuated joint i.
+    jmap: [usize; NUM_JOINTS],
+    effort: [f64; NUM_JOINTS],
+    masses: Vec<f64>,
+    link_com: Vec<Vector3<f64>>,
+    feet: [usize; 2],
+    state: SimState,
+    stopped: Option<SimError>,
+    hull_pts: Vec<Vector2<f64>>,
+}
+
+impl Simulation {
+    /// The robot in joint posture `q0`, trunk at `world_from_trunk` but moved vertically so
+    /// that the lowest sole spheres (all those within 1 mm of the lowest) press into the
+    /// ground by their static Hertz penetration for an equal share of the weight: no drop,
+    /// and the settling that follows stays well below 1 mm. With `cfg.fixed_base` the trunk is
+    /// welded where given. Velocities start at zero.
+    pub fn new(
+        model: &RobotModel,
+        terrain: &Terrain,
+        cfg: SimConfig,
+        world_from_trunk: Isometry3<f64>,
+        q0: &[f64; NUM_JOINTS],
+    ) -> Result<Simulation, SimError> {
+        check_config(&cfg)?;
+        let mech = Mechanism::from_model(model, cfg.fixed_base);
+        let revs = mech.revolute_bodies();
+        let mut jmap = [0; NUM_JOINTS];
+        for (i, slot) in jmap.iter_mut().enumerate() {
+            let child = model.actuated_joint(i).child;
+            *slot = revs
+                .iter()
+                .position(|&b| b == child)
+                .ok_or_else(|| SimError::Mechanism {
+                    body: child,
+                    message: format!(
+                        "joint {} has no revolute body",
+                        model.actuated_joint(i).name
+                    ),
+                })?;
+        }
+        let mut q_world = vec![0.0; revs.len()];
+        for i in 0..NUM_JOINTS {
+            q_world[jmap[i]] = q0[i];
+        }
+        let mut start = world_from_trunk;
+        if !cfg.fixed_base {
+            start.translation.vector.z += placement_shift(model, terrain, &cfg, &start, q0);
+        }
+        let world = World::new(
+            &mech,
+            terrain,
+            cfg.contact,
+            cfg.dt,
+            cfg.gravity,
+            &start,
+            &q_world,
+        )?;
+        let nl = model.links.len();
+        let ns = world.contacts().len();
+        let state = SimState {
+            t: 0.0,
+            q: *q0,
+            qd: [0.0; NUM_JOINTS],
+            tau: [0.0; NUM_JOINTS],
+            power: [0.0; NUM_JOINTS],
+            saturated: [false; NUM_JOINTS],
+            saturation_count: [0; NUM_JOINTS],
+            world_from_link: vec![Isometry3::identity(); nl],
+            link_linear_velocity: vec![Vector3::zeros(); nl],
+            link_angular_velocity: vec![Vector3::zeros(); nl],
+            world_from_trunk: start,
+            trunk_linear_velocity: Vector3::zeros(),
+            trunk_angular_velocity: Vector3::zeros(),
+            com: Vector3::zeros(),
+            com_velocity: Vector3::zeros(),
+            contacts: world.contacts().to_vec(),
+            foot_wrench: [(Vector3::zeros(), Vector3::zeros()); 2],
+            zmp: None,
+            support_polygon: Vec::with_capacity(2 * ns + 2),
+            margin: None,
+        };
+        let mut sim = Simulation {
+            world,
+            cfg,
+            terrain: terrain.clone(),
+            jmap,
+            effort: std::array::from_fn(|i| model.actuated_joint(i).effort),
+            masses: model.links.iter().map(|l| l.mass).collect(),
+            link_com: model.links.iter().map(|l| l.com).collect(),
+            feet: model.feet,
+            state,
+            stopped: None,
+            hull_pts: Vec::with_capacity(ns),
+        };
+        sim.measure();
+        Ok(sim)
+    }
+
+    /// The configuration in use.
+    pub fn config(&self) -> &SimConfig {
+        &self.cfg
+    }
+
+    /// The latest state (still readable after a fall).
+    pub fn state(&self) -> &SimState {
+        &self.state
+    }
+
+    /// The underlying world (rapier bodies, contacts).
+    pub fn world(&self) -> &World {
+        &self.world
+    }
+
+    /// Advances one step. After a fall or divergence every further call returns the same
+    /// error and the state stays at the step that detected it.
+    pub fn step(&mut self, cmd: Command<'_>) -> Result<&SimState, SimError> {
+        if let Some(e) = &self.stopped {
+            return Err(e.clone());
+        }
+        let s = &mut self.state;
+        let mut tau = [0.0; NUM_JOINTS];
+        for i in 0..NUM_JOINTS {
+            let raw = match cmd {
+                Command::Torque(t) => t[i],
+                Command::Servo { q, qd, tau_ff } => {
+                    self.cfg.gains.kp[i] * (q[i] - s.q[i])
+                        + self.cfg.gains.kd[i] * (qd[i] - s.qd[i])
+                        + tau_ff.map_or(0.0, |f| f[i])
+                }
+            };
+            let lim = self.effort[i];
+            let sat = raw.is_nan() || raw.abs() > lim;
+            s.saturated[i] = sat;
+            if sat {
+                s.saturation_count[i] += 1;
+            }
+            let applied = if raw.is_nan() {
+                0.0
+            } else {
+                raw.clamp(-lim, lim)
+            };
+            s.tau[i] = applied;
+            tau[self.jmap[i]] = applied;
+        }
+        self.world.step(&tau);
+        self.measure();
+        if let Some(e) = self.check() {
+            self.stopped = Some(e.clone());
+            return Err(e);
+        }
+        Ok(&self.state)
+    }
+
+    fn measure(&mut self) {
+        let w = &self.world;
+        let s = &mut self.state;
+        s.t = w.t();
+        for i in 0..NUM_JOINTS {
+            s.q[i] = w.q(self.jmap[i]);
+            s.qd[i] = w.qd(self.jmap[i]);
+            s.power[i] = s.tau[i] * s.qd[i];
+        }
+        let mut m = 0.0;
+        let mut com = Vector3::zeros();
+        let mut vcom = Vector3::zeros();
+        for b in 0..s.world_from_link.len() {
+            let pose = w.body_pose(b);
+            let (v, om) = w.body_velocity(b);
+            s.world_from_link[b] = pose;
+            s.link_linear_velocity[b] = v;
+            s.link_angular_velocity[b] = om;
+            let c = (pose * Point3::from(self.link_com[b])).coords;
+            com += self.masses[b] * c;
+            vcom += self.masses[b] * v;
+            m += self.masses[b];
+        }
+        s.com = com / m;
+        s.com_velocity = vcom / m;
+        let trunk = s.world_from_link[0];
+        let trunk_com = (trunk * Point3::from(self.link_com[0])).coords;
+        s.world_from_trunk = trunk;
+        s.trunk_angular_velocity = s.link_angular_velocity[0];
+        s.trunk_linear_velocity = s.link_linear_velocity[0]
+            + s.trunk_angular_velocity
+                .cross(&(trunk.translation.vector - trunk_com));
+        s.contacts.copy_from_slice(w.contacts());
+        // Foot wrenches and the ZMP.
+        let mut f_tot = Vector3::zeros();
+        let mut m_tot = Vector3::zeros();
+        let mut fz_sum = 0.0;
+        let mut zf = 0.0;
+        s.foot_wrench = [(Vector3::zeros(), Vector3::zeros()); 2];
+        self.hull_pts.clear();
+        for c in s.contacts.iter().filter(|c| c.in_contact) {
+            f_tot += c.force;
+            m_tot += c.position.cross(&c.force);
+            let fnrm = c.force.dot(&c.normal).max(0.0);
+            fz_sum += fnrm;
+            zf += fnrm * c.position.z;
+            if let Some(k) = self.feet.iter().position(|&f| f == c.body) {
+                let o = s.world_from_link[c.body].translation.vector;
+                s.foot_wrench[k].0 += c.force;
+                s.foot_wrench[k].1 += (c.position - o).cross(&c.force);
+            }
+            self.hull_pts.push(Vector2::new(c.position.x, c.position.y));
+        }
+        s.zmp = if f_tot.z > 1.0 && fz_sum > 0.0 {
+            let z = zf / fz_sum;
+            Some(Vector3::new(
+                (z * f_tot.x - m_tot.y) / f_tot.z,
+                (m_tot.x + z * f_tot.y) / f_tot.z,
+                z,
+            ))
+        } else {
+            None
+        };
+        convex_hull(&mut self.hull_pts, &mut s.support_polygon);
+        s.margin = match s.zmp {
+            Some(p) => signed_distance(&s.support_polygon, &Vector2::new(p.x, p.y)),
+            None => None,
+        };
+    }
+
+    fn check(&self) -> Option<SimError> {
+        let s = &self.state;
+        let t = s.t;
+        let lim = &self.cfg.fall;
+        let finite = s.q.iter().chain(s.qd.iter()).all(|v| v.is_finite())
+            && s.world_from_trunk
+                .translation
+                .vector
+                .iter()
+                .all(|v| v.is_finite())
+            && s.com.iter().all(|v| v.is_finite());
+        if !finite {
+            return Some(SimError::Diverged {
+                t,
+                reason: "non-finite joint state or trunk pose".into(),
+            });
+        }
+        for (b, (v, w)) in s
+            .link_linear_velocity
+            .iter()
+            .zip(&s.link_angular_velocity)
+            .enumerate()
+        {
+            if v.norm().is_nan() || v.norm() > lim.max_speed {
+                return Some(SimError::Diverged {
+                    t,
+                    reason: format!(
+                        "link {b} speed {:.3} m/s exceeds {} m/s",
+                        v.norm(),
+                        lim.max_speed
+                    ),
+                });
+            }
+            if w.norm().is_nan() || w.norm() > lim.max_angular_speed {
+                return Some(SimError::Diverged {
+                    t,
+                    reason: format!(
+                        "link {b} angular speed {:.3} rad/s exceeds {} rad/s",
+                        w.norm(),
+                        lim.max_angular_speed
+                    ),
+                });
+            }
+        }
+        let p = s.world_from_trunk.translation.vector;
+        let h = p.z - self.terrain.height(p.x, p.y);
+        if h < lim.min_trunk_height {
+            return Some(SimError::Fell {
+                t,
+                reason: format!("trunk height {h:.4} m below {} m", lim.min_trunk_height),
+            });
+        }
+        let up = s.world_from_trunk.rotation * Vector3::z();
+        let tilt = up.z.clamp(-1.0, 1.0).acos();
+        if tilt > lim.max_tilt {
+            return Some(SimError::Fell {
+                t,
+                reason: format!("trunk tilt {tilt:.4} rad beyond {} rad", lim.max_tilt),
+            });
+        }
+        None
+    }
+}
+
+fn check_config(cfg: &SimConfig) -> Result<(), SimError> {
+    let bad = |field: &'static str, value: f64, message: &str| {
+        Err(SimError::Config {
+            field,
+            value,
+            message: message.into(),
+        })
+    };
+    if !(cfg.dt > 0.0 && cfg.dt <= 0.01) {
+        return bad("dt", cfg.dt, "time step must be in (0, 10 ms]");
+    }
+    if !(cfg.gravity.is_finite() && cfg.gravity >= 0.0) {
+        return bad("gravity", cfg.gravity, "must be finite and non-negative");
+    }
+    let c = &cfg.contact;
+    if !(c.e_m > 0.0 && c.e_m.is_finite()) {
+        return bad("contact.e_m", c.e_m, "Young's modulus must be positive");
+    }
+    if !(c.cr > 0.0 && c.cr <= 1.0) {
+        return bad("contact.cr", c.cr, "restitution must be in (0, 1]");
+    }
+    if !(c.v_t > 0.0 && c.v_t.is_finite()) {
+        return bad("contact.v_t", c.v_t, "transition velocity must be positive");
+    }
+    if !(c.mu >= 0.0 && c.mu.is_finite()) {
+        return bad(
+            "contact.mu",
+            c.mu,
+            "friction coefficient must be non-negative",
+        );
+    }
+    if !(c.friction.stiffness > 0.0 && c.friction.stiffness.is_finite()) {
+        return bad(
+            "contact.friction.stiffness",
+            c.friction.stiffness,
+            "bristle stiffness must be positive",
+        );
+    }
+    if !(c.friction.damping >= 0.0 && c.friction.damping.is_finite()) {
+        return bad(
+            "contact.friction.damping",
+            c.friction.damping,
+            "bristle damping must be non-negative",
+        );
+    }
+    for (i, (&kp, &kd)) in cfg.gains.kp.iter().zip(&cfg.gains.kd).enumerate() {
+        if !(kp >= 0.0 && kp.is_finite() && kd >= 0.0 && kd.is_finite()) {
+            return bad(
+                "gains",
+                i as f64,
+                "Kp and Kd must be finite and non-negative (value = joint index)",
+            );
+        }
+    }
+    Ok(())
+}
+
+/// Vertical shift (m) that puts the lowest sole spheres at their static penetration.
+fn placement_shift(
+    model: &RobotModel,
+    terrain: &Terrain,
+    cfg: &SimConfig,
+    world_from_trunk: &Isometry3<f64>,
+    q0: &[f64; NUM_JOINTS],
+) -> f64 {
+    let poses = model.forward_kinematics(world_from_trunk, q0);
+    // (clearance, normal z, radius) per sphere.
+    let mut spheres: Vec<(f64, f64, f64)> = Vec::new();
+    for (li, link) in model.links.iter().enumerate() {
+        for s in &link.contacts {
+            let c = (poses[li] * Point3::from(s.center)).coords;
+            let surf = terrain.surface(c.x, c.y);
+            let d = (c.z - surf.z) * surf.normal.z;
+            spheres.push((d - s.radius, surf.normal.z, s.radius));
+        }
+    }
+    let Some(&(h_min, nz, r)) = spheres.iter().min_by(|a, b| a.0.total_cmp(&b.0)) else {
+        return 0.0;
+    };
+    let touching = spheres
+        .iter()
+        .filter(|s| s.0 - h_min < PLACE_TOLERANCE)
+        .count()
+        .max(1);
+    let load = model.total_mass() * cfg.gravity / touching as f64;
+    let delta = cfg.contact.static_penetration(r, load * nz);
+    -(h_min + delta) / nz.max(1e-6)
+}
+
+/// Contact points of one foot (helper for users of [`SimState::contacts`]).
+pub fn foot_contacts(
+    contacts: &[ContactPoint],
+    side: model::Side,
+) -> impl Iterator<Item = &ContactPoint> {
+    contacts.iter().filter(move |c| c.side == side)
+}

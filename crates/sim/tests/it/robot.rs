@@ -1,0 +1,313 @@
+//! The Table I biped in the simulator: placement, standing ZMP, chatter, eq. (13)
+//! cross-check, determinism, saturation, falls.
+
+use model::{LegJoint, NUM_JOINTS, RobotModel, Side};
+use nalgebra::Vector3;
+use sim::{Command, ContactParams, ServoGains, SimConfig, SimError, SimState, joint_inertia};
+
+use crate::common::{crouch, hold, stand_stats, standing};
+
+fn mean_penetration(s: &SimState) -> f64 {
+    let c: Vec<f64> = s.contacts.iter().map(|c| c.penetration).collect();
+    c.iter().sum::<f64>() / c.len() as f64
+}
+
+#[test]
+fn standing_robot_is_placed_at_static_penetration_and_zmp_is_under_the_com() {
+    let model = RobotModel::default_biped();
+    let mut sim = standing(SimConfig::default_for(&model));
+    let s0 = sim.state().clone();
+    // Placed, not dropped: all 8 spheres at the static Hertz penetration for an equal share.
+    let p = ContactParams::default();
+    let share = model.total_mass() * 9.81 / 8.0;
+    let expect = p.static_penetration(0.02, share);
+    for c in &s0.contacts {
+        assert!(
+            (c.penetration - expect).abs() < 1e-9,
+            "{} vs {expect}",
+            c.penetration
+        );
+    }
+    let feet0: Vec<Vector3<f64>> = model
+        .feet
+        .iter()
+        .map(|&f| s0.world_from_link[f].translation.vector)
+        .collect();
+    hold(&mut sim, 2000).unwrap();
+    let s = sim.state();
+    // Contact settling: mean penetration and foot heights move by far less than 1 mm.
+    let settle = mean_penetration(s) - mean_penetration(&s0);
+    let mut foot_move: f64 = 0.0;
+    for (k, &f) in model.feet.iter().enumerate() {
+        foot_move = foot_move.max((s.world_from_link[f].translation.vector - feet0[k]).norm());
+    }
+    println!(
+        "settling: penetration {:+.4} mm, foot displacement {:.4} mm, trunk z {:+.3} mm (servo sag)",
+        settle * 1e3,
+        foot_move * 1e3,
+        (s.world_from_trunk.translation.z - s0.world_from_trunk.translation.z) * 1e3
+    );
+    assert!(settle.abs() < 1e-3 && foot_move < 1e-3);
+    // Static: the measured ZMP is the ground projection of the CoM.
+    let zmp = s.zmp.expect("standing robot has a ZMP");
+    let err = (zmp.xy() - s.com.xy()).norm();
+    println!("standing ZMP - CoM projection: {:.4} mm", err * 1e3);
+    assert!(err < 5e-3, "ZMP {zmp} vs CoM {}", s.com);
+    assert!(s.margin.unwrap() > 0.05, "margin {:?}", s.margin);
+    assert!(s.support_polygon.len() >= 4);
+    // Foot wrenches carry the weight.
+    let fz = s.foot_wrench[0].0.z + s.foot_wrench[1].0.z;
+    assert!((fz - model.total_mass() * 9.81).abs() < 1.0, "fz {fz}");
+}
+
+#[test]
+fn feet_do_not_chatter_at_the_default_step() {
+    let model = RobotModel::default_biped();
+    let cfg = SimConfig::default_for(&model);
+    assert_eq!(cfg.dt, sim::DEFAULT_DT);
+    let (w, _, _) = stand_stats(cfg.clone(), 2.0);
+    println!(
+        "default dt {} s: RMS foot angular velocity {w:.3e} rad/s",
+        cfg.dt
+    );
+    assert!(w < 1e-2, "feet chatter: {w} rad/s");
+    // The same step with the damping terms explicit chatters: the semi-implicit treatment is
+    // what allows this step.
+    let mut explicit = cfg;
+    explicit.contact.implicit_damping = false;
+    let (we, _, _) = stand_stats(explicit, 2.0);
+    println!("explicit damping at the same step: {we:.3e} rad/s");
+    assert!(we > 0.1, "explicit damping unexpectedly quiet: {we}");
+}
+
+/// Joint targets of a lateral sway (hip roll and ankle roll in opposition, feet stay flat)
+/// combined with a slow bob (hip, knee, ankle pitch).
+fn sway(t: f64) -> ([f64; NUM_JOINTS], [f64; NUM_JOINTS]) {
+    let mut q = crouch();
+    let mut qd = [0.0; NUM_JOINTS];
+    let w = 2.0 * std::f64::consts::PI * 1.0;
+    let (a, b) = (0.03, 0.03);
+    let (s, c) = ((w * t).sin(), (w * t).cos());
+    let (s2, c2) = ((2.0 * w * t).sin(), (2.0 * w * t).cos());
+    for side in Side::BOTH {
+        q[LegJoint::HipRoll.index(side)] += a * s;
+        qd[LegJoint::HipRoll.index(side)] += a * w * c;
+        q[LegJoint::AnkleRoll.index(side)] -= a * s;
+        qd[LegJoint::AnkleRoll.index(side)] -= a * w * c;
+        for (j, k) in [
+            (LegJoint::HipPitch, -1.0),
+            (LegJoint::Knee, 2.0),
+            (LegJoint::AnklePitch, -1.0),
+        ] {
+            q[j.index(side)] += k * b * s2;
+            qd[j.index(side)] += k * b * 2.0 * w * c2;
+        }
+    }
+    (q, qd)
+}
+
+/// Runs the sway for `steps` steps, calling `f` with each state.
+fn run_sway(cfg: SimConfig, steps: usize, mut f: impl FnMut(&SimState)) {
+    let mut sim = standing(cfg);
+    let dt = sim.config().dt;
+    for i in 0..steps {
+        let (q, qd) = sway(i as f64 * dt);
+        let s = sim
+            .step(Command::Servo {
+                q: &q,
+                qd: &qd,
+                tau_ff: None,
+            })
+            .unwrap();
+        f(s);
+    }
+}
+
+#[test]
+fn measured_zmp_agrees_with_eq13_from_link_accelerations() {
+    let model = RobotModel::default_biped();
+    let cfg = SimConfig::default_for(&model);
+    let dt = cfg.dt;
+    let g = cfg.gravity;
+    let mut prev: Option<SimState> = None;
+    let mut worst: f64 = 0.0;
+    let mut sum = 0.0;
+    let mut n = 0usize;
+    let mut sway_y: f64 = 0.0;
+    run_sway(cfg, 2000, |s| {
+        if let Some(p) = &prev
+            && s.t > 0.2
+        {
+            // Eq. (13)/(14) with ERRATA 4, on the plane z = z_bar of the measured ZMP. The
+            // contact forces of state n act over [t_{n-1}, t_n] at the poses of t_{n-1}: use
+            // those positions and the accelerations (v_n - v_{n-1}) / dt.
+            let zmp = s.zmp.unwrap();
+            let zb = zmp.z;
+            let (mut num_x, mut num_y, mut den) = (0.0, 0.0, 0.0);
+            for (li, link) in model.links.iter().enumerate() {
+                let m = link.mass;
+                let c = model.link_com_world(li, &p.world_from_link) - Vector3::new(0.0, 0.0, zb);
+                let a = (s.link_linear_velocity[li] - p.link_linear_velocity[li]) / dt;
+                let r = p.world_from_link[li].rotation.to_rotation_matrix();
+                let rn = s.world_from_link[li].rotation.to_rotation_matrix();
+                let i0 = r.matrix() * link.inertia * r.matrix().transpose();
+                let i1 = rn.matrix() * link.inertia * rn.matrix().transpose();
+                let ldot =
+                    (i1 * s.link_angular_velocity[li] - i0 * p.link_angular_velocity[li]) / dt;
+                den += m * (a.z + g);
+                num_x += m * (a.z + g) * c.x - m * a.x * c.z - ldot.y;
+                num_y += m * (a.z + g) * c.y - m * a.y * c.z + ldot.x;
+            }
+            let eq13 = Vector3::new(num_x / den, num_y / den, zb);
+            let e = (eq13.xy() - zmp.xy()).norm();
+            worst = worst.max(e);
+            sum += e;
+            n += 1;
+            sway_y = sway_y.max((zmp.y - s.com.y).abs());
+        }
+        prev = Some(s.clone());
+    });
+    println!(
+        "ZMP (contact forces) vs eq. 13 (link accelerations): mean {:.4} mm, max {:.4} mm over {n} steps; dynamic ZMP-CoM offset up to {:.1} mm",
+        sum / n as f64 * 1e3,
+        worst * 1e3,
+        sway_y * 1e3
+    );
+    assert!(
+        sway_y > 5e-3,
+        "the motion is not dynamic enough to test anything"
+    );
+    // Measured: mean 0.6 mm, max 3.6 mm; the largest gaps follow a sphere lifting or landing
+    // (rapier's semi-implicit Coriolis terms and the body velocities taken at the new pose).
+    assert!(
+        sum / (n as f64) < 1e-3,
+        "mean disagreement {} m",
+        sum / n as f64
+    );
+    assert!(worst < 5e-3, "max disagreement {worst} m");
+}
+
+fn state_hash(s: &SimState, h: &mut u64) {
+    let mut mix = |v: f64| {
+        *h ^= v.to_bits();
+        *h = h.wrapping_mul(0x100000001b3);
+    };
+    s.q.iter().chain(&s.qd).chain(&s.tau).for_each(|v| mix(*v));
+    for p in &s.world_from_link {
+        p.translation.vector.iter().for_each(|v| mix(*v));
+        p.rotation.coords.iter().for_each(|v| mix(*v));
+    }
+    for c in &s.contacts {
+        c.force.iter().for_each(|v| mix(*v));
+    }
+}
+
+#[test]
+fn identical_runs_are_bit_identical() {
+    let model = RobotModel::default_biped();
+    let run = || {
+        let mut hashes = Vec::new();
+        let mut h = 0xcbf29ce484222325u64;
+        run_sway(SimConfig::default_for(&model), 1000, |s| {
+            state_hash(s, &mut h);
+            hashes.push(h);
+        });
+        hashes
+    };
+    let a = run();
+    let b = run();
+    assert_eq!(a.len(), 1000);
+    assert!(
+        a == b,
+        "runs differ at step {:?}",
+        a.iter().zip(&b).position(|(x, y)| x != y)
+    );
+    println!("final state hash {:016x}", a[999]);
+}
+
+#[test]
+fn saturation_clips_the_torque_and_is_counted() {
+    let model = RobotModel::default_biped();
+    let mut cfg = SimConfig::default_for(&model);
+    cfg.fixed_base = true;
+    cfg.gravity = 0.0;
+    let mut sim = sim::Simulation::new(
+        &model,
+        &model::Terrain::flat(),
+        cfg,
+        nalgebra::Isometry3::translation(0.0, 0.0, 2.0),
+        &crouch(),
+    )
+    .unwrap();
+    let knee = LegJoint::Knee.index(Side::Left);
+    let effort = model.actuated_joint(knee).effort;
+    // From rest, a servo asked for a 2 rad step wants Kp * 2 = 1600 N m > 400 N m.
+    let mut q = crouch();
+    q[knee] += 2.0;
+    sim.step(Command::Servo {
+        q: &q,
+        qd: &[0.0; NUM_JOINTS],
+        tau_ff: None,
+    })
+    .unwrap();
+    assert_eq!(sim.state().tau[knee], effort);
+    assert_eq!(sim.state().saturation_count[knee], 1);
+    // Raw torque commands are clipped the same way.
+    let mut tau = [0.0; NUM_JOINTS];
+    tau[knee] = -1000.0;
+    for _ in 0..10 {
+        sim.step(Command::Torque(&tau)).unwrap();
+    }
+    let s = sim.state();
+    assert_eq!(s.tau[knee], -effort);
+    assert!(s.saturated[knee]);
+    assert_eq!(s.saturation_count[knee], 11);
+    assert_eq!(s.saturation_count.iter().sum::<u64>(), 11);
+    assert!((s.power[knee] - s.tau[knee] * s.qd[knee]).abs() < 1e-9);
+}
+
+#[test]
+fn a_limp_robot_falls_and_the_run_stops_with_time_and_reason() {
+    let model = RobotModel::default_biped();
+    let mut sim = standing(SimConfig::default_for(&model));
+    let zero = [0.0; NUM_JOINTS];
+    let mut err = None;
+    for _ in 0..3000 {
+        if let Err(e) = sim.step(Command::Torque(&zero)) {
+            err = Some(e);
+            break;
+        }
+    }
+    let Some(SimError::Fell { t, reason }) = err else {
+        panic!("expected a fall, got {err:?}");
+    };
+    println!("limp robot: fell at t = {t:.3} s: {reason}");
+    assert!(t > 0.05 && t < 3.0);
+    assert_eq!(sim.state().t, t);
+    assert!(matches!(
+        sim.step(Command::Torque(&zero)),
+        Err(SimError::Fell { .. })
+    ));
+}
+
+#[test]
+fn default_gains_respect_the_explicit_damping_bound() {
+    let model = RobotModel::default_biped();
+    for dt in [1e-3, 5e-3] {
+        let g = ServoGains::default_for(&model, dt);
+        for i in 0..NUM_JOINTS {
+            let inertia = joint_inertia(&model, i);
+            assert!(
+                g.kd[i] < 2.0 * inertia / dt,
+                "joint {i}: kd {} I {inertia}",
+                g.kd[i]
+            );
+            assert!(g.kp[i] * dt * dt / inertia < 1.0);
+        }
+    }
+    // At 5 ms the light ankle-roll joints get less damping than nominal.
+    let a = LegJoint::AnkleRoll.index(Side::Left);
+    assert!(
+        ServoGains::default_for(&model, 5e-3).kd[a] < ServoGains::default_for(&model, 1e-3).kd[a]
+    );
+}
