@@ -37,7 +37,8 @@ def blueprint() -> rrb.Blueprint:
             rrb.TimeSeriesView(name="Planned joint angle (rad)", origin="/joint_states/planned/position"),
         ),
         rrb.TimeSeriesView(name="Joint speed (rad/s)", origin="/joint_states/velocity"),
-        rrb.TimeSeriesView(name="ZMP measured vs planned (m)", origin="/zmp"),
+        rrb.TimeSeriesView(name="ZMP measured vs planned, CoM (m)", origin="/",
+                           contents=["+ /zmp/**", "+ /com/**"]),
         rrb.TimeSeriesView(name="Stability margin (m)", origin="/margin"),
         rrb.TimeSeriesView(name="Contact wrench (N, N·m)", origin="/contact"),
     )

@@ -6,8 +6,8 @@ usage: python assets/layouts/make_foxglove_layout.py      (needs `pip install fo
 
 The layout uses only the topics of a gaitlab MCAP (docs/logging.md): a 3-D panel showing the
 URDF from /robot_description posed by /tf, the ZMP points (/viz/zmp) and the support polygons;
-plots of joint torque and speed, ZMP measured vs planned (x and y), the stability margins and
-the vertical contact forces; the /events log.
+plots of joint torque and speed, ZMP measured vs planned (x and y) with the CoM, the stability
+margins and the vertical contact forces; the /events log.
 """
 import copy
 from pathlib import Path
@@ -71,11 +71,13 @@ def three_d():
 
 
 def layout():
-    zmp = plot("ZMP measured vs planned (m)", [
+    zmp = plot("ZMP measured vs planned, and CoM (m)", [
         series("/zmp/measured.point.x", "x measured"),
         series("/zmp/planned.point.x", "x planned", line_style="dashed"),
         series("/zmp/measured.point.y", "y measured"),
         series("/zmp/planned.point.y", "y planned", line_style="dashed"),
+        series("/com.point.x", "CoM x", line_style="dotted"),
+        series("/com.point.y", "CoM y", line_style="dotted"),
     ], "m")
     margins = plot("Stability margin (m)", [
         series("/margin/measured.margin", "measured"),

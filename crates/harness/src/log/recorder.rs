@@ -6,6 +6,7 @@ use std::fmt::Write as _;
 use std::io::{Seek, Write};
 
 use model::{JOINT_NAMES, NUM_JOINTS, RobotModel, Side};
+use nalgebra::{Isometry3, Point3, Vector3};
 
 use super::cdr::{CdrWriter, Stamp};
 use super::encode::{self, Level, WORLD_FRAME};
@@ -37,6 +38,8 @@ pub struct Recorder<W: Write + Seek> {
     link_names: Vec<String>,
     /// Parent link of each link; `None` for the root.
     link_parent: Vec<Option<usize>>,
+    /// Mass (kg) and centre of mass (link frame, m) of each link, for `/com`.
+    link_mass: Vec<(f64, Vector3<f64>)>,
     /// Frame name of each foot `[left, right]`.
     foot_frame: [String; 2],
     /// URDF effort limit of each actuated joint, N·m.
@@ -120,6 +123,7 @@ impl<W: Write + Seek> Recorder<W> {
             .iter()
             .map(|l| l.parent_joint.map(|j| model.joints[j].parent))
             .collect();
+        let link_mass = model.links.iter().map(|l| (l.mass, l.com)).collect();
         let foot_frame = Side::BOTH.map(|s| model.links[model.feet[s.index()]].name.clone());
         let effort_limit = std::array::from_fn(|i| model.actuated_joint(i).effort);
 
@@ -131,6 +135,7 @@ impl<W: Write + Seek> Recorder<W> {
             text: String::with_capacity(256),
             link_names,
             link_parent,
+            link_mass,
             foot_frame,
             effort_limit,
             epoch_offset_ns: opts.epoch_offset_ns,
@@ -152,8 +157,8 @@ impl<W: Write + Seek> Recorder<W> {
         self.ticks
     }
 
-    /// Logs one tick: `/tf` (at the tf rate), joint states measured and planned, ZMPs,
-    /// contact wrenches, margins, and at the viz rate `/viz/zmp` and the support polygons.
+    /// Logs one tick: `/tf` (at the tf rate), joint states measured and planned, ZMPs, the
+    /// centre of mass, contact wrenches, margins, and at the viz rate `/viz/zmp` and the support polygons.
     /// Absent measured values (`None`) are not written.
     pub fn tick(&mut self, tick: &LogTick<'_>) -> Result<(), LogError> {
         if tick.world_from_link.len() != self.link_names.len() {
@@ -192,6 +197,10 @@ impl<W: Write + Seek> Recorder<W> {
         }
         encode::point_stamped(&mut self.cdr, stamp, WORLD_FRAME, &tick.zmp_planned);
         self.write(Topic::ZmpPlanned, ns)?;
+
+        let com = center_of_mass(&self.link_mass, tick.world_from_link);
+        encode::point_stamped(&mut self.cdr, stamp, WORLD_FRAME, &com);
+        self.write(Topic::Com, ns)?;
 
         for side in Side::BOTH {
             let (force, torque) = &tick.foot_wrench[side.index()];
@@ -342,6 +351,20 @@ impl<W: Write + Seek> Recorder<W> {
             .write_to_known_channel(&header, self.cdr.bytes())?;
         Ok(())
     }
+}
+
+/// Whole-body centre of mass in the world frame, m: `Σ m_i · (world_from_link_i · c_i) / Σ m_i`.
+fn center_of_mass(
+    link_mass: &[(f64, Vector3<f64>)],
+    world_from_link: &[Isometry3<f64>],
+) -> Vector3<f64> {
+    let mut sum = Vector3::zeros();
+    let mut total = 0.0;
+    for ((m, c), pose) in link_mass.iter().zip(world_from_link) {
+        sum += *m * (pose * Point3::from(*c)).coords;
+        total += m;
+    }
+    sum / total
 }
 
 /// Period of a rate in ns, or an option error.

@@ -21,6 +21,9 @@ pub enum Topic {
     ZmpMeasured,
     /// `/zmp/planned`, `geometry_msgs/msg/PointStamped` in `world`, m.
     ZmpPlanned,
+    /// `/com`, `geometry_msgs/msg/PointStamped` in `world`, m: the whole-body centre of mass,
+    /// computed by the recorder from the link poses and the model's link masses.
+    Com,
     /// `/contact/l_foot`, `geometry_msgs/msg/WrenchStamped` in the left foot link frame (N, N·m).
     ContactLeft,
     /// `/contact/r_foot`, `geometry_msgs/msg/WrenchStamped` in the right foot link frame.
@@ -42,7 +45,7 @@ pub enum Topic {
 
 impl Topic {
     /// Number of channels.
-    pub const COUNT: usize = 14;
+    pub const COUNT: usize = 15;
 
     /// Every channel, in channel-id order.
     pub const ALL: [Topic; Topic::COUNT] = [
@@ -52,6 +55,7 @@ impl Topic {
         Topic::JointStatesPlanned,
         Topic::ZmpMeasured,
         Topic::ZmpPlanned,
+        Topic::Com,
         Topic::ContactLeft,
         Topic::ContactRight,
         Topic::VizZmp,
@@ -71,6 +75,7 @@ impl Topic {
             Topic::JointStatesPlanned => "/joint_states/planned",
             Topic::ZmpMeasured => "/zmp/measured",
             Topic::ZmpPlanned => "/zmp/planned",
+            Topic::Com => "/com",
             Topic::ContactLeft => "/contact/l_foot",
             Topic::ContactRight => "/contact/r_foot",
             Topic::VizZmp => "/viz/zmp",
@@ -102,7 +107,7 @@ impl Topic {
             Topic::RobotDescription => &schemas::STRING,
             Topic::Tf => &schemas::TF_MESSAGE,
             Topic::JointStates | Topic::JointStatesPlanned => &schemas::JOINT_STATE,
-            Topic::ZmpMeasured | Topic::ZmpPlanned => &schemas::POINT_STAMPED,
+            Topic::ZmpMeasured | Topic::ZmpPlanned | Topic::Com => &schemas::POINT_STAMPED,
             Topic::ContactLeft | Topic::ContactRight => &schemas::WRENCH_STAMPED,
             Topic::VizZmp => &schemas::POINT_CLOUD2,
             Topic::SupportPolygonMeasured | Topic::SupportPolygonPlanned => {

@@ -485,6 +485,15 @@ fn one_message_of_each_channel_decodes_to_the_logged_values() {
         decoded += 1;
     }
 
+    // /com, cross-checked against the model crate's own centre of mass
+    let mut c = Cdr::new(at(&all, Topic::Com, PROBE));
+    assert_eq!(c.header(), (stamp, "world".to_string()));
+    let com = c.v3();
+    let want = model.center_of_mass(&s.poses);
+    assert!((com - want).norm() < 1e-12, "/com {com} vs model {want}");
+    c.done();
+    decoded += 1;
+
     // contact wrenches, in the foot frames
     for (topic, side) in [
         (Topic::ContactLeft, Side::Left),
