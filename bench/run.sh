@@ -18,6 +18,9 @@ OUT="target/bench"
 VENV="target/bench-venv"
 MUJOCO_VERSION="${MUJOCO_VERSION:-4.0.1}"
 mkdir -p "$OUT"
+for arg in "$@"; do
+  if [ "$arg" = "-h" ] || [ "$arg" = "--help" ]; then HELP=1; fi
+done
 
 # ---- 1. virtual environment with mujoco from PyPI
 if [ -z "${PYTHON:-}" ]; then
@@ -30,6 +33,12 @@ fi
 if ! "$VENV/bin/python" -c "import mujoco, sys; sys.exit(mujoco.__version__ != '$MUJOCO_VERSION')" 2>/dev/null; then
   echo "== installing mujoco==$MUJOCO_VERSION into $VENV"
   "$VENV/bin/pip" install --quiet --disable-pip-version-check "mujoco==$MUJOCO_VERSION"
+fi
+
+if [ "${HELP:-0}" = 1 ]; then
+  sed -n '2,12p' "$0"
+  echo
+  exec "$VENV/bin/python" bench/mujoco/run_mujoco.py --help
 fi
 
 # ---- 2. the walking plan: BENCH_PLAN, else `gaitlab plan -o`, else the synthetic one

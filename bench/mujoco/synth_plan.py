@@ -8,8 +8,7 @@ and lifts its foot a few cm. It makes contacts switch on and off like walking do
 claiming to be the paper's gait. The defaults (1 s per left-right cycle, 0.05 rad of sway,
 a = 0.1 rad, about 2 cm of foot clearance) were chosen because they keep the robot upright
 open-loop in MuJoCo with both contact models at dt 1 ms and 0.5 ms; a slower, wider sway
-made the feet creep apart under the regularised friction law (it has no stiction) until the
-robot fell.
+(hip roll 0.2-0.25 rad, 3-4 s period) made the robot topple sideways over the loaded foot.
 
     python synth_plan.py -o plan.csv [--kind step|stand] [--duration 10] [--rate 200]
 """
