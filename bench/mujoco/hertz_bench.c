@@ -37,12 +37,14 @@ static const char* JOINT_NAMES[NJ] = {
 //   bristle: F_t = -k_b z - c_b v_s with z the tangential displacement of the contact point from an
 //            anchor set where the sphere touched down; clipped at mu F_n, the anchor then dragged
 //            so the spring alone carries the sliding force (the model of crates/sim/src/contact.rs).
-// Optionally (--implicit) the damping forces f_e (normal bracket part and, for bristle, c_b) are
-// replaced by the solution of (I - dt D W) f = f_e, D = df/dv per sphere, W = J M^-1 J^T over
-// the spheres in contact: backward Euler for the damping, as crates/sim/src/world.rs does.
+// Optionally (--implicit linear|newton) the damping forces (normal bracket part and, for bristle,
+// c_b) are evaluated at the end-of-step velocity they produce, through W = J M^-1 J^T over the
+// spheres in contact: backward Euler for the damping, as crates/sim/src/world.rs does (see
+// implicit_damping below).
 // The force acts at the ground point under the sphere centre, on the foot's material point there.
 
 enum { FRICTION_TANH = 0, FRICTION_BRISTLE = 1 };
+enum { IMPLICIT_OFF = 0, IMPLICIT_LINEAR = 1, IMPLICIT_NEWTON = 2 };
 
 typedef struct {
   double E, R, Cr, vt, mu, vf;  // Pa, m, -, m/s, -, m/s
@@ -72,6 +74,9 @@ static double* g_minv = NULL;  // D^-1/2 L^-T J^T rows, same size
 static double* g_sqrtinvd = NULL;  // nv
 static double g_W[3 * MAX_SPHERES * 3 * MAX_SPHERES], g_A[3 * MAX_SPHERES * 3 * MAX_SPHERES];
 static double g_b[3 * MAX_SPHERES], g_s[3 * MAX_SPHERES], g_fe[3 * MAX_SPHERES], g_u[3 * MAX_SPHERES];
+static double g_z[3 * MAX_SPHERES], g_f[3 * MAX_SPHERES], g_ft[3 * MAX_SPHERES], g_r[3 * MAX_SPHERES];
+static long g_solves = 0, g_newton = 0;
+static int g_start_static = 1;  // start at the static penetration (else: just touching)  // implicit solves and Newton iterations (or linear solves)
 static Pre g_pre[MAX_SPHERES];
 static double g_anchor[MAX_SPHERES][3];
 static int g_has_anchor[MAX_SPHERES];
@@ -83,6 +88,134 @@ static void contact_reset(void) {
   memset(g_has_anchor, 0, sizeof(g_has_anchor));
   g_calls = 0;
   g_sliding = 0;
+  g_solves = 0;
+  g_newton = 0;
+}
+
+// Damping force of one sphere in contact at point velocity u (normal bracket part + bristle
+// damping; tanh friction is not part of it) and its diagonal derivative -C (flat ground).
+static void damping_at(const Pre* pr, const double u[3], double g[3], double c[3]) {
+  const Law* L = &g_law;
+  const double vp = -u[2];
+  double sg, dsg;
+  if (fabs(vp) < L->vt) {
+    sg = tanh(2.5 * vp / L->vt);
+    dsg = 2.5 / L->vt * (1.0 - sg * sg);
+  } else {
+    sg = vp > 0 ? 0.99 : -0.99;
+    dsg = 0.0;
+  }
+  const double cb = L->friction == FRICTION_BRISTLE ? L->cb : 0.0;
+  g[0] = -cb * u[0];
+  g[1] = -cb * u[1];
+  g[2] = pr->elastic * L->k * sg;
+  c[0] = cb;
+  c[1] = cb;
+  c[2] = pr->elastic * L->k * dsg;  // d g_z / d u_z = -slope, so C_zz = slope
+}
+
+// Solves (I + dt C W) x = b for diagonal C = S^2 >= 0 and symmetric W (n x n) by Woodbury:
+// x = b - dt S (I + dt S W S)^-1 S W b, a Cholesky solve. Returns 0 if the factorisation fails.
+static int solve_ic_w(int n, const double* W, const double* s, double dt, const double* b, double* x) {
+  for (int r = 0; r < n; r++) {
+    double acc = 0.0;
+    for (int cc = 0; cc < n; cc++) {
+      acc += W[r * n + cc] * b[cc];
+      g_A[r * n + cc] = (r == cc ? 1.0 : 0.0) + dt * s[r] * W[r * n + cc] * s[cc];
+    }
+    g_u[r] = s[r] * acc;
+  }
+  if (mju_cholFactor(g_A, n, 0.0) != n) return 0;
+  mju_cholSolve(g_z, g_A, g_u, n);
+  for (int r = 0; r < n; r++) x[r] = b[r] - dt * s[r] * g_z[r];
+  return 1;
+}
+
+// |R|^2 of R(f) = f - g(v + dt W f); also S = sqrt(C(u)) for the Newton matrix I + dt C W.
+static double residual(int na, const double* W, double dt, const double* f, double* r, double* s) {
+  const int n = 3 * na;
+  double norm = 0.0;
+  for (int a = 0; a < na; a++) {
+    double u[3], g[3], c[3];
+    for (int k = 0; k < 3; k++) {
+      const double* wr = W + (3 * a + k) * n;
+      double acc = 0.0;
+      for (int cc = 0; cc < n; cc++) acc += wr[cc] * f[cc];
+      u[k] = g_pre[a].v[k] + dt * acc;
+    }
+    damping_at(&g_pre[a], u, g, c);
+    for (int k = 0; k < 3; k++) {
+      r[3 * a + k] = f[3 * a + k] - g[k];
+      norm += r[3 * a + k] * r[3 * a + k];
+      if (s) s[3 * a + k] = c[k] > 0.0 ? sqrt(c[k]) : 0.0;
+    }
+  }
+  return norm;
+}
+
+// Semi-implicit damping in contact space, W = J M^-1 J^T over the na spheres in contact:
+//   linear: (I - dt D W) f = f_e, D = dg/dv at the current velocity (one linear solve);
+//   newton: f = g(v + dt W f) solved by Newton with a backtracking line search on |R|^2
+//           (at most 12 iterations and 12 halvings, stop at |R| <= 1e-7 (1 + max|f|)), the
+//           scheme of crates/sim/src/world.rs.
+static void implicit_damping(const mjModel* m, mjData* d, int na) {
+  const int nv = (int)m->nv, n = 3 * na;
+  const double dt = m->opt.timestep;
+  // W = X^T X with the rows of X = D^-1/2 L^-T J^T (MuJoCo's half solve, M = L^T D L)
+  for (int j = 0; j < nv; j++) g_sqrtinvd[j] = sqrt(d->qLDiagInv[j]);
+  mj_solveM2(m, d, g_minv, g_jac, g_sqrtinvd, n);
+  for (int r = 0; r < n; r++)  // W is symmetric: compute one triangle
+    for (int cc = r; cc < n; cc++) {
+      double acc = 0.0;
+      const double* xr = g_minv + r * nv;
+      const double* xc = g_minv + cc * nv;
+      for (int j = 0; j < nv; j++) acc += xr[j] * xc[j];
+      g_W[r * n + cc] = g_W[cc * n + r] = acc;
+    }
+  g_solves++;
+  if (g_law.implicit == IMPLICIT_LINEAR) {
+    for (int a = 0; a < na; a++)
+      for (int k = 0; k < 3; k++) {
+        const double c = -g_pre[a].D[4 * k];
+        g_s[3 * a + k] = c > 0.0 ? sqrt(c) : 0.0;
+        g_fe[3 * a + k] = g_pre[a].damp[k];
+      }
+    g_newton++;
+    if (solve_ic_w(n, g_W, g_s, dt, g_fe, g_b))
+      for (int a = 0; a < na; a++)
+        for (int k = 0; k < 3; k++) g_pre[a].damp[k] = g_b[3 * a + k];
+    return;
+  }
+  // Newton, started from the explicit force g(v)
+  for (int a = 0; a < na; a++)
+    for (int k = 0; k < 3; k++) g_f[3 * a + k] = g_pre[a].damp[k];
+  double norm = residual(na, g_W, dt, g_f, g_r, g_s);
+  for (int it = 0; it < 12; it++) {
+    g_newton++;
+    double fmax = 0.0;
+    for (int k = 0; k < n; k++) fmax = fmax > fabs(g_f[k]) ? fmax : fabs(g_f[k]);
+    if (sqrt(norm) <= 1e-7 * (1.0 + fmax)) break;
+    for (int k = 0; k < n; k++) g_fe[k] = -g_r[k];
+    if (!solve_ic_w(n, g_W, g_s, dt, g_fe, g_b)) break;
+    double step = 1.0;
+    int accepted = 0;
+    for (int h = 0; h < 12; h++) {
+      for (int k = 0; k < n; k++) g_ft[k] = g_f[k] + step * g_b[k];
+      const double trial = residual(na, g_W, dt, g_ft, g_r, NULL);
+      if (trial < (1.0 - 1e-4 * step) * norm) {
+        accepted = 1;
+        break;
+      }
+      step *= 0.5;
+    }
+    if (!accepted) break;
+    memcpy(g_f, g_ft, sizeof(double) * n);
+    norm = residual(na, g_W, dt, g_f, g_r, g_s);
+  }
+  for (int k = 0; k < n; k++)
+    if (!isfinite(g_f[k])) return;
+  for (int a = 0; a < na; a++)
+    for (int k = 0; k < 3; k++) g_pre[a].damp[k] = g_f[3 * a + k];
 }
 
 static void hertz_passive(const mjModel* m, mjData* d) {
@@ -159,43 +292,7 @@ static void hertz_passive(const mjModel* m, mjData* d) {
     g_calls++;
     return;
   }
-  if (L->implicit && g_calls > 0) {
-    const int n = 3 * na;
-    // W = J M^-1 J^T = X^T X with the rows of X = D^-1/2 L^-T J^T (half solve, M = L^T D L)
-    for (int j = 0; j < nv; j++) g_sqrtinvd[j] = sqrt(d->qLDiagInv[j]);
-    mj_solveM2(m, d, g_minv, g_jac, g_sqrtinvd, n);
-    for (int r = 0; r < n; r++)  // W is symmetric: compute one triangle
-      for (int cc = r; cc < n; cc++) {
-        double acc = 0.0;
-        const double* xr = g_minv + r * nv;
-        const double* xc = g_minv + cc * nv;
-        for (int j = 0; j < nv; j++) acc += xr[j] * xc[j];
-        g_W[r * n + cc] = g_W[cc * n + r] = acc;
-      }
-    // (I - dt D W) f = f_e with D = -C, C = S^2 diagonal >= 0 (flat ground): by Woodbury,
-    // f = f_e - dt S B^-1 S W f_e with B = I + dt S W S symmetric positive definite (Cholesky).
-    // The same f as Gaussian elimination on I - dt D W, at about half the cost.
-    const double dt = m->opt.timestep;
-    for (int a = 0; a < na; a++)
-      for (int r = 0; r < 3; r++) {
-        const double c = -g_pre[a].D[4 * r];
-        g_s[3 * a + r] = c > 0.0 ? sqrt(c) : 0.0;
-        g_fe[3 * a + r] = g_pre[a].damp[r];
-      }
-    for (int r = 0; r < n; r++) {
-      double acc = 0.0;
-      for (int cc = 0; cc < n; cc++) {
-        acc += g_W[r * n + cc] * g_fe[cc];
-        g_A[r * n + cc] = (r == cc ? 1.0 : 0.0) + dt * g_s[r] * g_W[r * n + cc] * g_s[cc];
-      }
-      g_u[r] = g_s[r] * acc;
-    }
-    if (mju_cholFactor(g_A, n, 0.0) == n) {
-      mju_cholSolve(g_b, g_A, g_u, n);
-      for (int a = 0; a < na; a++)
-        for (int r = 0; r < 3; r++) g_pre[a].damp[r] = g_fe[3 * a + r] - dt * g_s[3 * a + r] * g_b[3 * a + r];
-    }
-  }
+  if (L->implicit && g_calls > 0) implicit_damping(m, d, na);
   for (int a = 0; a < na; a++) {
     Pre* pr = &g_pre[a];
     const int i = pr->sph;
@@ -385,7 +482,14 @@ static void initial_state(const mjModel* m, mjData* d, const Servo* sv, const Pl
       double z = d->geom_xpos[3 * g + 2] - m->geom_size[3 * g];
       if (z < lowest) lowest = z;
     }
-  d->qpos[root_q + 2] = -lowest;
+  // like crates/sim's placement: the spheres within 1 mm of the lowest one share the weight and
+  // start at their static Hertz penetration (Law.R is the Hertz radius)
+  int touching = 0;
+  for (int g = 0; g < m->ngeom; g++)
+    if (m->geom_type[g] == mjGEOM_SPHERE && d->geom_xpos[3 * g + 2] - m->geom_size[3 * g] - lowest < 1e-3) touching++;
+  const double load = mj_getTotalmass(m) * -m->opt.gravity[2] / (touching > 0 ? touching : 1);
+  const double delta = g_law.kn > 0 ? pow(load / g_law.kn, 2.0 / 3.0) : 0.0;
+  d->qpos[root_q + 2] = -lowest - (g_start_static ? delta : 0.0);
   mj_forward(m, d);
   contact_reset();  // the step loop starts with no bristle anchors, like a fresh gaitlab world
 }
@@ -416,12 +520,22 @@ int main(int argc, char** argv) {
     else if (OPT("--mu")) law.mu = atof(v);
     else if (OPT("--vf")) law.vf = atof(v);
     else if (OPT("--kb")) law.kb = atof(v);
+    else if (OPT("--start")) {
+      if (strcmp(v, "static") == 0) g_start_static = 1;
+      else if (strcmp(v, "touch") == 0) g_start_static = 0;
+      else die("--start must be static or touch: ", v);
+    }
     else if (OPT("--cb")) law.cb = atof(v);
     else if (OPT("--friction")) {
       if (strcmp(v, "tanh") == 0) law.friction = FRICTION_TANH;
       else if (strcmp(v, "bristle") == 0) law.friction = FRICTION_BRISTLE;
       else die("--friction must be tanh or bristle: ", v);
-    } else if (strcmp(a, "--implicit") == 0) law.implicit = 1;
+    } else if (OPT("--implicit")) {
+      if (strcmp(v, "off") == 0) law.implicit = IMPLICIT_OFF;
+      else if (strcmp(v, "linear") == 0) law.implicit = IMPLICIT_LINEAR;
+      else if (strcmp(v, "newton") == 0) law.implicit = IMPLICIT_NEWTON;
+      else die("--implicit must be off, linear or newton: ", v);
+    }
     else if (OPT("--kp")) { parse_list(v, kp, NJ, "--kp"); have_gains |= 1; }
     else if (OPT("--kd")) { parse_list(v, kd, NJ, "--kd"); have_gains |= 2; }
     else die("unknown or incomplete option ", a);
@@ -477,6 +591,7 @@ int main(int argc, char** argv) {
   g_minv = malloc(sizeof(double) * 3 * MAX_SPHERES * m->nv);
   g_sqrtinvd = malloc(sizeof(double) * m->nv);
   if (hertz) mjcb_passive = hertz_passive;
+  else g_start_static = 0;  // the static Hertz penetration means nothing for the other modes
   // MuJoCo-contact mode: the XML already has a floor and colliding spheres; nothing to install.
 
   double q_ref[NJ], qd_ref[NJ];
@@ -602,7 +717,9 @@ int main(int argc, char** argv) {
   printf("  \"law\": {\"E\": %.6g, \"R\": %.6g, \"Cr\": %.6g, \"vt\": %.6g, \"mu\": %.6g, \"vf\": %.6g, "
          "\"friction\": \"%s\", \"kb\": %.6g, \"cb\": %.6g, \"implicit\": %s},\n",
          law.E, law.R, law.Cr, law.vt, law.mu, law.vf, law.friction == FRICTION_TANH ? "tanh" : "bristle", law.kb,
-         law.cb, law.implicit ? "true" : "false");
+         law.cb, law.implicit == IMPLICIT_OFF ? "\"off\"" : law.implicit == IMPLICIT_LINEAR ? "\"linear\"" : "\"newton\"");
+  printf("  \"start\": \"%s\",\n", g_start_static ? "static" : "touch");
+  printf("  \"implicit_solves\": %ld, \"newton_iterations\": %ld,\n", g_solves, g_newton);
   printf("  \"sliding_sphere_steps\": %ld,\n", g_sliding);
   printf("  \"spheres\": %d, \"total_mass\": %.12g, \"nv\": %d,\n", g_nsph, mj_getTotalmass(m), (int)m->nv);
   printf("  \"cpu_us_per_step\": [");

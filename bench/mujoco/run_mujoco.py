@@ -30,7 +30,14 @@ G = 9.81
 CHATTER_RAD_S = 1e-2  # RMS foot angular velocity over the last 0.5 s above this = chatter
 
 
+# crates/sim ServoGains nominal values (servo.rs); at dt = 1 ms its step-size limits
+# (Kd <= I/dt, Kp <= 0.5 I/dt^2, I = distal inertia about the axis) leave them unchanged.
+GAITLAB_GAINS = "hip_yaw=300/5,hip_roll=800/40,hip_pitch=800/40,knee=800/40,ankle_pitch=600/10,ankle_roll=600/10"
+
+
 def parse_gains(text: str) -> tuple[list[float], list[float]]:
+    if text == "gaitlab":
+        text = GAITLAB_GAINS
     gains = {}
     for item in text.split(","):
         name, val = item.split("=")
@@ -74,10 +81,11 @@ def write_stand_plan(path: str, duration: float) -> None:
 #   tanh:    the law: regularised Coulomb friction, every force explicit.
 #   bristle: the law crates/sim/src/contact.rs implements (bristle friction with stiction,
 #            damping of the normal bracket and of the bristle solved semi-implicitly in
-#            contact space); values = its ContactParams::default() when this was written.
+#            contact space by Newton, world.rs); values = its ContactParams::default() when
+#            this was written. --implicit linear: one linearised solve instead of Newton.
 LAWS = {
-    "tanh": dict(friction="tanh", implicit=False, E=1e7, R=0.02, Cr=0.5, vt=0.5, mu=0.8, vf=0.1, kb=5e4, cb=300.0),
-    "bristle": dict(friction="bristle", implicit=True, E=1e7, R=0.02, Cr=0.5, vt=0.1, mu=0.8, vf=0.1, kb=5e4,
+    "tanh": dict(friction="tanh", implicit="off", E=1e7, R=0.02, Cr=0.5, vt=0.5, mu=0.8, vf=0.1, kb=5e4, cb=300.0),
+    "bristle": dict(friction="bristle", implicit="newton", E=1e7, R=0.02, Cr=0.5, vt=0.1, mu=0.8, vf=0.1, kb=5e4,
                     cb=300.0),
 }
 
@@ -90,8 +98,8 @@ def law_of(name: str, a) -> dict:
         v = getattr(a, k)
         if v is not None:
             law[k] = v
-    if a.explicit:
-        law["implicit"] = False
+    if a.implicit:
+        law["implicit"] = a.implicit
     law["name"] = name
     return law
 
@@ -100,7 +108,8 @@ def law_text(law: dict) -> str:
     fr = (f"tanh friction v_f {law['vf']:g} m/s" if law["friction"] == "tanh"
           else f"bristle friction k_b {law['kb']:g} N/m c_b {law['cb']:g} N s/m")
     return (f"{law['name']}: E {law['E']:g} Pa, R {law['R']:g} m, Cr {law['Cr']:g}, v_t {law['vt']:g} m/s, "
-            f"mu {law['mu']:g}, {fr}, damping {'semi-implicit' if law['implicit'] else 'explicit'}")
+            f"mu {law['mu']:g}, {fr}, damping "
+            f"{ {'off': 'explicit', 'linear': 'semi-implicit (one linear solve)', 'newton': 'semi-implicit (Newton)'}[law['implicit']] }")
 
 
 def hertz_static_check(res: dict, law: dict, mass: float) -> dict:
@@ -133,15 +142,14 @@ def hertz_static_check(res: dict, law: dict, mass: float) -> dict:
 
 
 def run_case(exe: str, model_xml: str, contact: str, plan: str, runs: int, law: dict, kp, kd, dt: float,
-             duration: float | None, trace: str | None) -> dict:
+             duration: float | None, trace: str | None, start: str = "static") -> dict:
     cmd = [
         exe, "--model", model_xml, "--contact", contact, "--plan", plan, "--dt", repr(dt), "--runs", str(runs),
         "--E", repr(law["E"]), "--R", repr(law["R"]), "--Cr", repr(law["Cr"]), "--vt", repr(law["vt"]),
         "--mu", repr(law["mu"]), "--vf", repr(law["vf"]), "--friction", law["friction"], "--kb", repr(law["kb"]),
         "--cb", repr(law["cb"]), "--kp", ",".join(map(repr, kp)), "--kd", ",".join(map(repr, kd)),
     ]
-    if law["implicit"]:
-        cmd.append("--implicit")
+    cmd += ["--implicit", law["implicit"], "--start", start]
     if duration:
         cmd += ["--duration", repr(duration)]
     if trace:
@@ -207,8 +215,14 @@ def main() -> None:
     ap.add_argument("--vf", type=float, help="tanh friction regularisation velocity v_f, m/s (preset: 0.1)")
     ap.add_argument("--kb", type=float, help="bristle stiffness per sphere, N/m (preset: 5e4)")
     ap.add_argument("--cb", type=float, help="bristle damping per sphere, N s/m (preset: 300)")
-    ap.add_argument("--explicit", action="store_true", help="every law fully explicit (no semi-implicit damping)")
-    ap.add_argument("--gains", default=DEFAULT_GAINS, help="joint=kp/kd,... (N m/rad, N m s/rad)")
+    ap.add_argument("--implicit", choices=("off", "linear", "newton"),
+                    help="damping treatment for every law (presets: tanh off, bristle newton)")
+    ap.add_argument("--gains", default=DEFAULT_GAINS,
+                    help="joint=kp/kd,... (N m/rad, N m s/rad), or 'gaitlab' for crates/sim's defaults "
+                         f"({GAITLAB_GAINS})")
+    ap.add_argument("--start", choices=("static", "touch"), default="static",
+                    help="Hertz cases start with the lowest spheres at their static penetration (like "
+                         "crates/sim) or just touching")
     ap.add_argument("--no-mjcontact", action="store_true", help="skip the MuJoCo-own-contact context rows")
     ap.add_argument("--no-callgrind", action="store_true", help="skip the instruction counts (valgrind)")
     a = ap.parse_args()
@@ -254,7 +268,8 @@ def main() -> None:
         dur = a.walk_duration if name == "walking" and a.walk_duration > 0 else None
         lname = law["name"] if contact == "hertz" else contact
         tag = f"{name}_{lname}_dt{dt * 1e3:g}ms"
-        r = run_case(exe, xml, contact, plan, a.runs, law, kp, kd, dt, dur, os.path.join(a.out, f"trace_{tag}.csv"))
+        r = run_case(exe, xml, contact, plan, a.runs, law, kp, kd, dt, dur, os.path.join(a.out, f"trace_{tag}.csv"),
+                     a.start)
         r.update(case=name, tag=tag, law_name=lname)
         if not a.no_callgrind:
             total = r["duration"]
@@ -300,6 +315,8 @@ def main() -> None:
                f"tilt max {r['tilt_max_rad']:.3f} rad, foot w_rms {r['foot_angvel_rms_last_0_5s']:.2g} rad/s")
         if r["case"] == "walking":
             san += f", single support {r['steps_single_support']}/{r['steps']} steps"
+        if r["contact"] == "hertz" and r["implicit_solves"]:
+            san += f", {r['newton_iterations'] / r['implicit_solves']:.2f} Newton its/solve"
         flags = (" FELL" if r["fell"] else "") + (" CHATTER" if r["chatter"] else "")
         print(f"{head}  {san}{flags}")
     print()
