@@ -1,0 +1,52 @@
+//! The planner's ZMP (eqs. 13–14) against an independent computation from the model's forward
+//! kinematics of the planned joint angles and trunk pose (finite differences of link centres).
+
+use model::RobotModel;
+use planner::{GaitParams, Planner};
+
+const G: f64 = 9.81;
+
+/// ZMP of the point masses only (no angular-momentum terms), from FK at t − h, t, t + h.
+fn point_mass_zmp(m: &RobotModel, pattern: &planner::WalkingPattern, t: f64, h: f64) -> (f64, f64) {
+    let coms = |t: f64| {
+        let s = pattern.sample(t);
+        let poses = m.forward_kinematics(&s.world_from_trunk, &s.q);
+        (0..m.links.len())
+            .map(|i| m.link_com_world(i, &poses))
+            .collect::<Vec<_>>()
+    };
+    let (a, b, c) = (coms(t - h), coms(t), coms(t + h));
+    let (mut nx, mut ny, mut den) = (0.0, 0.0, 0.0);
+    for i in 0..m.links.len() {
+        let acc = (c[i] - 2.0 * b[i] + a[i]) / (h * h);
+        let mass = m.links[i].mass;
+        let w = mass * (acc.z + G);
+        nx += w * b[i].x - mass * acc.x * b[i].z;
+        ny += w * b[i].y - mass * acc.y * b[i].z;
+        den += w;
+    }
+    (nx / den, ny / den)
+}
+
+#[test]
+fn planned_zmp_agrees_with_fk_point_masses() {
+    let m = RobotModel::default_biped();
+    let p = Planner::plan(&m, &GaitParams::for_model(&m), &model::Terrain::flat()).unwrap();
+    let mut worst: f64 = 0.0;
+    let mut t = 0.05;
+    while t < p.duration() - 0.05 {
+        let s = p.sample(t);
+        let (x, y) = point_mass_zmp(&m, &p, t, 1e-3);
+        let d = ((s.zmp.x - x).powi(2) + (s.zmp.y - y).powi(2)).sqrt();
+        if d > worst {
+            worst = d;
+            eprintln!(
+                "t {t:.2}: planner ({:.4}, {:.4}) fk ({x:.4}, {y:.4}) diff {d:.4}",
+                s.zmp.x, s.zmp.y
+            );
+        }
+        t += 0.05;
+    }
+    // The angular-momentum terms of the light limbs move the ZMP by millimetres only.
+    assert!(worst < 0.01, "worst difference {worst} m");
+}
