@@ -33,7 +33,9 @@ fn every_shipped_scenario_resolves() {
             harness::resolve(&sc).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
         }
     }
-    for entry in std::fs::read_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/sweeps")).unwrap() {
+    for entry in
+        std::fs::read_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/sweeps")).unwrap()
+    {
         let p = entry.unwrap().path();
         harness::Sweep::from_file(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
     }
@@ -42,7 +44,11 @@ fn every_shipped_scenario_resolves() {
 #[test]
 fn builtin_default_is_the_level_ground_file() {
     let a = LoadedScenario::builtin_default();
-    let b = LoadedScenario::from_file(std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/level_ground.toml"))).unwrap();
+    let b = LoadedScenario::from_file(std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../scenarios/level_ground.toml"
+    )))
+    .unwrap();
     assert_eq!(a.text, b.text);
     let (ra, rb) = (harness::resolve(&a).unwrap(), harness::resolve(&b).unwrap());
     assert_eq!(ra.gait, rb.gait);
@@ -62,7 +68,10 @@ fn wrong_type_names_line() {
 
 #[test]
 fn ranges_name_key_and_allowed_range() {
-    check("[gait]\ntd = 0.95\n", &["line 2", "gait.td = 0.95", "(0, 0.9)"]);
+    check(
+        "[gait]\ntd = 0.95\n",
+        &["line 2", "gait.td = 0.95", "(0, 0.9)"],
+    );
     check("[gait]\ntm = 0.1\n", &["gait.tm", "td < tm < tc"]);
     check("[gait]\nq_b = -1.7\n", &["gait.q_b", "pi/2"]);
     check("[gait]\nq_f = 1.6\n", &["gait.q_f"]);
@@ -74,21 +83,37 @@ fn ranges_name_key_and_allowed_range() {
     check("[contact]\ncr = 1.5\n", &["contact.cr", "[0, 1]"]);
     check("[contact]\nmu = 0\n", &["contact.mu"]);
     check("[sim]\ndt = 0\n", &["sim.dt"]);
-    check("[search]\nresolution = 0.00001\n", &["search.resolution", "200 grid points"]);
-    check("[servo]\nkd = { hip_yaw = 1000.0 }\n", &["servo.kd.hip_yaw", "2 I / dt"]);
-    check("[terrain]\nkind = \"moon\"\n", &["terrain.kind", "\"flat\""]);
+    check(
+        "[search]\nresolution = 0.00001\n",
+        &["search.resolution", "200 grid points"],
+    );
+    check(
+        "[servo]\nkd = { hip_yaw = 1000.0 }\n",
+        &["servo.kd.hip_yaw", "2 I / dt"],
+    );
+    check(
+        "[terrain]\nkind = \"moon\"\n",
+        &["terrain.kind", "\"flat\""],
+    );
 }
 
 #[test]
 fn bad_urdf_is_an_input_error() {
     let dir = std::env::temp_dir().join(format!("gaitlab-it-urdf-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    std::fs::write(dir.join("robot.urdf"), model::DEFAULT_URDF.replace("name=\"l_knee\"", "name=\"knee_l\"")).unwrap();
+    std::fs::write(
+        dir.join("robot.urdf"),
+        model::DEFAULT_URDF.replace("name=\"l_knee\"", "name=\"knee_l\""),
+    )
+    .unwrap();
     std::fs::write(dir.join("s.toml"), "[robot]\nurdf = \"robot.urdf\"\n").unwrap();
     let sc = LoadedScenario::from_file(&dir.join("s.toml")).unwrap();
     let e = harness::resolve(&sc).unwrap_err();
     assert_eq!(e.exit_code(), 2);
-    assert!(e.to_string().contains("robot.urdf") && e.to_string().contains("l_knee"), "{e}");
+    assert!(
+        e.to_string().contains("robot.urdf") && e.to_string().contains("l_knee"),
+        "{e}"
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -99,12 +124,19 @@ fn bad_input_writes_nothing_and_keeps_existing_outputs() {
     let mcap = dir.join("run.mcap");
     std::fs::write(&mcap, b"previous").unwrap();
     let sc = LoadedScenario::from_str("[gait]\ntd = 2.0\n", "bad.toml").unwrap();
-    let opts = RunOptions { mcap: Some(mcap.clone()), summary: Some(dir.join("summary.json")), ..RunOptions::default() };
+    let opts = RunOptions {
+        mcap: Some(mcap.clone()),
+        summary: Some(dir.join("summary.json")),
+        ..RunOptions::default()
+    };
     let e = harness::run(&sc, &opts).unwrap_err();
     assert_eq!(e.exit_code(), 2);
     assert_eq!(std::fs::read(&mcap).unwrap(), b"previous");
     assert!(!dir.join("summary.json").exists());
-    let leftovers: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name()).collect();
+    let leftovers: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
     assert_eq!(leftovers.len(), 1, "{leftovers:?}");
     std::fs::remove_dir_all(&dir).unwrap();
 }

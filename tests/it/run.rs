@@ -15,14 +15,40 @@ fn out_dir(name: &str) -> PathBuf {
 /// Channel name → message count, read back with the `mcap` crate.
 fn channel_counts(path: &Path) -> std::collections::BTreeMap<String, u64> {
     let bytes = std::fs::read(path).unwrap();
-    let summary = mcap::Summary::read(&bytes).unwrap().expect("summary section");
+    let summary = mcap::Summary::read(&bytes)
+        .unwrap()
+        .expect("summary section");
     let stats = summary.stats.expect("statistics");
-    summary.channels.values().map(|c| (c.topic.clone(), stats.channel_message_counts.get(&c.id).copied().unwrap_or(0))).collect()
+    summary
+        .channels
+        .values()
+        .map(|c| {
+            (
+                c.topic.clone(),
+                stats
+                    .channel_message_counts
+                    .get(&c.id)
+                    .copied()
+                    .unwrap_or(0),
+            )
+        })
+        .collect()
 }
 
-fn run(text: &str, dir: &Path, duration: Option<f64>, stop: Option<&AtomicBool>) -> harness::RunOutcome {
+fn run(
+    text: &str,
+    dir: &Path,
+    duration: Option<f64>,
+    stop: Option<&AtomicBool>,
+) -> harness::RunOutcome {
     let sc = LoadedScenario::from_str(text, "test.toml").unwrap();
-    let opts = RunOptions { mcap: Some(dir.join("run.mcap")), summary: Some(dir.join("summary.json")), duration, stop, ..RunOptions::default() };
+    let opts = RunOptions {
+        mcap: Some(dir.join("run.mcap")),
+        summary: Some(dir.join("summary.json")),
+        duration,
+        stop,
+        ..RunOptions::default()
+    };
     harness::run(&sc, &opts).unwrap()
 }
 
@@ -30,23 +56,53 @@ fn run(text: &str, dir: &Path, duration: Option<f64>, stop: Option<&AtomicBool>)
 fn default_walk_completes_and_logs() {
     let dir = out_dir("default_walk");
     let sc = LoadedScenario::builtin_default();
-    let opts = RunOptions { mcap: Some(dir.join("run.mcap")), summary: Some(dir.join("summary.json")), ..RunOptions::default() };
+    let opts = RunOptions {
+        mcap: Some(dir.join("run.mcap")),
+        summary: Some(dir.join("summary.json")),
+        ..RunOptions::default()
+    };
     let out = harness::run(&sc, &opts).unwrap();
     let s = &out.summary;
     assert!(!s.fell, "fell: {:?} at {:?}", s.fall_reason, s.fall_time_s);
     assert_eq!(s.steps_completed, 10);
     // Ten steps of 0.5 m, the first and last half steps: the trunk travels about 4.5 m.
-    assert!(s.distance_m > 4.0 && s.distance_m < 5.0, "distance {}", s.distance_m);
+    assert!(
+        s.distance_m > 4.0 && s.distance_m < 5.0,
+        "distance {}",
+        s.distance_m
+    );
     assert!(s.min_margin_planned_m > 0.0);
     let counts = channel_counts(&dir.join("run.mcap"));
     let ticks = counts["/joint_states"];
     assert_eq!(ticks, (s.duration_s / 1e-3).round() as u64);
-    for topic in ["/tf", "/joint_states/planned", "/zmp/planned", "/zmp/measured", "/contact/l_foot", "/contact/r_foot"] {
+    for topic in [
+        "/tf",
+        "/joint_states/planned",
+        "/zmp/planned",
+        "/zmp/measured",
+        "/contact/l_foot",
+        "/contact/r_foot",
+    ] {
         assert!(counts[topic] > 0, "{topic}");
     }
     assert_eq!(counts["/robot_description"], 1);
-    let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
-    for key in ["gaitlab_version", "scenario", "fell", "fall_time_s", "fall_reason", "duration_s", "distance_m", "steps_planned", "steps_completed", "min_margin_planned_m", "min_margin_measured_m", "zmp_rms_error_m", "joints"] {
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    for key in [
+        "gaitlab_version",
+        "scenario",
+        "fell",
+        "fall_time_s",
+        "fall_reason",
+        "duration_s",
+        "distance_m",
+        "steps_planned",
+        "steps_completed",
+        "min_margin_planned_m",
+        "min_margin_measured_m",
+        "zmp_rms_error_m",
+        "joints",
+    ] {
         assert!(json.get(key).is_some(), "summary.json lacks {key}");
     }
     assert_eq!(json["joints"].as_object().unwrap().len(), 12);
@@ -58,7 +114,11 @@ fn same_inputs_same_bytes() {
     run("", &a, Some(1.5), None);
     run("", &b, Some(1.5), None);
     for f in ["run.mcap", "summary.json"] {
-        assert_eq!(std::fs::read(a.join(f)).unwrap(), std::fs::read(b.join(f)).unwrap(), "{f} differs");
+        assert_eq!(
+            std::fs::read(a.join(f)).unwrap(),
+            std::fs::read(b.join(f)).unwrap(),
+            "{f} differs"
+        );
     }
 }
 
@@ -72,7 +132,11 @@ fn a_fall_is_reported_and_the_log_stays_valid() {
     assert!(s.fell);
     let t = s.fall_time_s.unwrap();
     assert!(t > 0.0 && t < 3.0);
-    assert!(s.fall_reason.as_deref().unwrap().contains("trunk"), "{:?}", s.fall_reason);
+    assert!(
+        s.fall_reason.as_deref().unwrap().contains("trunk"),
+        "{:?}",
+        s.fall_reason
+    );
     let counts = channel_counts(&dir.join("run.mcap"));
     assert!(counts["/events"] >= 1);
     assert_eq!(counts["/joint_states"], (t / 1e-3).round() as u64 - 1);
@@ -88,32 +152,74 @@ fn an_interrupted_run_leaves_a_valid_log() {
             stop.store(true, Ordering::Relaxed);
         }
     };
-    let opts = RunOptions { mcap: Some(dir.join("run.mcap")), summary: Some(dir.join("summary.json")), stop: Some(&stop), progress: Some(&flag), ..RunOptions::default() };
+    let opts = RunOptions {
+        mcap: Some(dir.join("run.mcap")),
+        summary: Some(dir.join("summary.json")),
+        stop: Some(&stop),
+        progress: Some(&flag),
+        ..RunOptions::default()
+    };
     let out = harness::run(&sc, &opts).unwrap();
     assert!(out.interrupted);
     let counts = channel_counts(&dir.join("run.mcap"));
-    assert!(counts["/joint_states"] >= 500 && counts["/joint_states"] < 700, "{counts:?}");
+    assert!(
+        counts["/joint_states"] >= 500 && counts["/joint_states"] < 700,
+        "{counts:?}"
+    );
 }
 
 #[test]
 fn merged_shards_equal_an_unsharded_sweep() {
     let dir = out_dir("sweep");
-    std::fs::write(dir.join("base.toml"), "[gait]\nsteps = 3\n[sim]\nsettle = 0.2\n").unwrap();
+    std::fs::write(
+        dir.join("base.toml"),
+        "[gait]\nsteps = 3\n[sim]\nsettle = 0.2\n",
+    )
+    .unwrap();
     std::fs::write(dir.join("s.toml"), "name = \"t\"\nbase = \"base.toml\"\n[[axis]]\nkey = \"gait.h_ao\"\nvalues = [0.16, 0.20, 0.23]\n").unwrap();
     let sweep = harness::Sweep::from_file(&dir.join("s.toml")).unwrap();
     let all = dir.join("all");
-    harness::run_sweep(&sweep, &all, &harness::SweepOptions { jobs: 2, shard: None, progress: None }).unwrap();
+    harness::run_sweep(
+        &sweep,
+        &all,
+        &harness::SweepOptions {
+            jobs: 2,
+            shard: None,
+            progress: None,
+        },
+    )
+    .unwrap();
     let mut shards = Vec::new();
     for i in 0..2 {
         let d = dir.join(format!("shard{i}"));
-        harness::run_sweep(&sweep, &d, &harness::SweepOptions { jobs: 1, shard: Some(harness::Shard { index: i, count: 2 }), progress: None }).unwrap();
+        harness::run_sweep(
+            &sweep,
+            &d,
+            &harness::SweepOptions {
+                jobs: 1,
+                shard: Some(harness::Shard { index: i, count: 2 }),
+                progress: None,
+            },
+        )
+        .unwrap();
         shards.push(d);
     }
     let merged = dir.join("merged");
     harness::merge(&shards, &merged).unwrap();
     let csv = std::fs::read_to_string(all.join("summary.csv")).unwrap();
     assert_eq!(csv.lines().count(), 1 + 3 * 12, "{csv}");
-    for f in ["summary.csv", "peak_torque.svg", "peak_speed.svg", "torque_speed_l_knee.svg", "timeseries_l_knee_torque.svg", "cases/c0002/summary.json"] {
-        assert_eq!(std::fs::read(all.join(f)).unwrap(), std::fs::read(merged.join(f)).unwrap(), "{f} differs");
+    for f in [
+        "summary.csv",
+        "peak_torque.svg",
+        "peak_speed.svg",
+        "torque_speed_l_knee.svg",
+        "timeseries_l_knee_torque.svg",
+        "cases/c0002/summary.json",
+    ] {
+        assert_eq!(
+            std::fs::read(all.join(f)).unwrap(),
+            std::fs::read(merged.join(f)).unwrap(),
+            "{f} differs"
+        );
     }
 }
