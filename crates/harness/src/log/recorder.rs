@@ -301,6 +301,42 @@ impl<W: Write + Seek> Recorder<W> {
         self.write(Topic::Events, ns)
     }
 
+    /// Attaches a file to the log (for example the scenario TOML a run was made from), with
+    /// sim time `t` as its log and creation time. Attachments sit between chunks, so write
+    /// them at the start or the end of a run.
+    pub fn attach(
+        &mut self,
+        t: f64,
+        name: &str,
+        media_type: &str,
+        data: &[u8],
+    ) -> Result<(), LogError> {
+        let (ns, _) = self.stamp(t, 0)?;
+        let time = self.epoch_offset_ns + ns;
+        self.mcap.attach(&mcap::Attachment {
+            log_time: time,
+            create_time: time,
+            name: name.to_string(),
+            media_type: media_type.to_string(),
+            data: std::borrow::Cow::Borrowed(data),
+        })?;
+        Ok(())
+    }
+
+    /// Writes a metadata record: named string pairs (for example the gaitlab version and the
+    /// scenario name). `BTreeMap` keeps the output order deterministic.
+    pub fn metadata(
+        &mut self,
+        name: &str,
+        entries: &BTreeMap<String, String>,
+    ) -> Result<(), LogError> {
+        self.mcap.write_metadata(&mcap::records::Metadata {
+            name: name.to_string(),
+            metadata: entries.clone(),
+        })?;
+        Ok(())
+    }
+
     /// Writes the summary section and footer and returns the underlying writer (flush it if
     /// it buffers).
     pub fn finish(self) -> Result<W, LogError> {

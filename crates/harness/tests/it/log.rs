@@ -179,6 +179,16 @@ fn fall() -> LogEvent {
 /// Writes the synthetic log into `writer`.
 fn write_log<W: Write + Seek>(model: &RobotModel, opts: RecorderOptions, writer: W) -> W {
     let mut rec = Recorder::new(writer, model, opts).unwrap();
+    // what a run attaches: its scenario and a few facts
+    rec.attach(
+        0.0,
+        "scenario.toml",
+        "application/toml",
+        b"name = \"synthetic\"\n",
+    )
+    .unwrap();
+    let facts = BTreeMap::from([("scenario".to_string(), "synthetic".to_string())]);
+    rec.metadata("gaitlab", &facts).unwrap();
     let evs = events();
     for k in 0..TICKS {
         let s = Sample::new(model, k);
@@ -809,6 +819,47 @@ fn bad_input_is_refused_with_its_numbers() {
     assert_eq!(all[Topic::Tf.name()].len(), 2, "the ticks at 10 and 11 ms");
     let events: Vec<u64> = all[Topic::Events.name()].iter().map(|m| m.0).collect();
     assert_eq!(events, vec![DEFAULT_EPOCH_OFFSET_NS + 5_000_000]);
+}
+
+#[test]
+fn attachments_and_metadata_read_back() {
+    let model = RobotModel::default_biped();
+    let toml = b"[gait]\nstep_length = 0.4 # m\n";
+    let mut rec =
+        Recorder::new(Cursor::new(Vec::new()), &model, RecorderOptions::default()).unwrap();
+    rec.attach(0.0, "scenario.toml", "application/toml", toml)
+        .unwrap();
+    let entries: BTreeMap<String, String> =
+        [("gaitlab_version", "0.1.0"), ("scenario", "synthetic")]
+            .iter()
+            .map(|(k, v)| (k.to_string(), v.to_string()))
+            .collect();
+    rec.metadata("gaitlab", &entries).unwrap();
+    for k in 0..20 {
+        rec.tick(&Sample::new(&model, k).tick()).unwrap();
+    }
+    assert!(matches!(
+        rec.attach(-1.0, "x", "text/plain", b""),
+        Err(LogError::BadTime { .. })
+    ));
+    let bytes = rec.finish().unwrap().into_inner();
+    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+    assert_eq!(summary.attachment_indexes.len(), 1);
+    let a = mcap::read::attachment(&bytes, &summary.attachment_indexes[0]).unwrap();
+    assert_eq!(
+        (a.name.as_str(), a.media_type.as_str()),
+        ("scenario.toml", "application/toml")
+    );
+    assert_eq!(&a.data[..], toml);
+    assert_eq!(
+        (a.log_time, a.create_time),
+        (DEFAULT_EPOCH_OFFSET_NS, DEFAULT_EPOCH_OFFSET_NS)
+    );
+    assert_eq!(summary.metadata_indexes.len(), 1);
+    let m = mcap::read::metadata(&bytes, &summary.metadata_indexes[0]).unwrap();
+    assert_eq!(m.name, "gaitlab");
+    assert_eq!(m.metadata, entries);
+    assert_eq!(by_topic(&bytes)[Topic::JointStates.name()].len(), 20);
 }
 
 /// Writes `target/log-check/synthetic.mcap` for the Python checker
