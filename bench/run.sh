@@ -17,10 +17,14 @@ cd "$ROOT"
 OUT="target/bench"
 VENV="target/bench-venv"
 MUJOCO_VERSION="${MUJOCO_VERSION:-4.0.1}"
-mkdir -p "$OUT"
+prev=""
 for arg in "$@"; do
   if [ "$arg" = "-h" ] || [ "$arg" = "--help" ]; then HELP=1; fi
+  if [ "$prev" = "--out" ]; then OUT="$arg"; fi
+  case "$arg" in --out=*) OUT="${arg#--out=}" ;; esac
+  prev="$arg"
 done
+mkdir -p "$OUT"
 
 # ---- 1. virtual environment with mujoco from PyPI
 if [ -z "${PYTHON:-}" ]; then
