@@ -15,7 +15,7 @@ use rapier3d_f64::prelude::{
 
 use crate::contact::{ContactParams, ContactPoint, NormalLaw};
 use crate::convert::{mat_to_g, pose_to_g, pose_to_na, rot_to_g, to_g, to_na};
-use crate::dense::solve_in_place;
+use crate::dense::{lu_factor, lu_solve};
 use crate::error::SimError;
 use crate::mechanism::{JointSpec, Mechanism};
 
@@ -70,12 +70,16 @@ struct Scratch {
     minv_jt: DMatrix<f64>,
     /// Contact-space inverse inertia W = J·M⁻¹·Jᵀ.
     w: DMatrix<f64>,
+    /// W for the active contacts, compact row-major.
+    wc: Vec<f64>,
     a: Vec<f64>,
     b: Vec<f64>,
     /// Newton iterate: stacked damping forces.
     f: Vec<f64>,
     /// Line-search trial iterate.
     ft: Vec<f64>,
+    /// Pivot rows of the LU factors.
+    piv: Vec<usize>,
     /// Residual.
     r: Vec<f64>,
 }
@@ -101,6 +105,8 @@ pub struct World {
     dt: f64,
     t: f64,
     steps: u64,
+    implicit_solves: u64,
+    newton_iterations: u64,
     scratch: Scratch,
 }
 
@@ -343,9 +349,11 @@ impl World {
             minv_jt: DMatrix::zeros(ndofs, 3 * ns),
             w: DMatrix::zeros(3 * ns, 3 * ns),
             a: vec![0.0; 9 * ns * ns],
+            wc: vec![0.0; 9 * ns * ns],
             b: vec![0.0; 3 * ns],
             f: vec![0.0; 3 * ns],
             ft: vec![0.0; 3 * ns],
+            piv: vec![0; 3 * ns],
             r: vec![0.0; 3 * ns],
         };
         let mut world = World {
@@ -367,6 +375,8 @@ impl World {
             dt,
             t: 0.0,
             steps: 0,
+            implicit_solves: 0,
+            newton_iterations: 0,
             scratch,
         };
         world.update_geometry();
@@ -407,6 +417,12 @@ impl World {
     /// last step, computed from the poses at the start of that step.
     pub fn contacts(&self) -> &[ContactPoint] {
         &self.contacts
+    }
+
+    /// Diagnostics of the semi-implicit damping: (number of contact-space solves, total
+    /// Newton iterations including the final convergence check).
+    pub fn implicit_stats(&self) -> (u64, u64) {
+        (self.implicit_solves, self.newton_iterations)
     }
 
     /// Angle of revolute joint `k`, rad (not wrapped).
@@ -684,6 +700,12 @@ impl World {
                 }
             }
         }
+        // Compact row-major copy of W for the Newton loop.
+        for r in 0..nn {
+            for c in 0..nn {
+                sc.wc[r * nn + c] = sc.w[(r, c)];
+            }
+        }
         // Newton on R(f) = f − g(v + dt·W·f): the damping force evaluated at the velocity it
         // produces by the end of the step, started from the explicit force g(v), with a
         // backtracking line search on |R|² (the bracket saturates at v_t, where plain Newton
@@ -698,26 +720,35 @@ impl World {
             }
         }
         let mut norm = residual(
-            &params,
-            &sc.pre,
-            &sc.active,
-            &sc.w,
-            dt,
-            &sc.f,
-            &mut sc.r,
-            Some(&mut sc.a),
+            &params, &sc.pre, &sc.active, &sc.wc, dt, &sc.f, &mut sc.r, None,
         );
+        self.implicit_solves += 1;
         for _ in 0..NEWTON_ITERATIONS {
+            self.newton_iterations += 1;
             let f_max = sc.f[..nn].iter().fold(0.0f64, |x, v| x.max(v.abs()));
             if norm.sqrt() <= NEWTON_TOLERANCE * (1.0 + f_max) {
+                break;
+            }
+            // Full Newton: the matrix is refactored at every iterate (a chord variant that
+            // kept the first factor converged too slowly at the bracket's saturation and let
+            // the feet chatter).
+            residual(
+                &params,
+                &sc.pre,
+                &sc.active,
+                &sc.wc,
+                dt,
+                &sc.f,
+                &mut sc.r,
+                Some(&mut sc.a),
+            );
+            if !lu_factor(&mut sc.a[..nn * nn], &mut sc.piv[..nn], nn) {
                 break;
             }
             for k in 0..nn {
                 sc.b[k] = -sc.r[k];
             }
-            if !solve_in_place(&mut sc.a[..nn * nn], &mut sc.b[..nn], nn) {
-                break;
-            }
+            lu_solve(&sc.a[..nn * nn], &sc.piv[..nn], &mut sc.b[..nn], nn);
             let mut step = 1.0;
             let mut accepted = false;
             for _ in 0..LINE_SEARCH_HALVINGS {
@@ -725,10 +756,11 @@ impl World {
                     sc.ft[k] = sc.f[k] + step * sc.b[k];
                 }
                 let trial = residual(
-                    &params, &sc.pre, &sc.active, &sc.w, dt, &sc.ft, &mut sc.r, None,
+                    &params, &sc.pre, &sc.active, &sc.wc, dt, &sc.ft, &mut sc.r, None,
                 );
                 if trial < (1.0 - 1e-4 * step) * norm {
                     accepted = true;
+                    norm = trial;
                     break;
                 }
                 step *= 0.5;
@@ -737,16 +769,6 @@ impl World {
                 break;
             }
             sc.f[..nn].copy_from_slice(&sc.ft[..nn]);
-            norm = residual(
-                &params,
-                &sc.pre,
-                &sc.active,
-                &sc.w,
-                dt,
-                &sc.f,
-                &mut sc.r,
-                Some(&mut sc.a),
-            );
         }
         if sc.f[..nn].iter().all(|v| v.is_finite()) {
             for (a, &i) in sc.active.iter().enumerate() {
@@ -762,7 +784,7 @@ fn residual(
     params: &ContactParams,
     pre: &[Pre],
     active: &[usize],
-    w: &DMatrix<f64>,
+    w: &[f64],
     dt: f64,
     f: &[f64],
     r: &mut [f64],
@@ -774,10 +796,8 @@ fn residual(
         let mut u = pre[i].v;
         for k in 0..3 {
             let row = 3 * ai + k;
-            let mut s = 0.0;
-            for col in 0..nn {
-                s += w[(row, col)] * f[col];
-            }
+            let wr = &w[row * nn..row * nn + nn];
+            let s: f64 = wr.iter().zip(&f[..nn]).map(|(a, b)| a * b).sum();
             u[k] += dt * s;
         }
         let (g, d) = damping(params, &pre[i], &u);
@@ -787,13 +807,15 @@ fn residual(
             r[row] = res;
             norm += res * res;
             if let Some(a) = a.as_deref_mut() {
+                let (d0, d1, d2) = (dt * d[(k, 0)], dt * d[(k, 1)], dt * d[(k, 2)]);
+                let base = 3 * ai * nn;
+                let (w0, rest) = w[base..base + 3 * nn].split_at(nn);
+                let (w1, w2) = rest.split_at(nn);
+                let ar = &mut a[row * nn..row * nn + nn];
                 for col in 0..nn {
-                    let mut s = 0.0;
-                    for l in 0..3 {
-                        s += d[(k, l)] * w[(3 * ai + l, col)];
-                    }
-                    a[row * nn + col] = if row == col { 1.0 } else { 0.0 } - dt * s;
+                    ar[col] = -(d0 * w0[col] + d1 * w1[col] + d2 * w2[col]);
                 }
+                ar[row] += 1.0;
             }
         }
     }
@@ -805,7 +827,7 @@ const LINE_SEARCH_HALVINGS: usize = 12;
 /// Newton iterations of the semi-implicit damping solve (at most).
 const NEWTON_ITERATIONS: usize = 12;
 /// Relative residual at which the Newton iterations stop.
-const NEWTON_TOLERANCE: f64 = 1e-9;
+const NEWTON_TOLERANCE: f64 = 1e-7;
 
 /// Damping force of one sphere (normal bracket part + bristle damping) at point velocity `u`,
 /// and its derivative ∂f/∂u.
