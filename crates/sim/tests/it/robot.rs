@@ -311,3 +311,93 @@ fn default_gains_respect_the_explicit_damping_bound() {
         ServoGains::default_for(&model, 5e-3).kd[a] < ServoGains::default_for(&model, 1e-3).kd[a]
     );
 }
+
+#[test]
+fn default_step_is_the_largest_candidate_without_chatter() {
+    // The stability study behind DEFAULT_DT: stand 2 s at each candidate step (gains from
+    // ServoGains::default_for at that step) and measure the RMS foot angular velocity over
+    // the last 0.5 s, with the damping semi-implicit (default) and explicit.
+    let model = RobotModel::default_biped();
+    let mut largest_quiet = 0.0;
+    for dt in [2e-3, 1.5e-3, 1e-3, 5e-4, 2.5e-4] {
+        let mut row = Vec::new();
+        for implicit in [true, false] {
+            let mut cfg = SimConfig::default_for(&model);
+            cfg.dt = dt;
+            cfg.gains = ServoGains::default_for(&model, dt);
+            cfg.contact.implicit_damping = implicit;
+            let (w, _, _) = stand_stats(cfg, 2.0);
+            if implicit && w < 1e-2 && dt > largest_quiet {
+                largest_quiet = dt;
+            }
+            row.push(w);
+        }
+        println!(
+            "dt {:.2} ms: RMS foot angular velocity semi-implicit {:.2e} rad/s, explicit {:.2e} rad/s",
+            dt * 1e3,
+            row[0],
+            row[1]
+        );
+    }
+    assert_eq!(largest_quiet, sim::DEFAULT_DT);
+}
+
+#[test]
+fn zmp_is_under_the_com_when_standing_on_a_slope() {
+    // Static on a 0.1 rad slope: the measured ZMP (full 3-D contact forces, horizontal
+    // reference plane) is the vertical projection of the CoM, although every contact force
+    // has a large tangential part.
+    let model = RobotModel::default_biped();
+    let slope: f64 = 0.1;
+    let terrain = model::Terrain {
+        patches: vec![model::Patch {
+            x_min: -5.0,
+            x_max: 5.0,
+            y_min: -5.0,
+            y_max: 5.0,
+            z0: 0.0,
+            x_ref: 0.0,
+            slope,
+        }],
+    };
+    // Trunk upright, feet pitched toe-up by the slope through the ankles (URDF sign: a
+    // negative ankle pitch raises the toe).
+    let mut q = crouch();
+    for side in Side::BOTH {
+        q[LegJoint::AnklePitch.index(side)] -= slope;
+    }
+    let mut sim = sim::Simulation::new(
+        &model,
+        &terrain,
+        SimConfig::default_for(&model),
+        nalgebra::Isometry3::translation(0.0, 0.0, 0.9),
+        &q,
+    )
+    .unwrap();
+    for c in &sim.state().contacts {
+        assert!(c.penetration > 0.0, "a sphere is not on the slope: {c:?}");
+    }
+    for _ in 0..2000 {
+        sim.step(Command::Servo {
+            q: &q,
+            qd: &[0.0; NUM_JOINTS],
+            tau_ff: None,
+        })
+        .unwrap();
+    }
+    let s = sim.state();
+    let zmp = s.zmp.unwrap();
+    let err = (zmp.xy() - s.com.xy()).norm();
+    let ft: f64 = s
+        .contacts
+        .iter()
+        .map(|c| (c.force - c.force.dot(&c.normal) * c.normal).norm())
+        .sum();
+    println!(
+        "slope {slope} rad: ZMP - CoM projection {:.3} mm, total tangential force {ft:.1} N, margin {:.1} mm",
+        err * 1e3,
+        s.margin.unwrap() * 1e3
+    );
+    assert!(ft > 50.0, "the test needs tangential forces: {ft}");
+    assert!(err < 5e-3, "ZMP {zmp} vs CoM {}", s.com);
+}
