@@ -10,7 +10,10 @@ a = 0.1 rad, about 2 cm of foot clearance) were chosen because they keep the rob
 open-loop in MuJoCo with both contact models at dt 1 ms and 0.5 ms; a slower, wider sway
 (hip roll 0.2-0.25 rad, 3-4 s period) made the robot topple sideways over the loaded foot.
 
-    python synth_plan.py -o plan.csv [--kind step|stand] [--duration 10] [--rate 200]
+    python synth_plan.py -o plan.csv [--kind step|stand|lean] [--duration 10] [--rate 200]
+
+`--kind lean` holds both hip rolls at --sway (ankle rolls opposite) from t = 0: the lateral
+balance test of docs/performance.md.
 """
 
 from __future__ import annotations
@@ -34,6 +37,10 @@ def smoothstep(x: float) -> float:
 def pose(t: float, kind: str, period: float, sway: float, lift: float, t_ramp: float) -> list[float]:
     q = {f"{s}_{j}": CROUCH.get(j, 0.0) for s in ("l", "r") for j in
          ("hip_yaw", "hip_roll", "hip_pitch", "knee", "ankle_pitch", "ankle_roll")}
+    if kind == "lean":
+        for side in ("l", "r"):
+            q[f"{side}_hip_roll"] = sway
+            q[f"{side}_ankle_roll"] = -sway
     if kind == "step":
         ramp = smoothstep((t - 1.0) / t_ramp)  # stand still for 1 s, then fade the motion in
         ph = 2.0 * math.pi * (t - 1.0) / period if t > 1.0 else 0.0
@@ -55,7 +62,7 @@ def pose(t: float, kind: str, period: float, sway: float, lift: float, t_ramp: f
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("-o", "--output", required=True)
-    ap.add_argument("--kind", choices=("step", "stand"), default="step")
+    ap.add_argument("--kind", choices=("step", "stand", "lean"), default="step")
     ap.add_argument("--duration", type=float, default=10.0, help="s")
     ap.add_argument("--rate", type=float, default=200.0, help="rows per second")
     ap.add_argument("--period", type=float, default=1.0, help="left-right sway period, s")
