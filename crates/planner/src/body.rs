@@ -71,6 +71,8 @@ pub(crate) struct Kin<'m> {
     pub(crate) model: &'m RobotModel,
     pub(crate) terrain: &'m Terrain,
     pub(crate) tolerance: f64,
+    /// Safety margin of the IK (rad from joint limits, m from full stretch); zero = exact.
+    pub(crate) slack: (f64, f64),
     pub(crate) spheres: [SoleSpheres; 2],
     trunk_com: Vector3<f64>,
 }
@@ -81,6 +83,7 @@ impl<'m> Kin<'m> {
             model,
             terrain,
             tolerance,
+            slack: (0.0, 0.0),
             spheres: [
                 SoleSpheres::new(model, Side::Left),
                 SoleSpheres::new(model, Side::Right),
@@ -109,9 +112,43 @@ impl<'m> Kin<'m> {
         let mut q = [0.0; 12];
         for side in Side::BOTH {
             let tf = trunk_inv * Self::world_from_foot(&b.feet[side.index()]);
-            let qs = self.model.leg_ik(side, &tf).map_err(|e| (side, e))?;
+            let qs = if self.slack == (0.0, 0.0) {
+                self.model.leg_ik(side, &tf).map_err(|e| (side, e))?
+            } else {
+                self.ik_with_slack(side, &tf).map_err(|e| (side, e))?
+            };
             let i0 = LegJoint::HipYaw.index(side);
             q[i0..i0 + 6].copy_from_slice(&qs);
+        }
+        Ok(q)
+    }
+
+    /// Leg IK that also rejects solutions within `slack` of a joint limit (rad) or of the
+    /// stretched leg (m); errors report the shrunk limits.
+    fn ik_with_slack(&self, side: Side, tf: &Isometry3<f64>) -> Result<[f64; 6], IkError> {
+        let leg = &self.model.legs[side.index()];
+        let c = (leg.hip_offset - tf.translation.vector).norm();
+        let reach = leg.reach() - self.slack.1;
+        if c > reach {
+            return Err(IkError::OutOfReach {
+                side,
+                distance_m: c,
+                reach_m: reach,
+            });
+        }
+        let q = self.model.leg_ik_unlimited(side, tf)?;
+        for (k, &angle) in q.iter().enumerate() {
+            let i = side.index() * 6 + k;
+            let j = self.model.actuated_joint(i);
+            let (lo, hi) = (j.lower + self.slack.0, j.upper - self.slack.0);
+            if angle < lo || angle > hi {
+                return Err(IkError::JointLimit {
+                    joint: model::JOINT_NAMES[i],
+                    angle_rad: angle,
+                    lower: lo,
+                    upper: hi,
+                });
+            }
         }
         Ok(q)
     }
@@ -184,34 +221,51 @@ impl<'m> Kin<'m> {
 }
 
 /// Times in `[t0, t1]` just after a sole sphere stops touching the ground (where the support
-/// polygon shrinks): scanned at 1 ms, refined by bisection to 1 µs.
+/// polygon shrinks). Contacts depend on the feet only; each swing's lift-off window
+/// `[kT_c, kT_c + T_d + 0.1 s]` is scanned at 1 ms and refined by bisection to 1 µs.
 pub(crate) fn contact_losses(
     kin: &Kin<'_>,
-    hip: &impl HipSource,
     feet: &[FootTrajectory; 2],
     t0: f64,
     t1: f64,
 ) -> Vec<f64> {
-    let mask = |t: f64| kin.contact_mask(&body_at(hip, feet, t));
-    let n = ((t1 - t0) / 1e-3).ceil() as usize;
+    let mask = |side: usize, t: f64| {
+        let f = feet[side].eval(t);
+        let b = BodyState {
+            hip: [[0.0; 3]; 3],
+            feet: [f, f],
+        };
+        // Both slots hold the same foot: keep the bits of one side.
+        kin.contact_mask(&b) & (0xf << (4 * side))
+    };
     let mut out = Vec::new();
-    let mut prev = mask(t0);
-    for i in 1..=n {
-        let t = (t0 + i as f64 * 1e-3).min(t1);
-        let m = mask(t);
-        if prev & !m != 0 {
-            let (mut lo, mut hi) = (t - 1e-3, t);
-            while hi - lo > 1e-6 {
-                let mid = 0.5 * (lo + hi);
-                if prev & !mask(mid) != 0 {
-                    hi = mid;
-                } else {
-                    lo = mid;
-                }
+    for (side, foot) in feet.iter().enumerate() {
+        for s in &foot.swings {
+            let (a, b) = (s.t0.max(t0), (s.knots[1] + 0.1).min(t1));
+            if b <= a {
+                continue;
             }
-            out.push(hi);
+            let n = ((b - a) / 1e-3).ceil() as usize;
+            let mut prev = mask(side, a);
+            for i in 1..=n {
+                let t = (a + i as f64 * 1e-3).min(b);
+                let m = mask(side, t);
+                if prev & !m != 0 {
+                    let (mut lo, mut hi) = (t - 1e-3, t);
+                    while hi - lo > 1e-6 {
+                        let mid = 0.5 * (lo + hi);
+                        if prev & !mask(side, mid) != 0 {
+                            hi = mid;
+                        } else {
+                            lo = mid;
+                        }
+                    }
+                    out.push(hi);
+                }
+                prev = m;
+            }
         }
-        prev = m;
     }
+    out.sort_by(f64::total_cmp);
     out
 }

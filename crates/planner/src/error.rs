@@ -49,6 +49,17 @@ pub enum PlanError {
         /// The IK's reason.
         source: IkError,
     },
+    /// A plan whose stability margin is not positive everywhere (only reported by
+    /// [`crate::HipHeight::Auto`], which needs a stable walk).
+    #[error("H_hmax {h_hmax:.3} m: the margin falls to {min_margin_m:.4} m at t = {t:.3} s")]
+    Unstable {
+        /// The hip height tried, m.
+        h_hmax: f64,
+        /// Minimum margin of that plan, m.
+        min_margin_m: f64,
+        /// When, s.
+        t: f64,
+    },
     /// [`crate::HipHeight::Auto`] found no feasible hip height down to its lower bound.
     #[error("hip height auto: nothing feasible down to H_hmax = {lowest_h_hmax:.3} m: {source}")]
     NoFeasibleHipHeight {

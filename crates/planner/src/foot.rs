@@ -205,19 +205,16 @@ impl Swing {
                 )
             }
             PivotMode::FixedPivot => {
-                // The swing part joins the rigid pivot motions C² at toe-off and heel strike.
+                // The swing part joins the rigid pivot motions C¹ at toe-off and heel strike.
                 let (x1, z1) = rigid_about(toe0, sole.toe(), theta.eval(knots[1]));
                 let (x3, z3) = rigid_about(heel4, sole.heel(), theta.eval(knots[3]));
                 let tt = [knots[1], knots[2], knots[3]];
                 let xs = [a1[0], apex[0], a3[0]];
                 let zs = [a1[1], apex[1], a3[1]];
-                let c2 = |s: [f64; 3]| End::ClampedC2 {
-                    slope: s[1],
-                    accel: s[2],
-                };
+                let c1 = |s: [f64; 3]| End::Clamped(s[1]);
                 (
-                    Spline::new(&tt, &xs, c2(x1), c2(x3)).expect("increasing knots"),
-                    Spline::new(&tt, &zs, c2(z1), c2(z3)).expect("increasing knots"),
+                    Spline::new(&tt, &xs, c1(x1), c1(x3)).expect("increasing knots"),
+                    Spline::new(&tt, &zs, c1(z1), c1(z3)).expect("increasing knots"),
                 )
             }
         };

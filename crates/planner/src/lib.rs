@@ -26,6 +26,8 @@ pub use foot::Contact;
 pub use hip::HipParams;
 pub use margin::{convex_hull, signed_margin};
 pub use params::{FootEnds, GaitParams, HipHeight, PivotMode, SearchMethod, SearchParams, Stance};
-pub use pattern::{FootSample, PatternSample, Planner, Support, WalkingPattern};
+pub use pattern::{
+    FootPlan, FootSample, PatternSample, Planner, Support, WalkingPattern, foot_trajectories,
+};
 pub use phases::Phase;
 pub use zmp::{GRAVITY, zmp_from_poses};

@@ -7,12 +7,16 @@ use crate::hip::HipParams;
 pub enum HipHeight {
     /// Use [`GaitParams::h_hmax`] / [`GaitParams::h_hmin`] as given.
     Fixed,
-    /// Keep `h_hmax − h_hmin` and lower both, at most to `min_h_hmax`, until the plan is
-    /// feasible; the result is the highest feasible height to `resolution` (bisection).
-    /// The paper lowers the hip for a flat toe-off `q_b = 0` (Fig. 9).
+    /// Keep `h_hmax − h_hmin` and pick the highest `H_hmax` in `[min_h_hmax, max_h_hmax]`
+    /// for which the plan is feasible (IK within reach and limits everywhere) and stable
+    /// (margin positive everywhere): a 2 cm scan
+    /// down from `max_h_hmax`, then bisection to `resolution`. The paper lowers the hip for a
+    /// flat toe-off `q_b = 0` (Fig. 9).
     Auto {
         /// Lowest `H_hmax` tried, m.
         min_h_hmax: f64,
+        /// Highest `H_hmax` tried, m.
+        max_h_hmax: f64,
         /// Bisection stops when the bracket is narrower than this, m.
         resolution: f64,
     },
@@ -35,7 +39,9 @@ pub enum PivotMode {
     /// the pivot edge drifts a little between the knots (reported by the pattern).
     Splined,
     /// The ankle is the rigid rotation of the foot about its fixed toe / heel edge while it
-    /// pivots (θ_a still the spline of eq. 1); the swing spline joins it C².
+    /// pivots (θ_a still the spline of eq. 1); the swing spline through the toe-off, apex and
+    /// heel-strike knots joins it with matching velocity (C¹: the acceleration jumps at
+    /// toe-off and heel strike; a C² join needs large curvature and shakes the ZMP).
     FixedPivot,
 }
 
@@ -129,9 +135,9 @@ pub struct GaitParams {
     /// Duration of the standing double support before the first heel-off and after the last
     /// landing (the start and end weight shifts), s; ≥ T_d. Default 0.9.
     pub stand_time: f64,
-    /// Ankle motion while pivoting. Default [`PivotMode::FixedPivot`]: with the paper's
-    /// independent splines ([`PivotMode::Splined`]) the toe drifts 6.6 mm and the heel 4.0 mm
-    /// for the Fig. 5 parameters (see `docs/planner.md`).
+    /// Ankle motion while pivoting. Default [`PivotMode::Splined`] (the paper; C² everywhere;
+    /// the toe drifts 6.6 mm and the heel 4.0 mm for the Fig. 5 parameters, see
+    /// `docs/planner.md`). [`PivotMode::FixedPivot`] removes the drift.
     pub pivot: PivotMode,
     /// Foot spline end conditions. Default [`FootEnds::ClampedC2`].
     pub foot_ends: FootEnds,
@@ -164,7 +170,7 @@ impl GaitParams {
             search: SearchParams::default(),
             start_stance: Stance::FeetTogether,
             stand_time: 0.9,
-            pivot: PivotMode::FixedPivot,
+            pivot: PivotMode::Splined,
             contact_tolerance: 1e-3,
             foot_ends: FootEnds::ClampedC2,
             margin_dt: 0.01,

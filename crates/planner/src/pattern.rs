@@ -10,8 +10,8 @@ use crate::foot::{Contact, FootTrajectory};
 use crate::hip::{HipParams, HipTrajectory};
 use crate::margin::{convex_hull, signed_margin};
 use crate::params::{GaitParams, HipHeight, Stance};
-use crate::phases::{Phase, Timeline};
-use crate::search::{Evaluator, search};
+use crate::phases::{Phase, PhaseShape, Timeline};
+use crate::search::{Evaluator, search, tune};
 use crate::zmp::{LinkFrame, link_frames, zmp_from_frames};
 
 /// Which feet bear weight.
@@ -93,6 +93,11 @@ pub struct WalkingPattern {
     evaluations: usize,
 }
 
+/// Safety margin of the search's IK from the joint limits, rad.
+const IK_SLACK_RAD: f64 = 0.02;
+/// Safety margin of the search's IK from the stretched leg, m.
+const IK_SLACK_M: f64 = 0.005;
+
 /// Finite-difference step of joint velocities / accelerations and of the sampled ZMP, s.
 const H: f64 = 1e-3;
 
@@ -162,8 +167,8 @@ fn validate(g: &GaitParams) -> Result<(), PlanError> {
 
 impl Planner {
     /// Plans the walk: foot trajectories, the search of eq. (12) for the hip parameters, the
-    /// start / steady / end hip trajectory, and a check of the IK (1 ms grid) and the margin
-    /// (`margin_dt` grid) over the whole walk.
+    /// start / steady / end hip trajectory, and a check of the IK and the margin over the
+    /// whole walk (`margin_dt` grid and every instant the support polygon shrinks).
     pub fn plan(
         model: &RobotModel,
         gait: &GaitParams,
@@ -174,6 +179,7 @@ impl Planner {
             HipHeight::Fixed => plan_at(model, gait, terrain, gait.h_hmax, gait.h_hmin),
             HipHeight::Auto {
                 min_h_hmax,
+                max_h_hmax,
                 resolution,
             } => {
                 check(
@@ -182,52 +188,62 @@ impl Planner {
                     resolution > 0.0,
                     "must be positive",
                 )?;
+                check(
+                    "hip_height.max_h_hmax",
+                    max_h_hmax,
+                    max_h_hmax >= min_h_hmax,
+                    "max_h_hmax ≥ min_h_hmax",
+                )?;
                 let diff = gait.h_hmax - gait.h_hmin;
-                let at = |h: f64| plan_at(model, gait, terrain, h, h - diff);
-                let top = at(gait.h_hmax);
-                if top.is_ok() {
-                    return top;
-                }
-                // Walk down in coarse steps to a feasible height, then bisect.
-                let coarse = 0.02f64.max(resolution);
-                let mut hi = gait.h_hmax;
-                let mut lo = hi - coarse;
-                let mut found = None;
-                while lo >= min_h_hmax - 1e-12 {
-                    match at(lo) {
-                        Ok(p) => {
-                            found = Some(p);
-                            break;
+                // Feasible = kinematically feasible everywhere and a positive margin everywhere.
+                let at = |h: f64| {
+                    plan_at(model, gait, terrain, h, h - diff).and_then(|p| {
+                        if p.min_margin > 0.0 {
+                            Ok(p)
+                        } else {
+                            Err(PlanError::Unstable {
+                                h_hmax: h,
+                                min_margin_m: p.min_margin,
+                                t: p.min_margin_t,
+                            })
                         }
-                        Err(e) => {
-                            if lo - coarse < min_h_hmax - 1e-12 {
-                                return Err(PlanError::NoFeasibleHipHeight {
-                                    lowest_h_hmax: lo,
-                                    source: Box::new(e),
-                                });
-                            }
-                            hi = lo;
-                            lo -= coarse;
-                        }
-                    }
-                }
-                let Some(mut best) = found else {
-                    return Err(PlanError::NoFeasibleHipHeight {
-                        lowest_h_hmax: hi,
-                        source: Box::new(top.expect_err("top failed")),
-                    });
+                    })
                 };
-                while hi - lo > resolution {
-                    let mid = 0.5 * (hi + lo);
-                    match at(mid) {
+                // Walk down from the top in 2 cm steps to a feasible height, then bisect the
+                // bracket (feasible below, infeasible above).
+                let coarse = 0.02f64.max(resolution);
+                let mut hi = max_h_hmax;
+                let mut h = max_h_hmax;
+                let mut last_err;
+                loop {
+                    match at(h) {
+                        Ok(p) if h == max_h_hmax => return Ok(p),
                         Ok(p) => {
-                            best = p;
-                            lo = mid;
+                            let mut best = p;
+                            let mut lo = h;
+                            while hi - lo > resolution {
+                                let mid = 0.5 * (hi + lo);
+                                match at(mid) {
+                                    Ok(p) => {
+                                        best = p;
+                                        lo = mid;
+                                    }
+                                    Err(_) => hi = mid,
+                                }
+                            }
+                            return Ok(best);
                         }
-                        Err(_) => hi = mid,
+                        Err(e) => last_err = e,
                     }
+                    if h <= min_h_hmax + 1e-12 {
+                        return Err(PlanError::NoFeasibleHipHeight {
+                            lowest_h_hmax: h,
+                            source: Box::new(last_err),
+                        });
+                    }
+                    hi = h;
+                    h = (h - coarse).max(min_h_hmax);
                 }
-                Ok(best)
             }
         }
     }
@@ -243,10 +259,22 @@ fn plan_at(
     let timeline = Timeline::new(model, gait, terrain);
     let feet = timeline.feet();
     let kin = Kin::new(model, terrain, gait.contact_tolerance);
+    // The search and the phase tuning sample coarser than the final check: keep a safety
+    // margin from the joint limits and the stretched leg so the optimum stays feasible between
+    // their samples.
+    let mut kin_search = kin.clone();
+    kin_search.slack = (IK_SLACK_RAD, IK_SLACK_M);
     let spec = timeline.steady_spec(h_hmax, h_hmin);
     // Steady window: two steady steps (one lateral period).
     let t_window = timeline.t_a;
-    let mut ev = Evaluator::new(&kin, &feet, spec, t_window, gait.search.dt);
+    let mut ev = Evaluator::new(
+        &kin_search,
+        &feet,
+        spec,
+        t_window,
+        2.0 * gait.tc,
+        gait.search.dt,
+    );
     let (optimum, steady_margin, evaluations) = match gait.search.fixed {
         Some(p) => {
             let m = ev.min_margin(&p).map_err(|f| PlanError::Ik {
@@ -281,7 +309,48 @@ fn plan_at(
             }
         }
     };
-    let hip = timeline.hip(&optimum, h_hmax, h_hmin);
+    // Start and end phases: tune their free knot values for the largest margin.
+    let mut shape = PhaseShape::initial(&optimum);
+    let dt = gait.margin_dt;
+    if timeline.t_a > 0.0 {
+        let mut evs = Evaluator::new(&kin_search, &feet, spec, 0.0, timeline.t_a, dt);
+        let w2 = 0.5 * gait.step_width;
+        let bounds = [(-0.1, 0.1), (-0.5 * gait.ds, 0.5 * gait.ds), (0.0, w2)];
+        let (v, _) = tune(
+            shape.start_vec(),
+            [0.04, 0.04, 0.02],
+            bounds,
+            4,
+            |v, bound| {
+                let hip = timeline.hip(&optimum, h_hmax, h_hmin, &shape.with_start(v));
+                evs.window_margin(&hip, bound)
+            },
+        );
+        shape = shape.with_start(&v);
+    }
+    {
+        let len = timeline.t_end - timeline.t_b;
+        let mut eve = Evaluator::new(&kin_search, &feet, spec, timeline.t_b, len, dt);
+        let w2 = 0.5 * gait.step_width;
+        let bounds = [
+            (-0.5 * gait.ds, 0.5 * gait.ds),
+            (0.0, w2),
+            (0.0, w2),
+            (-0.1, 0.1),
+        ];
+        let (v, _) = tune(
+            shape.end_vec(),
+            [0.04, 0.02, 0.02, 0.04],
+            bounds,
+            4,
+            |v, bound| {
+                let hip = timeline.hip(&optimum, h_hmax, h_hmin, &shape.with_end(v));
+                eve.window_margin(&hip, bound)
+            },
+        );
+        shape = shape.with_end(&v);
+    }
+    let hip = timeline.hip(&optimum, h_hmax, h_hmin, &shape);
     let mut pattern = WalkingPattern {
         model: model.clone(),
         terrain: terrain.clone(),
@@ -314,17 +383,9 @@ impl WalkingPattern {
         }
     }
 
-    /// IK on a 1 ms grid, margin on the `margin_dt` grid.
+    /// IK and margin on the `margin_dt` grid plus the instants the support polygon shrinks.
     fn check_whole_walk(&mut self, kin: &Kin<'_>) -> Result<(), PlanError> {
         let t_end = self.duration();
-        let n_ik = (t_end / 1e-3).ceil() as usize;
-        for i in 0..=n_ik {
-            let t = (i as f64 * 1e-3).min(t_end);
-            let b = self.body(t);
-            if let Err((leg, e)) = kin.ik(&b) {
-                return Err(self.ik_error(t, leg, e));
-            }
-        }
         let dt = self.timeline.gait.margin_dt;
         let n = (t_end / dt).ceil() as usize;
         let dt = t_end / n as f64;
@@ -365,7 +426,7 @@ impl WalkingPattern {
                 }
             }
         }
-        for tc in contact_losses(kin, &self.hip, &self.feet, 0.0, t_end) {
+        for tc in contact_losses(kin, &self.feet, 0.0, t_end) {
             let mut fr: [Vec<LinkFrame>; 3] = Default::default();
             let mut bc = None;
             for (k, t) in [tc - dt, tc, tc + dt].into_iter().enumerate() {
@@ -492,8 +553,8 @@ impl WalkingPattern {
     }
 
     /// The pattern at time `t` (clamped to `[0, duration]`). Joint angles come from the
-    /// limited IK, which [`Planner::plan`] checked on a 1 ms grid; between grid points a
-    /// limit violation falls back to the unlimited IK (and NaN if out of reach).
+    /// limited IK, which [`Planner::plan`] checked on the `margin_dt` grid; between grid
+    /// points a limit violation falls back to the unlimited IK (and NaN if out of reach).
     pub fn sample(&self, t: f64) -> PatternSample {
         let t = t.clamp(0.0, self.duration());
         let kin = Kin::new(
@@ -586,5 +647,27 @@ impl WalkingPattern {
     /// Samples at the default 1 kHz.
     pub fn iter_1khz(&self) -> impl Iterator<Item = PatternSample> + '_ {
         self.iter(1000.0)
+    }
+}
+
+/// The foot trajectories of a walk alone (eqs. 1–6), without hip search or IK: for plots and
+/// for checking foot parameters the whole-body plan cannot reach.
+#[derive(Debug, Clone)]
+pub struct FootPlan {
+    feet: [FootTrajectory; 2],
+}
+
+impl FootPlan {
+    /// Foot `[x, z, θ_a]` each with `[value, d, dd]` at `t`.
+    pub fn motion(&self, side: Side, t: f64) -> [[f64; 3]; 3] {
+        let f = self.feet[side.index()].eval(t);
+        [f.x, f.z, f.theta]
+    }
+}
+
+/// Foot trajectories of the walk `gait` on `terrain` (parameters are not validated).
+pub fn foot_trajectories(model: &RobotModel, gait: &GaitParams, terrain: &Terrain) -> FootPlan {
+    FootPlan {
+        feet: Timeline::new(model, gait, terrain).feet(),
     }
 }

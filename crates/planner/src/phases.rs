@@ -28,11 +28,71 @@ pub enum Phase {
     End,
 }
 
-/// Hip x over the stance ankle at the start of the first single support (feet together), m.
-const START_X_OFFSET: f64 = 0.0;
+/// Free knot values of the start and end hip splines (the paper leaves them open), tuned
+/// for the largest margin of each phase after the steady search.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct PhaseShape {
+    /// Offset of the start rest x from its default, m.
+    pub(crate) start_rest_dx: f64,
+    /// Hip x relative to the stance ankle at each single-support start of the start phase, m.
+    pub(crate) start_ss_x: f64,
+    /// Hip y inside the stance ankle at each single-support start of the start phase, m.
+    pub(crate) start_ss_y: f64,
+    /// Hip x relative to the stance ankle at each single-support start of the end phase, m.
+    pub(crate) end_ss_x: f64,
+    /// Hip y inside the stance ankle at each single-support start of the end phase, m.
+    pub(crate) end_ss_y: f64,
+    /// Hip y inside the stance ankle at each single-support end of the end phase, m.
+    pub(crate) end_se_y: f64,
+    /// Offset of the end rest x from its default, m.
+    pub(crate) end_rest_dx: f64,
+}
 
-/// Fraction of y_sd kept between hip and stance ankle in the first (half) step.
-const HALF_STEP_Y: f64 = 0.5;
+impl PhaseShape {
+    /// Starting values: over the stance ankle and half of y_sd inside it when starting, the
+    /// steady eq. (8) values when ending.
+    pub(crate) fn initial(p: &HipParams) -> Self {
+        PhaseShape {
+            start_rest_dx: 0.0,
+            start_ss_x: 0.0,
+            start_ss_y: 0.5 * p.y_sd,
+            end_ss_x: -p.x_sd,
+            end_ss_y: p.y_sd,
+            end_se_y: p.y_sd,
+            end_rest_dx: 0.0,
+        }
+    }
+
+    /// The start-phase values as a vector (for the tuner).
+    pub(crate) fn start_vec(&self) -> [f64; 3] {
+        [self.start_rest_dx, self.start_ss_x, self.start_ss_y]
+    }
+
+    /// The end-phase values as a vector.
+    pub(crate) fn end_vec(&self) -> [f64; 4] {
+        [
+            self.end_ss_x,
+            self.end_ss_y,
+            self.end_se_y,
+            self.end_rest_dx,
+        ]
+    }
+
+    pub(crate) fn with_start(mut self, v: &[f64]) -> Self {
+        self.start_rest_dx = v[0];
+        self.start_ss_x = v[1];
+        self.start_ss_y = v[2];
+        self
+    }
+
+    pub(crate) fn with_end(mut self, v: &[f64]) -> Self {
+        self.end_ss_x = v[0];
+        self.end_ss_y = v[1];
+        self.end_se_y = v[2];
+        self.end_rest_dx = v[3];
+        self
+    }
+}
 
 /// One planned swing.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -198,25 +258,46 @@ impl Timeline {
         }
     }
 
-    /// The whole-walk hip trajectory for the given hip parameters and heights.
-    pub(crate) fn hip(&self, p: &HipParams, h_hmax: f64, h_hmin: f64) -> HipTrajectory {
+    /// The whole-walk hip trajectory for the given hip parameters, heights and start / end
+    /// knot values.
+    pub(crate) fn hip(
+        &self,
+        p: &HipParams,
+        h_hmax: f64,
+        h_hmin: f64,
+        shape: &PhaseShape,
+    ) -> HipTrajectory {
         let g = &self.gait;
         let steady = SteadyHip::new(self.steady_spec(h_hmax, h_hmin), p);
         let (t_a, t_b, t_end) = (self.t_a, self.t_b, self.t_end);
         let sole = &self.sole;
         // Start / end rest x: behind (ahead of) the steady join point by a third of the
-        // distance a constant speed would cover, inside the stance polygon.
+        // distance a constant speed would cover (plus the shape's offset), inside the stance
+        // polygon.
         let x_range = |h: &[Foothold; 2]| {
-            let lo = h[0].x.min(h[1].x) - sole.l_ab + 0.05;
-            let hi = h[0].x.max(h[1].x) + sole.l_af - 0.05;
+            let lo = h[0].x.min(h[1].x) - sole.l_ab + 0.03;
+            let hi = h[0].x.max(h[1].x) + sole.l_af - 0.03;
             (lo, hi)
         };
         let pa = steady.eval(t_a)[0];
         let pb = steady.eval(t_b)[0];
+        // Feet apart: both legs must reach the rest posture, so it starts between the ankles.
+        let apart = g.start_stance == Stance::FeetApart;
+        let mid = |h: &[Foothold; 2]| 0.5 * (h[0].x + h[1].x);
         let (lo, hi) = x_range(&self.start_hold);
-        let x_rest0 = (pa[0] - pa[1] * t_a / 3.0).clamp(lo, hi);
+        let x0 = if apart {
+            mid(&self.start_hold)
+        } else {
+            pa[0] - pa[1] * t_a / 3.0
+        };
+        let x_rest0 = (x0 + shape.start_rest_dx).clamp(lo, hi);
         let (lo, hi) = x_range(&self.end_hold);
-        let x_rest1 = (pb[0] + pb[1] * (t_end - t_b) / 3.0).clamp(lo, hi);
+        let x1 = if apart {
+            mid(&self.end_hold)
+        } else {
+            pb[0] + pb[1] * (t_end - t_b) / 3.0
+        };
+        let x_rest1 = (x1 + shape.end_rest_dx).clamp(lo, hi);
         let y_mid = |h: &[Foothold; 2]| 0.5 * (h[0].y + h[1].y);
         let inside = |side: Side, d: f64| match side {
             Side::Left => 0.5 * g.step_width - d,
@@ -236,70 +317,73 @@ impl Timeline {
                 k.f.push(f);
             }
         };
+        let stance_x = |k: usize, side: Side| {
+            // Where `side` stands during step k.
+            let mut x = self.start_hold[side.index()].x;
+            for s in &self.steps[..k] {
+                if s.side == side {
+                    x = s.to.x;
+                }
+            }
+            x
+        };
         for (k, s) in self.steps.iter().enumerate() {
             let stance = s.side.other();
             let t0 = s.t0;
-            // In the half steps from / to standing the hip goes deeper over the stance foot
-            // (it has no lateral speed to carry it there).
-            let deep = if k < self.steady.0 { HALF_STEP_Y } else { 1.0 };
-            let ss = [
-                (t0, inside(s.side, p.y_ed)),
-                (t0 + g.td, inside(stance, deep * p.y_sd)),
-            ];
             let zz = [
                 (t0 + 0.5 * g.td, h_hmin),
                 (t0 + 0.5 * (g.tc + g.td), h_hmax),
             ];
-            if k < self.steady.0 && k + 1 == self.steady.0 && k > 0 || k == 0 && self.steady.0 == 1
-            {
-                // Start of the first single support: over the stance ankle.
-                let stance_x = self.start_hold[stance.index()].x;
+            if k < self.steady.0 {
+                // Start of a single support of the start phase (eq. 8 / its lateral analogue
+                // with the start shape's values).
                 push(
                     &mut start[0],
                     t0 + g.td,
-                    stance_x + START_X_OFFSET,
+                    stance_x(k, stance) + shape.start_ss_x,
                     0.0,
                     t_a,
                 );
-            }
-            if k < self.steady.0 {
-                for (t, f) in ss {
-                    if k > 0 || t > t0 {
-                        push(&mut start[1], t, f, 0.0, t_a);
-                    }
+                push(
+                    &mut start[1],
+                    t0 + g.td,
+                    inside(stance, shape.start_ss_y),
+                    0.0,
+                    t_a,
+                );
+                if k > 0 {
+                    push(&mut start[1], t0, inside(s.side, p.y_ed), 0.0, t_a);
                 }
                 for (t, f) in zz {
                     push(&mut start[2], t, f, 0.0, t_a);
                 }
             }
             if k >= self.steady.1 {
-                // Start of the last single support: x_sd behind the stance ankle (eq. 8).
-                let front = self
-                    .steps
-                    .get(k.wrapping_sub(1))
-                    .map_or(s.from.x, |p| p.to.x);
-                push(&mut end[0], t0 + g.td, front - p.x_sd, t_b, t_end);
-                for (t, f) in ss {
-                    push(&mut end[1], t, f, t_b, t_end);
-                }
+                push(
+                    &mut end[0],
+                    t0 + g.td,
+                    stance_x(k, stance) + shape.end_ss_x,
+                    t_b,
+                    t_end,
+                );
+                push(
+                    &mut end[1],
+                    t0 + g.td,
+                    inside(stance, shape.end_ss_y),
+                    t_b,
+                    t_end,
+                );
+                push(
+                    &mut end[1],
+                    t0 + g.tc,
+                    inside(stance, shape.end_se_y),
+                    t_b,
+                    t_end,
+                );
                 for (t, f) in zz {
                     push(&mut end[2], t, f, t_b, t_end);
                 }
             }
-        }
-        if self.steady.1 < g.steps {
-            // End of the last single support, over the foot that stood.
-            let last = self.steps[g.steps - 1];
-            let t = last.t0 + g.tc;
-            // Stay over the stance foot to the end of the last single support (the steady
-            // y_ed belongs to a hip already moving to the other foot).
-            push(
-                &mut end[1],
-                t,
-                inside(last.side.other(), p.y_sd),
-                t_b,
-                t_end,
-            );
         }
         let t_last = g.stand_time + g.steps as f64 * g.tc;
         push(&mut end[2], t_last + 0.5 * g.td, h_hmin, t_b, t_end);
@@ -316,9 +400,8 @@ impl Timeline {
             .f
             .push(0.5 * (self.start_hold[0].ground_z + self.start_hold[1].ground_z));
         for s in &self.steps {
-            let stance_ground = self.stance_ground(s);
             ground.t.push(s.t0 + 0.5 * (g.tc + g.td));
-            ground.f.push(stance_ground);
+            ground.f.push(self.stance_ground(s));
         }
         ground.t.push(t_end);
         ground

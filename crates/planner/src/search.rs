@@ -15,7 +15,7 @@
 
 use model::{IkError, Side};
 
-use crate::body::{BodyState, Kin, body_at, contact_losses};
+use crate::body::{BodyState, HipSource, Kin, body_at, contact_losses};
 use crate::error::ik_excess;
 use crate::foot::FootTrajectory;
 use crate::hip::{HipParams, SteadyHip, SteadySpec};
@@ -72,24 +72,24 @@ impl std::fmt::Debug for Evaluator<'_> {
 }
 
 impl<'a> Evaluator<'a> {
-    /// Window `[t0, t0 + 2 T_c)` sampled every `dt` (rounded to a whole number of samples).
+    /// Window `[t0, t0 + len]` sampled every `dt` (rounded to a whole number of samples).
     pub(crate) fn new(
         kin: &'a Kin<'a>,
         feet: &'a [FootTrajectory; 2],
         spec: SteadySpec,
         t0: f64,
+        len: f64,
         dt: f64,
     ) -> Self {
-        let n = ((2.0 * spec.tc / dt).round() as usize).max(4);
-        let probe = SteadyHip::new(spec, &HipParams::default());
-        let critical = contact_losses(kin, &probe, feet, t0, t0 + 2.0 * spec.tc);
+        let n = ((len / dt).round() as usize).max(4);
+        let critical = contact_losses(kin, feet, t0, t0 + len);
         Evaluator {
             critical,
             kin,
             feet,
             spec,
             t0,
-            dt: 2.0 * spec.tc / n as f64,
+            dt: len / n as f64,
             n,
             poses: Vec::with_capacity(kin.model.links.len()),
             frames: Default::default(),
@@ -99,7 +99,7 @@ impl<'a> Evaluator<'a> {
     }
 
     /// Frames at time `t` into slot `slot`.
-    fn sample(&mut self, hip: &SteadyHip, t: f64, slot: usize) -> Result<(), Failure> {
+    fn sample(&mut self, hip: &impl HipSource, t: f64, slot: usize) -> Result<(), Failure> {
         let b = body_at(hip, self.feet, t);
         let q = self.kin.ik(&b).map_err(|(leg, e)| Failure {
             params: HipParams::default(),
@@ -136,10 +136,17 @@ impl<'a> Evaluator<'a> {
 
     fn evaluate(&mut self, p: &HipParams, bound: f64, check_first: Option<f64>) -> Eval {
         let hip = SteadyHip::new(self.spec, p);
-        let fail = |mut f: Failure| {
-            f.params = *p;
-            Eval::Infeasible(f)
-        };
+        match self.evaluate_hip(&hip, bound, check_first) {
+            Eval::Infeasible(mut f) => {
+                f.params = *p;
+                Eval::Infeasible(f)
+            }
+            e => e,
+        }
+    }
+
+    fn evaluate_hip(&mut self, hip: &impl HipSource, bound: f64, check_first: Option<f64>) -> Eval {
+        let fail = Eval::Infeasible;
         let mut min = f64::INFINITY;
         let mut worst = self.t0;
         // The incumbent's worst instant and the contact losses first: they usually decide.
@@ -149,7 +156,7 @@ impl<'a> Evaluator<'a> {
             .collect();
         for t in extra {
             for (k, tk) in [t - self.dt, t, t + self.dt].into_iter().enumerate() {
-                if let Err(f) = self.sample(&hip, tk, k) {
+                if let Err(f) = self.sample(hip, tk, k) {
                     return fail(f);
                 }
             }
@@ -165,7 +172,7 @@ impl<'a> Evaluator<'a> {
         for i in -1..=(self.n as isize) {
             let slot = (i + 1) as usize % 3;
             let t = self.t0 + i as f64 * self.dt;
-            if let Err(f) = self.sample(&hip, t, slot) {
+            if let Err(f) = self.sample(hip, t, slot) {
                 return fail(f);
             }
             if i >= 1 {
@@ -315,11 +322,12 @@ pub(crate) fn search(
                 }
             }
             if st.best.is_none() {
-                // Nothing feasible on the coarse grids: fall back to the full grid.
-                for a in 0..len[0] {
-                    for b in 0..len[1] {
-                        for c in 0..len[2] {
-                            for d in 0..len[3] {
+                // Nothing feasible on the coarse grids: try a 4-D grid of 9 × 9 × 5 × 5.
+                let (gx, gy) = (coarse(len[0], 9), coarse(len[2], 5));
+                for &a in &gx {
+                    for &b in &gx {
+                        for &c in &gy {
+                            for &d in &gy {
                                 st.try_point(ev, &axes, [a, b, c, d]);
                             }
                         }
@@ -378,5 +386,61 @@ pub(crate) fn search(
         best: st.best.map(|b| (b.0, b.1)),
         closest_failure: st.closest,
         evaluations: st.evals,
+    }
+}
+
+/// Tunes free knot values `v` (each with its initial step, kept inside `bounds`) by
+/// coordinate search with halving steps, maximising `objective` (the minimum margin of a
+/// phase; `None` = pruned below the bound). Returns the best values and objective.
+pub(crate) fn tune<const N: usize>(
+    mut v: [f64; N],
+    mut step: [f64; N],
+    bounds: [(f64, f64); N],
+    levels: usize,
+    mut objective: impl FnMut(&[f64; N], f64) -> Option<f64>,
+) -> ([f64; N], Option<f64>) {
+    let mut best = objective(&v, f64::NEG_INFINITY);
+    for _ in 0..levels {
+        let mut improved = true;
+        while improved {
+            improved = false;
+            for i in 0..N {
+                for sgn in [1.0, -1.0] {
+                    let mut c = v;
+                    c[i] = (c[i] + sgn * step[i]).clamp(bounds[i].0, bounds[i].1);
+                    if c[i] == v[i] {
+                        continue;
+                    }
+                    let bound = best.unwrap_or(f64::NEG_INFINITY);
+                    if let Some(m) = objective(&c, bound)
+                        && best.is_none_or(|b| m > b)
+                    {
+                        best = Some(m);
+                        v = c;
+                        improved = true;
+                    }
+                }
+            }
+        }
+        for s in &mut step {
+            *s *= 0.5;
+        }
+    }
+    (v, best)
+}
+
+impl Evaluator<'_> {
+    /// Minimum margin of a whole-walk hip over the window; `None` if below `bound`. An
+    /// infeasible hip scores `−1 − excess` (below any feasible margin), so that a tuner
+    /// started from an infeasible point climbs toward feasibility.
+    pub(crate) fn window_margin(&mut self, hip: &impl HipSource, bound: f64) -> Option<f64> {
+        match self.evaluate_hip(hip, bound, None) {
+            Eval::Feasible { margin, .. } => Some(margin),
+            Eval::Pruned => None,
+            Eval::Infeasible(f) => {
+                let score = -1.0 - f.excess.min(10.0);
+                (score >= bound).then_some(score)
+            }
+        }
     }
 }

@@ -1,43 +1,443 @@
-use model::{RobotModel, Terrain};
-use planner::{GaitParams, Planner};
+//! The default (Fig. 5) plan: knots, continuity, periodicity, margin, static start, search.
+
+use model::{RobotModel, Side, Terrain};
+use planner::{
+    Contact, GaitParams, HipHeight, PivotMode, PlanError, Planner, SearchMethod, WalkingPattern,
+};
+use std::sync::OnceLock;
+
+fn model() -> &'static RobotModel {
+    static M: OnceLock<RobotModel> = OnceLock::new();
+    M.get_or_init(RobotModel::default_biped)
+}
+
+fn default_plan() -> &'static WalkingPattern {
+    static P: OnceLock<WalkingPattern> = OnceLock::new();
+    P.get_or_init(|| {
+        Planner::plan(model(), &GaitParams::paper_fig5(), &Terrain::flat()).expect("default plan")
+    })
+}
 
 #[test]
-fn explore_default() {
-    let m = RobotModel::default_biped();
-    let mut g = GaitParams::paper_fig5();
-    if std::env::var("APART").is_ok() {
-        g.start_stance = planner::Stance::FeetApart;
-    }
-    let p = Planner::plan(&m, &g, &Terrain::flat());
-    match &p {
-        Ok(p) => {
-            println!(
-                "optimum {:?} steady {} min {} at {} evals {}",
-                p.optimum(),
-                p.steady_margin(),
-                p.min_margin(),
-                p.min_margin_time(),
-                p.search_evaluations()
-            );
-            println!("peak {} drift {:?}", p.peak_swing_height(), p.pivot_drift());
-            let mut t = 0.0;
-            while t < p.duration() {
-                let s = p.sample(t);
-                println!(
-                    "{t:.2} {:?} {:?} step {} hip {:.3} {:.3} {:.3} zmp {:.3} {:.3} m {:.4}",
-                    s.phase,
-                    s.support,
-                    s.step,
-                    s.hip.x,
-                    s.hip.y,
-                    s.hip.z,
-                    s.zmp.x,
-                    s.zmp.y,
-                    s.margin
+fn foot_knots_of_eqs_1_to_6() {
+    let p = default_plan();
+    let g = p.gait();
+    let (lan, lab, laf) = (0.10, 0.10, 0.13);
+    let (qb, qf) = (-g.q_b, g.q_f); // heel-up and toe-up magnitudes of eqs. (2)-(3)
+    for side in Side::BOTH {
+        for (knots, _) in p.foot_knots(side) {
+            let x0 = p.foot_motion(side, knots[0])[0][0];
+            let x4 = p.foot_motion(side, knots[4])[0][0];
+            let full = (x4 - x0 - 2.0 * g.ds).abs() < 1e-9;
+            let x = [
+                x0,
+                x0 + lan * qb.sin() + laf * (1.0 - qb.cos()),
+                x0 + g.l_ao * (x4 - x0) / (2.0 * g.ds),
+                x4 - lan * qf.sin() - lab * (1.0 - qf.cos()),
+                x4,
+            ];
+            let z = [
+                lan,
+                laf * qb.sin() + lan * qb.cos(),
+                g.h_ao,
+                lab * qf.sin() + lan * qf.cos(),
+                lan,
+            ];
+            let th = [0.0, g.q_b, f64::NAN, g.q_f, 0.0];
+            for i in 0..5 {
+                let m = p.foot_motion(side, knots[i]);
+                assert!(
+                    (m[0][0] - x[i]).abs() < 1e-9,
+                    "{side} x knot {i}: {} vs {}",
+                    m[0][0],
+                    x[i]
                 );
-                t += 0.1;
+                assert!((m[1][0] - z[i]).abs() < 1e-9, "{side} z knot {i}");
+                if !th[i].is_nan() {
+                    assert!((m[2][0] - th[i]).abs() < 1e-9, "{side} θ knot {i}");
+                }
+            }
+            if full {
+                assert!((x[2] - x0 - g.l_ao).abs() < 1e-12);
+            }
+            // eqs. (4)-(6): zero velocity where the sole is flat.
+            for t in [knots[0], knots[4]] {
+                let m = p.foot_motion(side, t);
+                for axis in m {
+                    assert!(axis[1].abs() < 1e-9, "velocity {axis:?} at {t}");
+                }
             }
         }
-        Err(e) => println!("error {e}"),
     }
+}
+
+#[test]
+fn hip_knots_of_eqs_7_to_9() {
+    let p = default_plan();
+    let g = p.gait();
+    let o = p.optimum();
+    let (t_a, t_b) = p.steady_interval();
+    for k in 1..g.steps - 1 {
+        let t = p.step_time(k);
+        assert!(t >= t_a - 1e-12 && t + g.tc <= t_b + 1e-12);
+        // Feet together: in step k the swing foot leaves (k-1) D_s, the stance foot is at k D_s.
+        let rear = (k as f64 - 1.0) * g.ds;
+        let front = k as f64 * g.ds;
+        let h = |t: f64| p.hip_motion(t);
+        assert!(
+            (h(t)[0][0] - (rear + o.x_ed)).abs() < 1e-9,
+            "eq. 8 at kTc, step {k}"
+        );
+        assert!(
+            (h(t + g.td)[0][0] - (front - o.x_sd)).abs() < 1e-9,
+            "eq. 8 at kTc+Td"
+        );
+        assert!(
+            (h(t + g.tc)[0][0] - (front + o.x_ed)).abs() < 1e-9,
+            "eq. 8 at (k+1)Tc"
+        );
+        // eq. (7), with the mid-single-support knot at kTc + (Tc + Td)/2.
+        assert!((h(t + 0.5 * g.td)[2][0] - g.h_hmin).abs() < 1e-9);
+        assert!((h(t + 0.5 * (g.tc + g.td))[2][0] - g.h_hmax).abs() < 1e-9);
+        // Lateral: the stance foot is right in odd steps (the left swings).
+        let (ys, ye) = if k % 2 == 1 {
+            (-0.09 + o.y_sd, -0.09 + o.y_ed)
+        } else {
+            (0.09 - o.y_sd, 0.09 - o.y_ed)
+        };
+        assert!(
+            (h(t + g.td)[1][0] - ys).abs() < 1e-9,
+            "y at SS start, step {k}"
+        );
+        if t + g.tc <= t_b + 1e-12 {
+            assert!(
+                (h(t + g.tc)[1][0] - ye).abs() < 1e-9,
+                "y at SS end, step {k}"
+            );
+        }
+        // eq. (9): slope and acceleration periodic.
+        let (a, b) = (h(t), h(t + g.tc));
+        assert!((a[0][1] - b[0][1]).abs() < 1e-9 && (a[0][2] - b[0][2]).abs() < 1e-9);
+    }
+}
+
+/// Left and right limits of value, velocity, acceleration agree at `t`.
+fn assert_continuous(f: impl Fn(f64) -> [[f64; 3]; 3], t: f64, what: &str) {
+    let e = 1e-7;
+    let (l, r) = (f(t - e), f(t + e));
+    for axis in 0..3 {
+        assert!(
+            (l[axis][0] - r[axis][0]).abs() < 1e-5,
+            "{what}: value jump at {t}"
+        );
+        assert!(
+            (l[axis][1] - r[axis][1]).abs() < 1e-4,
+            "{what}: velocity jump at {t}: {l:?} {r:?}"
+        );
+        assert!(
+            (l[axis][2] - r[axis][2]).abs() < 1e-3,
+            "{what}: acceleration jump at {t}: {l:?} {r:?}"
+        );
+    }
+}
+
+#[test]
+fn velocity_and_acceleration_continuous_at_every_knot() {
+    let p = default_plan();
+    let g = p.gait();
+    let mut times = vec![0.0, p.duration()];
+    let (t_a, t_b) = p.steady_interval();
+    times.extend([t_a, t_b]);
+    for k in 0..g.steps {
+        let t = p.step_time(k);
+        times.extend([
+            t,
+            t + 0.5 * g.td,
+            t + g.td,
+            t + g.tm,
+            t + 0.5 * (g.tc + g.td),
+            t + g.tc,
+            t + g.tc + g.td,
+        ]);
+    }
+    for side in Side::BOTH {
+        for (knots, _) in p.foot_knots(side) {
+            times.extend(knots);
+        }
+    }
+    for &t in &times {
+        if t > 1e-6 && t < p.duration() - 1e-6 {
+            assert_continuous(|t| p.hip_motion(t), t, "hip");
+            for side in Side::BOTH {
+                assert_continuous(|t| p.foot_motion(side, t), t, "foot");
+            }
+        }
+    }
+    // Joint velocities and accelerations (finite differences of the IK) have no jumps either:
+    // compare samples 0.2 ms apart around every knot.
+    for &t in &times {
+        if t > 0.01 && t < p.duration() - 0.01 {
+            let (a, b) = (p.sample(t - 1e-4), p.sample(t + 1e-4));
+            for j in 0..12 {
+                assert!(
+                    (a.qd[j] - b.qd[j]).abs() < 0.05,
+                    "qd[{j}] jumps at {t}: {} {}",
+                    a.qd[j],
+                    b.qd[j]
+                );
+                assert!(
+                    (a.qdd[j] - b.qdd[j]).abs() < 2.0,
+                    "qdd[{j}] jumps at {t}: {} {}",
+                    a.qdd[j],
+                    b.qdd[j]
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn steady_phase_is_periodic() {
+    let p = default_plan();
+    let g = p.gait();
+    let (t_a, t_b) = p.steady_interval();
+    // The half step 0 lands at t_a and is flat at t_a + T_d; samples difference the IK over
+    // ±1 ms: start 2 ms after that.
+    let mut t = t_a + g.td + 2e-3;
+    while t + 2.0 * g.tc <= t_b - 2e-3 {
+        let (a, b) = (p.sample(t), p.sample(t + 2.0 * g.tc));
+        assert!((b.hip.x - a.hip.x - 2.0 * g.ds).abs() < 1e-9);
+        assert!((b.hip.y - a.hip.y).abs() < 1e-9 && (b.hip.z - a.hip.z).abs() < 1e-9);
+        for j in 0..12 {
+            assert!((a.q[j] - b.q[j]).abs() < 1e-9, "q[{j}] at {t}");
+            assert!(
+                (a.qd[j] - b.qd[j]).abs() < 1e-5,
+                "qd[{j}] at {t}: {} {}",
+                a.qd[j],
+                b.qd[j]
+            );
+        }
+        assert!((b.zmp.x - a.zmp.x - 2.0 * g.ds).abs() < 1e-7 && (b.zmp.y - a.zmp.y).abs() < 1e-7);
+        let c = p.hip_motion(t + g.tc);
+        let d = p.hip_motion(t);
+        assert!((c[0][0] - d[0][0] - g.ds).abs() < 1e-9 && (c[2][0] - d[2][0]).abs() < 1e-9);
+        t += 0.0371;
+    }
+}
+
+#[test]
+fn default_margin_positive_everywhere() {
+    let p = default_plan();
+    assert!(
+        p.min_margin() > 0.0,
+        "min margin {} at {}",
+        p.min_margin(),
+        p.min_margin_time()
+    );
+    assert!(p.steady_margin() > 0.0);
+    // Independently: every 5 ms sample of the pattern (ZMP from 1 ms differences).
+    let mut worst = f64::INFINITY;
+    for s in p.iter(200.0) {
+        worst = worst.min(s.margin);
+        assert!(s.margin > 0.0, "margin {} at t = {}", s.margin, s.t);
+        assert!(s.support_polygon.len() >= 3);
+    }
+    println!(
+        "default plan: optimum {:?}, steady margin {:.4} m, whole-walk min {:.4} m at {:.3} s, 5 ms samples min {:.4} m",
+        p.optimum(),
+        p.steady_margin(),
+        p.min_margin(),
+        p.min_margin_time(),
+        worst
+    );
+}
+
+#[test]
+fn standing_start_is_static_and_zmp_is_com_projection() {
+    let p = default_plan();
+    let s = p.sample(0.0);
+    assert!(s.qd.iter().chain(&s.qdd).all(|v| *v == 0.0));
+    let poses = model().forward_kinematics(&s.world_from_trunk, &s.q);
+    let com = model().center_of_mass(&poses);
+    assert!(
+        (s.zmp.x - com.x).abs() < 1e-12 && (s.zmp.y - com.y).abs() < 1e-12,
+        "{:?} vs {com:?}",
+        s.zmp
+    );
+    assert!(s.feet.iter().all(|f| f.contact == Contact::Flat));
+    // FK of the joint angles puts the feet where planned.
+    for side in Side::BOTH {
+        let foot = poses[model().feet[side.index()]];
+        let want = s.feet[side.index()].world_from_foot;
+        assert!((foot.translation.vector - want.translation.vector).norm() < 1e-9);
+    }
+    assert!(p.sample(-1.0) == s);
+    let n = p.iter(1000.0).count();
+    assert_eq!(n, (p.duration() * 1000.0).round() as usize + 1);
+}
+
+#[test]
+fn q_b_minus_one_lifts_the_heel() {
+    // The whole walk with q_b = -1 is out of this URDF's ankle-roll / hip-yaw limits at the
+    // first toe-off (see docs/planner.md), so check the planned foot with the limits off:
+    // search a fixed hip (no IK-limited search) is still limited, hence foot motion only.
+    let mut g = GaitParams::paper_fig5();
+    g.q_b = -1.0;
+    match Planner::plan(model(), &g, &Terrain::flat()) {
+        Ok(p) => check_heel_up(&p),
+        Err(e) => {
+            // Fall back on a plan with the fig. 5 toe-off for the hip and IK, and the foot
+            // trajectories of q_b = -1 sampled directly.
+            println!("q_b = -1.0 whole plan infeasible: {e}");
+            let feet = planner::foot_trajectories(model(), &g, &Terrain::flat());
+            let side = Side::Left; // step 1 swings the left foot
+            let t = g.stand_time + g.tc + g.td; // its toe-off
+            let [x, z, th] = feet.motion(side, t);
+            let (heel, toe) = heel_and_toe(x[0], z[0], th[0]);
+            assert!((th[0] + 1.0).abs() < 1e-9);
+            assert!(heel > 0.19, "heel at {heel}");
+            assert!(toe.abs() < 0.01, "toe at {toe}");
+        }
+    }
+}
+
+/// Heel and toe heights of a sole pitched by the paper's θ_a with the ankle at (x, z).
+fn heel_and_toe(_x: f64, z: f64, th: f64) -> (f64, f64) {
+    let lift = |px: f64, pz: f64| px * th.sin() + pz * th.cos();
+    (z + lift(-0.10, -0.10), z + lift(0.13, -0.10))
+}
+
+fn check_heel_up(p: &WalkingPattern) {
+    let g = p.gait();
+    let t = p.step_time(1) + g.td;
+    let [x, z, th] = p.foot_motion(Side::Left, t);
+    let (heel, toe) = heel_and_toe(x[0], z[0], th[0]);
+    assert!((th[0] + 1.0).abs() < 1e-9);
+    assert!(heel > 0.19 && toe.abs() < 0.01, "heel {heel} toe {toe}");
+}
+
+#[test]
+fn refined_search_reaches_the_exhaustive_optimum() {
+    let mut g = GaitParams::paper_fig5();
+    g.search.resolution_x = 0.02;
+    g.search.resolution_y = 0.015;
+    g.search.method = SearchMethod::Exhaustive;
+    let ex = Planner::plan(model(), &g, &Terrain::flat()).expect("exhaustive");
+    g.search.method = SearchMethod::CoarseToFine;
+    let cf = Planner::plan(model(), &g, &Terrain::flat()).expect("coarse to fine");
+    println!(
+        "exhaustive {:?} {:.5} ({} candidates) vs coarse-to-fine {:?} {:.5} ({} candidates)",
+        ex.optimum(),
+        ex.steady_margin(),
+        ex.search_evaluations(),
+        cf.optimum(),
+        cf.steady_margin(),
+        cf.search_evaluations()
+    );
+    assert_eq!(ex.optimum(), cf.optimum());
+    assert!((ex.steady_margin() - cf.steady_margin()).abs() < 1e-12);
+    assert!(cf.search_evaluations() < ex.search_evaluations() / 4);
+}
+
+#[test]
+fn infeasible_hip_height_names_step_leg_and_excess() {
+    let mut g = GaitParams::paper_fig5();
+    g.h_hmax = 0.95;
+    g.h_hmin = 0.94;
+    match Planner::plan(model(), &g, &Terrain::flat()) {
+        Err(PlanError::NoFeasibleHip {
+            excess_m, step, t, ..
+        }) => {
+            assert!(excess_m > 0.0);
+            assert!(step >= 1 && t > 0.0);
+        }
+        other => panic!("expected NoFeasibleHip, got {other:?}"),
+    }
+    // A fixed infeasible candidate is an IK error naming time, step and leg.
+    let mut g = GaitParams::paper_fig5();
+    g.h_hmax = 0.90;
+    g.h_hmin = 0.89;
+    g.search.fixed = Some(planner::HipParams {
+        x_sd: 0.02,
+        x_ed: 0.02,
+        y_sd: 0.05,
+        y_ed: 0.05,
+    });
+    match Planner::plan(model(), &g, &Terrain::flat()) {
+        Err(e @ PlanError::Ik { .. }) => {
+            let msg = e.to_string();
+            assert!(msg.contains("step") && msg.contains("leg"), "{msg}");
+        }
+        other => panic!("expected Ik error, got {other:?}"),
+    }
+}
+
+#[test]
+fn hip_height_auto_picks_the_highest_stable_height() {
+    let mut g = GaitParams::paper_fig5();
+    g.hip_height = HipHeight::Auto {
+        min_h_hmax: 0.75,
+        max_h_hmax: 0.95,
+        resolution: 0.004,
+    };
+    let auto = Planner::plan(model(), &g, &Terrain::flat()).expect("auto hip height");
+    let (hmax, hmin) = auto.hip_heights();
+    println!(
+        "q_b = -0.2: auto picks {hmax:.4}/{hmin:.4}, min margin {:.4}",
+        auto.min_margin()
+    );
+    assert!((hmax - hmin - 0.01).abs() < 1e-12);
+    assert!(hmax >= 0.83 - 1e-9 && auto.min_margin() > 0.0);
+    if hmax < 0.95 {
+        // A little higher is infeasible or unstable.
+        let mut up = g.clone();
+        up.hip_height = HipHeight::Fixed;
+        up.h_hmax = hmax + 0.004;
+        up.h_hmin = hmin + 0.004;
+        let r = Planner::plan(model(), &up, &Terrain::flat());
+        assert!(
+            r.as_ref().map_or(true, |p| p.min_margin() <= 0.0),
+            "{:?}",
+            r.map(|p| p.min_margin())
+        );
+    }
+    // The flat toe-off: report what auto does.
+    g.q_b = 0.0;
+    g.hip_height = HipHeight::Auto {
+        min_h_hmax: 0.70,
+        max_h_hmax: 0.95,
+        resolution: 0.004,
+    };
+    match Planner::plan(model(), &g, &Terrain::flat()) {
+        Ok(p) => println!(
+            "q_b = 0: auto picks {:?}, min margin {:.4}",
+            p.hip_heights(),
+            p.min_margin()
+        ),
+        Err(e) => println!("q_b = 0: {e}"),
+    }
+}
+
+#[test]
+fn pivot_drift_and_fixed_pivot_option() {
+    let p = default_plan();
+    let (toe, heel) = p.pivot_drift();
+    println!(
+        "splined pivot drift: toe {:.2} mm, heel {:.2} mm; peak swing height {:.4} m",
+        toe * 1e3,
+        heel * 1e3,
+        p.peak_swing_height()
+    );
+    assert!(toe > 1e-3 && heel > 1e-3);
+    assert!(p.peak_swing_height() > p.gait().h_ao);
+    let mut g = GaitParams::paper_fig5();
+    g.pivot = PivotMode::FixedPivot;
+    let f = Planner::plan(model(), &g, &Terrain::flat()).expect("fixed pivot plan");
+    let (toe, heel) = f.pivot_drift();
+    assert!(toe < 1e-9 && heel < 1e-9, "{toe} {heel}");
+    println!(
+        "fixed pivot: optimum {:?}, min margin {:.4}",
+        f.optimum(),
+        f.min_margin()
+    );
 }

@@ -1,0 +1,103 @@
+//! Fig. 6: rough terrain, left foot on +0.2 rad slopes, right foot on -0.2 rad, H_ao 0.08 m.
+
+use model::{Patch, RobotModel, Side, Terrain};
+use nalgebra::Point3;
+use planner::{Contact, GaitParams, PivotMode, Planner};
+
+/// A sloped patch under every foothold of the feet-together walk.
+fn fig6_terrain(g: &GaitParams) -> Terrain {
+    let mut patches = Vec::new();
+    // Footholds: both feet at 0; step k (right when k is even) lands at (k+1) D_s, the last
+    // (half) step next to the other foot at (K-1) D_s.
+    let mut holds = vec![(0.0, Side::Left), (0.0, Side::Right)];
+    for k in 0..g.steps {
+        let x = if k + 1 == g.steps {
+            (k as f64) * g.ds
+        } else {
+            (k + 1) as f64 * g.ds
+        };
+        holds.push((x, if k % 2 == 0 { Side::Right } else { Side::Left }));
+    }
+    for (x, side) in holds {
+        let (slope, y) = match side {
+            Side::Left => (0.2, 0.09),
+            Side::Right => (-0.2, -0.09),
+        };
+        patches.push(Patch {
+            x_min: x - 0.16,
+            x_max: x + 0.19,
+            y_min: y - 0.08,
+            y_max: y + 0.08,
+            z0: 0.0,
+            x_ref: x,
+            slope,
+        });
+    }
+    Terrain { patches }
+}
+
+#[test]
+fn feet_lie_flat_on_every_slope() {
+    let model = RobotModel::default_biped();
+    let mut g = GaitParams::paper_fig5();
+    g.h_ao = 0.08;
+    let terrain = fig6_terrain(&g);
+    // With the paper's independent splines the rear toe leaves a +0.2 rad slope before
+    // toe-off (the pivot drifts), and the margin is lost; the fixed pivot keeps it down.
+    let splined = Planner::plan(&model, &g, &terrain).expect("rough terrain plan, splined");
+    println!(
+        "rough terrain, splined pivot: optimum {:?}, steady margin {:.4} m, whole-walk min {:.4} m, drift {:?}",
+        splined.optimum(),
+        splined.steady_margin(),
+        splined.min_margin(),
+        splined.pivot_drift()
+    );
+    g.pivot = PivotMode::FixedPivot;
+    let p = Planner::plan(&model, &g, &terrain).expect("rough terrain plan");
+    assert!(
+        p.min_margin() > 0.0,
+        "fixed-pivot rough-terrain margin {}",
+        p.min_margin()
+    );
+    let sole = &model.links[model.feet[0]].contacts;
+    let mut checked = 0;
+    for side in Side::BOTH {
+        for (knots, values) in p.foot_knots(side) {
+            for i in [0usize, 4] {
+                let s = p.sample(knots[i]);
+                let f = &s.feet[side.index()];
+                let want = if side == Side::Left { 0.2 } else { -0.2 };
+                assert!(
+                    (f.theta_a - want).abs() < 1e-9,
+                    "θ_a {} on slope {want}",
+                    f.theta_a
+                );
+                assert!((values[i][2] - want).abs() < 1e-12);
+                // Every sole corner (sphere centre − r along the surface normal) on the plane.
+                for c in sole {
+                    let centre = f.world_from_foot * Point3::from(c.center);
+                    let n = nalgebra::Vector3::new(-want.sin(), 0.0, want.cos());
+                    let touch = centre - n * c.radius;
+                    let ground = terrain.height(touch.x, touch.y);
+                    assert!(
+                        (touch.z - ground).abs() < 1e-9,
+                        "corner {} above ground by {}",
+                        c.name,
+                        touch.z - ground
+                    );
+                }
+                assert_eq!(f.contact, Contact::Flat);
+                checked += 1;
+            }
+        }
+    }
+    assert_eq!(checked, 2 * g.steps);
+    println!(
+        "rough terrain, fixed pivot: optimum {:?}, steady margin {:.4} m, whole-walk min {:.4} m at {:.3} s, peak swing {:.4} m",
+        p.optimum(),
+        p.steady_margin(),
+        p.min_margin(),
+        p.min_margin_time(),
+        p.peak_swing_height()
+    );
+}
