@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Side-by-side step benchmark: MuJoCo (Hertz law in a C mjcb_passive callback) vs gaitlab.
 # Run by hand from anywhere in the repo:  bash bench/run.sh [options of bench/mujoco/run_mujoco.py]
-# Never part of CI. Needs: python3.11 (or python3 >= 3.9), gcc, PyPI access, and for the gaitlab
+# Never part of CI. Needs: Python >= 3.11 (the mujoco wheel's minimum), gcc, PyPI access, and for the gaitlab
 # side the Rust toolchain. Python packages go into target/bench-venv, never into the system Python.
 #
 # Environment:
@@ -29,6 +29,10 @@ mkdir -p "$OUT"
 # ---- 1. virtual environment with mujoco from PyPI
 if [ -z "${PYTHON:-}" ]; then
   if command -v python3.11 >/dev/null 2>&1; then PYTHON=python3.11; else PYTHON=python3; fi
+fi
+if ! "$PYTHON" -c 'import sys; sys.exit(sys.version_info < (3, 11))' 2>/dev/null; then
+  echo "bench/run.sh: $PYTHON is missing or older than 3.11 (mujoco $MUJOCO_VERSION needs >= 3.11); set PYTHON=..." >&2
+  exit 2
 fi
 if [ ! -x "$VENV/bin/python" ]; then
   echo "== creating $VENV with $PYTHON"
