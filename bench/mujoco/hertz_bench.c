@@ -76,6 +76,9 @@ static double g_W[3 * MAX_SPHERES * 3 * MAX_SPHERES], g_A[3 * MAX_SPHERES * 3 * 
 static double g_b[3 * MAX_SPHERES], g_s[3 * MAX_SPHERES], g_fe[3 * MAX_SPHERES], g_u[3 * MAX_SPHERES];
 static double g_z[3 * MAX_SPHERES], g_f[3 * MAX_SPHERES], g_ft[3 * MAX_SPHERES], g_r[3 * MAX_SPHERES];
 static long g_solves = 0, g_newton = 0;
+static int g_warm = 0;  // --warm-start: Newton starts from the previous step's damping forces
+static double g_prev_f[MAX_SPHERES][3];
+static int g_prev_valid[MAX_SPHERES];
 static int g_start_static = 1;  // start at the static penetration (else: just touching)  // implicit solves and Newton iterations (or linear solves)
 static Pre g_pre[MAX_SPHERES];
 static double g_anchor[MAX_SPHERES][3];
@@ -90,6 +93,7 @@ static void contact_reset(void) {
   g_sliding = 0;
   g_solves = 0;
   g_newton = 0;
+  memset(g_prev_valid, 0, sizeof(g_prev_valid));
 }
 
 // Damping force of one sphere in contact at point velocity u (normal bracket part + bristle
@@ -186,9 +190,13 @@ static void implicit_damping(const mjModel* m, mjData* d, int na) {
         for (int k = 0; k < 3; k++) g_pre[a].damp[k] = g_b[3 * a + k];
     return;
   }
-  // Newton, started from the explicit force g(v)
+  // Newton, started from the explicit force g(v) (crates/sim), or with --warm-start from the
+  // previous step's solution for spheres that were in contact then
   for (int a = 0; a < na; a++)
-    for (int k = 0; k < 3; k++) g_f[3 * a + k] = g_pre[a].damp[k];
+    for (int k = 0; k < 3; k++) {
+      const int i = g_pre[a].sph;
+      g_f[3 * a + k] = (g_warm && g_prev_valid[i]) ? g_prev_f[i][k] : g_pre[a].damp[k];
+    }
   double norm = residual(na, g_W, dt, g_f, g_r, g_s);
   for (int it = 0; it < 12; it++) {
     g_newton++;
@@ -215,7 +223,7 @@ static void implicit_damping(const mjModel* m, mjData* d, int na) {
   for (int k = 0; k < n; k++)
     if (!isfinite(g_f[k])) return;
   for (int a = 0; a < na; a++)
-    for (int k = 0; k < 3; k++) g_pre[a].damp[k] = g_f[3 * a + k];
+    for (int k = 0; k < 3; k++) g_pre[a].damp[k] = g_prev_f[g_pre[a].sph][k] = g_f[3 * a + k];
 }
 
 static void hertz_passive(const mjModel* m, mjData* d) {
@@ -289,10 +297,13 @@ static void hertz_passive(const mjModel* m, mjData* d) {
     na++;
   }
   if (na == 0) {
+    memset(g_prev_valid, 0, sizeof(g_prev_valid));
     g_calls++;
     return;
   }
   if (L->implicit && g_calls > 0) implicit_damping(m, d, na);
+  memset(g_prev_valid, 0, sizeof(g_prev_valid));
+  for (int a = 0; a < na; a++) g_prev_valid[g_pre[a].sph] = L->implicit == IMPLICIT_NEWTON && g_calls > 0;
   for (int a = 0; a < na; a++) {
     Pre* pr = &g_pre[a];
     const int i = pr->sph;
@@ -520,6 +531,7 @@ int main(int argc, char** argv) {
     else if (OPT("--mu")) law.mu = atof(v);
     else if (OPT("--vf")) law.vf = atof(v);
     else if (OPT("--kb")) law.kb = atof(v);
+    else if (strcmp(a, "--warm-start") == 0) g_warm = 1;
     else if (OPT("--start")) {
       if (strcmp(v, "static") == 0) g_start_static = 1;
       else if (strcmp(v, "touch") == 0) g_start_static = 0;
