@@ -98,6 +98,9 @@ const IK_SLACK_RAD: f64 = 0.02;
 /// Safety margin of the search's IK from the stretched leg, m.
 const IK_SLACK_M: f64 = 0.005;
 
+/// Step halvings of the start / end knot tuning.
+const TUNE_LEVELS: usize = 4;
+
 /// Finite-difference step of joint velocities / accelerations and of the sampled ZMP, s.
 const H: f64 = 1e-3;
 
@@ -311,7 +314,7 @@ fn plan_at(
     };
     // Start and end phases: tune their free knot values for the largest margin.
     let mut shape = PhaseShape::initial(&optimum);
-    let dt = gait.margin_dt;
+    let dt = gait.search.dt;
     if timeline.t_a > 0.0 {
         let mut evs = Evaluator::new(&kin_search, &feet, spec, 0.0, timeline.t_a, dt);
         let w2 = 0.5 * gait.step_width;
@@ -320,7 +323,7 @@ fn plan_at(
             shape.start_vec(),
             [0.04, 0.04, 0.02],
             bounds,
-            4,
+            TUNE_LEVELS,
             |v, bound| {
                 let hip = timeline.hip(&optimum, h_hmax, h_hmin, &shape.with_start(v));
                 evs.window_margin(&hip, bound)
@@ -342,7 +345,7 @@ fn plan_at(
             shape.end_vec(),
             [0.04, 0.02, 0.02, 0.04],
             bounds,
-            4,
+            TUNE_LEVELS,
             |v, bound| {
                 let hip = timeline.hip(&optimum, h_hmax, h_hmin, &shape.with_end(v));
                 eve.window_margin(&hip, bound)

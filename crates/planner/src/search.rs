@@ -389,6 +389,9 @@ pub(crate) fn search(
     }
 }
 
+/// Coordinate sweeps per step size in [`tune`].
+const MAX_PASSES: usize = 2;
+
 /// Tunes free knot values `v` (each with its initial step, kept inside `bounds`) by
 /// coordinate search with halving steps, maximising `objective` (the minimum margin of a
 /// phase; `None` = pruned below the bound). Returns the best values and objective.
@@ -402,8 +405,10 @@ pub(crate) fn tune<const N: usize>(
     let mut best = objective(&v, f64::NEG_INFINITY);
     for _ in 0..levels {
         let mut improved = true;
-        while improved {
+        let mut passes = 0;
+        while improved && passes < MAX_PASSES {
             improved = false;
+            passes += 1;
             for i in 0..N {
                 for sgn in [1.0, -1.0] {
                     let mut c = v;

@@ -34,6 +34,20 @@ pub(crate) fn link_frames(model: &RobotModel, poses: &[Isometry3<f64>], out: &mu
     }
 }
 
+/// Rotation vector (axis × angle) of a unit quaternion, by the series of `2 asin(|v|) v / |v|`
+/// for small angles (relative error below 1e-9 up to 0.1 rad) and `scaled_axis` beyond.
+fn small_rotation_vector(q: &UnitQuaternion<f64>) -> Vector3<f64> {
+    let (w, v) = (q.w, q.imag());
+    let v = if w < 0.0 { -v } else { v };
+    let s2 = v.norm_squared();
+    if s2 < 2.5e-3 {
+        // asin(s)/s = 1 + s²/6 + 3 s⁴/40 + 5 s⁶/112 + …
+        v * (2.0 * (1.0 + s2 * (1.0 / 6.0 + s2 * (3.0 / 40.0 + s2 * 5.0 / 112.0))))
+    } else {
+        q.scaled_axis()
+    }
+}
+
 /// Multibody ZMP on the plane `z = z_ref` from link frames at `t − h`, `t`, `t + h`
 /// (formula in the module documentation). Returns (x, y, z_ref).
 pub(crate) fn zmp_from_frames(
@@ -55,8 +69,8 @@ pub(crate) fn zmp_from_frames(
         ny += w * p.y - m * acc.y * (p.z - z_ref);
         den += w;
         // Angular terms: ω from R(t+h) R(t−h)ᵀ, ω̇ from the two half steps.
-        let d_plus = (c.rot * b.rot.inverse()).scaled_axis();
-        let d_minus = (b.rot * a.rot.inverse()).scaled_axis();
+        let d_plus = small_rotation_vector(&(c.rot * b.rot.inverse()));
+        let d_minus = small_rotation_vector(&(b.rot * a.rot.inverse()));
         if d_plus.norm_squared() + d_minus.norm_squared() == 0.0 {
             continue;
         }
@@ -90,6 +104,16 @@ pub fn zmp_from_poses(
 mod tests {
     use super::*;
     use nalgebra::{Translation3, UnitQuaternion};
+
+    #[test]
+    fn small_rotation_vector_matches_scaled_axis() {
+        for angle in [1e-9, 1e-4, 0.01, 0.05, 0.099, 0.2, 1.0] {
+            let axis = nalgebra::Unit::new_normalize(Vector3::new(0.3, -0.8, 0.5));
+            let q = UnitQuaternion::from_axis_angle(&axis, angle);
+            let e = small_rotation_vector(&q) - q.scaled_axis();
+            assert!(e.norm() <= 1e-10 * angle.max(1e-3), "{angle}: {e:?}");
+        }
+    }
 
     #[test]
     fn static_posture_zmp_is_com_projection() {
