@@ -65,6 +65,7 @@ fn pendulum_constant_torque_gives_analytic_acceleration() {
     }
     let alpha = w.qd(0) / w.t();
     let expect = tau / ip;
+    println!("pendulum, gravity off: alpha {alpha:.7} rad/s^2, analytic {expect:.7}");
     assert!(
         ((alpha - expect) / expect).abs() < 1e-5,
         "alpha {alpha} vs {expect}"
@@ -85,6 +86,7 @@ fn pendulum_constant_torque_gives_analytic_acceleration() {
     w.step(&[tau]);
     let alpha0 = w.qd(0) / w.dt();
     let expect0 = (tau - m * G * l * f64::sin(q0)) / ip;
+    println!("pendulum, gravity on, q0 = 0.5: first-step alpha {alpha0:.6}, analytic {expect0:.6}");
     assert!(
         ((alpha0 - expect0) / expect0).abs() < 1e-4,
         "alpha0 {alpha0} vs {expect0}"
@@ -133,6 +135,11 @@ fn block_settles_at_hertz_static_penetration() {
     let k = p.hertz_stiffness(R);
     let expect = (mass * G / 4.0 / k).powf(2.0 / 3.0);
     let got = mean_penetration(&w);
+    println!(
+        "block 10 kg on 4 spheres: delta {:.6} mm, Hertz (mg/4K)^(2/3) {:.6} mm",
+        got * 1e3,
+        expect * 1e3
+    );
     assert!(
         ((got - expect) / expect).abs() < 1e-3,
         "delta {got} vs {expect}"
