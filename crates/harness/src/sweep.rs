@@ -615,11 +615,21 @@ pub fn finalize(out: &Path) -> Result<String, HarnessError> {
             .keys
             .iter()
             .zip(&c.values)
-            .map(|(k, v)| match v.strip_prefix('{').and_then(|v| v.strip_suffix('}')) {
-                // A table value sweeps several keys together: list them.
-                Some(inner) => inner.split(',').map(|kv| kv.replace(' ', "")).collect::<Vec<_>>().join(" "),
-                None => format!("{}={}", k.rsplit('.').next().unwrap_or(k), v.trim_matches('"')),
-            })
+            .map(
+                |(k, v)| match v.strip_prefix('{').and_then(|v| v.strip_suffix('}')) {
+                    // A table value sweeps several keys together: list them.
+                    Some(inner) => inner
+                        .split(',')
+                        .map(|kv| kv.replace(' ', ""))
+                        .collect::<Vec<_>>()
+                        .join(" "),
+                    None => format!(
+                        "{}={}",
+                        k.rsplit('.').next().unwrap_or(k),
+                        v.trim_matches('"')
+                    ),
+                },
+            )
             .collect::<Vec<_>>()
             .join(" ");
         if c.summary.as_ref().is_some_and(|s| s.fell) {

@@ -87,7 +87,11 @@ impl Terrain {
             }
         }
         match best {
-            None => Surface { z: 0.0, slope: 0.0, normal: Vector3::z() },
+            None => Surface {
+                z: 0.0,
+                slope: 0.0,
+                normal: Vector3::z(),
+            },
             Some(p) => Surface {
                 z: p.height(x),
                 slope: p.slope,

@@ -1,0 +1,119 @@
+//! `gaitlab bench`: wall-clock timings of the planner, the walking simulation and the paper's
+//! three actuator studies on this machine. Timings go here, never into tests.
+
+use std::fmt::Write as _;
+use std::path::Path;
+use std::time::Instant;
+
+use crate::error::HarnessError;
+use crate::resolve::resolve;
+use crate::run::{RunOptions, plan, simulate};
+use crate::scenario::LoadedScenario;
+use crate::sweep::{Sweep, SweepOptions, run_sweep};
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+/// Runs the timings and returns a Markdown table.
+///
+/// `studies_dir` holds the sweep files (`scenarios/sweeps`); `scratch` receives their outputs.
+pub fn bench(
+    studies_dir: &Path,
+    scratch: &Path,
+    jobs: usize,
+    repeats: usize,
+) -> Result<String, HarnessError> {
+    let repeats = repeats.max(1);
+    let sc = LoadedScenario::builtin_default();
+    let r = resolve(&sc)?;
+    let mut out = String::from("| what | median of runs | figure |\n|---|---|---|\n");
+
+    let mut plan_times = Vec::new();
+    let mut pattern = None;
+    for _ in 0..repeats.max(5) {
+        let t0 = Instant::now();
+        pattern = Some(plan(&sc, &r)?);
+        plan_times.push(t0.elapsed().as_secs_f64());
+    }
+    let pattern = pattern.unwrap_or_else(|| unreachable!("at least one plan was made"));
+    let _ = writeln!(
+        out,
+        "| default plan with the hip search (10 steps) | {} | {:.2} ms |",
+        repeats.max(5),
+        1e3 * median(plan_times)
+    );
+
+    let mut sim_times = Vec::new();
+    let mut sim_dur = 0.0;
+    let mut steps = 0.0;
+    for _ in 0..repeats {
+        let t0 = Instant::now();
+        let o = simulate(&sc, &r, &pattern, &RunOptions::default())?;
+        sim_times.push(t0.elapsed().as_secs_f64());
+        sim_dur = o.summary.duration_s;
+        steps = (sim_dur / r.sim.dt).round();
+    }
+    let t = median(sim_times);
+    let _ = writeln!(
+        out,
+        "| default walk simulated, no log ({sim_dur:.2} s of sim, {steps} steps) | {repeats} | {:.3} s wall, {:.1} µs/step, real-time factor {:.1} |",
+        t,
+        1e6 * t / steps.max(1.0),
+        sim_dur / t
+    );
+
+    let mut log_times = Vec::new();
+    for _ in 0..repeats {
+        let mcap = scratch.join("bench.mcap");
+        let t0 = Instant::now();
+        simulate(
+            &sc,
+            &r,
+            &pattern,
+            &RunOptions {
+                mcap: Some(mcap),
+                ..RunOptions::default()
+            },
+        )?;
+        log_times.push(t0.elapsed().as_secs_f64());
+    }
+    let tl = median(log_times);
+    let _ = writeln!(
+        out,
+        "| default walk simulated with the MCAP log | {repeats} | {tl:.3} s wall, real-time factor {:.1} |",
+        sim_dur / tl
+    );
+
+    let mut total = 0.0;
+    for name in ["fig7_foot_clearance", "fig8_hip_height", "fig9_foot_angle"] {
+        let sweep = Sweep::from_file(&studies_dir.join(format!("{name}.toml")))?;
+        let mut ts = Vec::new();
+        for _ in 0..repeats {
+            let t0 = Instant::now();
+            run_sweep(
+                &sweep,
+                &scratch.join(name),
+                &SweepOptions {
+                    jobs,
+                    shard: None,
+                    progress: None,
+                },
+            )?;
+            ts.push(t0.elapsed().as_secs_f64());
+        }
+        let t = median(ts);
+        total += t;
+        let _ = writeln!(
+            out,
+            "| study {name} ({} cases, {jobs} threads) | {repeats} | {t:.2} s wall |",
+            sweep.cases.len()
+        );
+    }
+    let _ = writeln!(
+        out,
+        "| the three studies together | {repeats} | {total:.2} s wall |"
+    );
+    Ok(out)
+}
