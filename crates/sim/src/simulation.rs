@@ -327,8 +327,8 @@ fn check_config(cfg: &SimConfig) -> Result<(), SimError> {
     if !(c.e_m > 0.0 && c.e_m.is_finite()) {
         return bad("contact.e_m", c.e_m, "Young's modulus must be positive");
     }
-    if !(c.cr > 0.0 && c.cr <= 1.0) {
-        return bad("contact.cr", c.cr, "restitution must be in (0, 1]");
+    if !(c.cr >= 0.0 && c.cr <= 1.0) {
+        return bad("contact.cr", c.cr, "restitution must be in [0, 1]");
     }
     if !(c.v_t > 0.0 && c.v_t.is_finite()) {
         return bad("contact.v_t", c.v_t, "transition velocity must be positive");

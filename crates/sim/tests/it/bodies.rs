@@ -290,3 +290,27 @@ fn block_holds_below_and_slides_above_the_friction_angle() {
     assert!(v < 0.0 && disp < 0.0, "did not slide down: v {v}");
     assert!(((-a_meas - a) / a).abs() < 0.05, "a {a_meas} vs {a}");
 }
+
+#[test]
+fn block_rests_on_a_stair_tread_at_its_height() {
+    // Terrain::stairs: treads 0.3 m deep, 0.15 m rise; the block starts 1 cm above the
+    // second tread and settles on it at the tread height minus the Hertz penetration.
+    let terrain = Terrain::stairs(1.0, 0.3, 0.15, 3, 1.0, 1.0);
+    let p = ContactParams::default();
+    let x = 1.0 + 0.3 + 0.15;
+    let mut w = block_world(
+        10.0,
+        p,
+        &terrain,
+        Isometry3::translation(x, 0.0, 0.31),
+        1e-3,
+    );
+    for _ in 0..1500 {
+        w.step(&[]);
+    }
+    let delta = (10.0 * G / 4.0 / p.hertz_stiffness(R)).powf(2.0 / 3.0);
+    let z = w.body_pose(0).translation.z;
+    println!("block on tread 2: frame z {z:.6} m, expected {:.6} m", 0.30 - delta);
+    assert!((z - (0.30 - delta)).abs() < 1e-5, "z {z}");
+    assert!(w.contacts().iter().all(|c| c.in_contact));
+}
