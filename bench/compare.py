@@ -12,7 +12,10 @@ The gaitlab output may be either
     contain "stand" or "walk" and whose one iteration is one simulation step, e.g.
         step/standing           time:   [11.9 µs 12.1 µs 12.4 µs]
     The middle (estimate) value is used. dt is read from an id part like "dt1ms" or
-    "dt0.5ms" when present, else taken as 1 ms.
+    "dt0.5ms" when present, else taken as 1 ms, or
+  * any other line that names the case ("stand"/"walk") and a number followed by "µs/step",
+    like the table `gaitlab bench` prints (dt taken as 1 ms, compared with every law; its time
+    is the wall time of the whole closed-loop run, controller included).
 Standard library only.
 """
 
@@ -26,6 +29,7 @@ import sys
 UNITS = {"ps": 1e-6, "ns": 1e-3, "µs": 1.0, "us": 1.0, "ms": 1e3, "s": 1e6}
 CRIT = re.compile(r"time:\s*\[\s*([\d.]+)\s*(\S+)\s+([\d.]+)\s*(\S+)\s+([\d.]+)\s*(\S+)\s*\]")
 DT_IN_ID = re.compile(r"dt[_=]?([\d.]+)\s*ms")
+FREE = re.compile(r"([\d.]+)\s*(?:µs|us)/step")
 
 
 def case_of(text: str) -> str | None:
@@ -50,6 +54,11 @@ def parse_gaitlab(path: str) -> list[dict]:
             if "law" in kv:
                 row["law"] = kv["law"]
             rows.append(row)
+            continue
+        m = FREE.search(line)
+        if m and not CRIT.search(line) and case_of(line):
+            # e.g. gaitlab bench's "| default walk simulated, no log (...) | 3 | 1.2 s wall, 25.1 µs/step, ..."
+            rows.append(dict(case=case_of(line), dt=0.001, us=float(m.group(1)), source=line.strip()))
             continue
         m = CRIT.search(line)
         if m:
@@ -87,6 +96,9 @@ def main() -> None:
     for i, r in enumerate(rust):
         if i not in matched:
             print(f"gaitlab result without a MuJoCo case of the same case/dt/law: {r['source']} ({r['us']:.2f} µs)")
+    if "synthetic" in mj.get("walking_plan", ""):
+        print("note: MuJoCo's walking case replays the synthetic stepping plan open loop "
+              "(target/bench/plan_synthetic.csv); a like-for-like gaitlab walking number replays the same CSV")
     if not rust:
         print("(gaitlab side not measured: no parsable output; see bench/README.md for the expected format)")
     else:

@@ -7,7 +7,7 @@
 # Environment:
 #   MUJOCO_VERSION      mujoco wheel to install (default 4.0.1, the version peers.md measured)
 #   PYTHON              interpreter used to create the venv (default python3.11, else python3)
-#   BENCH_PLAN          walking plan CSV to use instead of `gaitlab plan` / the synthetic one
+#   BENCH_PLAN          walking plan CSV (t + 12 joint columns) instead of the synthetic one
 #   GAITLAB_BENCH_CMD   command that times gaitlab's step (default: auto-detect, see README)
 #   SKIP_GAITLAB=1      only run the MuJoCo side
 set -euo pipefail
@@ -49,7 +49,11 @@ if [ "${HELP:-0}" = 1 ]; then
   exec "$VENV/bin/python" bench/mujoco/run_mujoco.py --help
 fi
 
-# ---- 2. the walking plan: BENCH_PLAN, else `gaitlab plan -o`, else the synthetic one
+# ---- 2. gaitlab binary (for its bench) and the walking plan
+# The walking case replays a joint trajectory open loop. It is the synthetic stepping pattern
+# unless BENCH_PLAN names another CSV. `gaitlab plan -o` writes the planner's joints in the same
+# format, but replayed open loop (without the harness's walk controller) the default walk falls
+# in MuJoCo after about 1 s (docs/performance.md), so it is not used by default.
 PLAN_ARGS=()
 GAITLAB=""
 if [ "${SKIP_GAITLAB:-0}" != 1 ] && command -v cargo >/dev/null 2>&1; then
@@ -62,13 +66,6 @@ if [ "${SKIP_GAITLAB:-0}" != 1 ] && command -v cargo >/dev/null 2>&1; then
 fi
 if [ -n "${BENCH_PLAN:-}" ]; then
   PLAN_ARGS=(--plan "$BENCH_PLAN")
-elif [ -n "$GAITLAB" ] && "$GAITLAB" plan --help >/dev/null 2>&1; then
-  echo "== planning the default walk: $GAITLAB plan -o $OUT/plan.csv"
-  if "$GAITLAB" plan -o "$OUT/plan.csv" >"$OUT/plan.log" 2>&1; then
-    PLAN_ARGS=(--plan "$OUT/plan.csv")
-  else
-    echo "   gaitlab plan failed (see $OUT/plan.log); using the synthetic plan"
-  fi
 fi
 
 # ---- 3. MuJoCo side
@@ -84,8 +81,12 @@ elif [ -n "${GAITLAB_BENCH_CMD:-}" ]; then
   echo "== gaitlab side: $GAITLAB_BENCH_CMD"
   bash -c "$GAITLAB_BENCH_CMD" 2>&1 | tee "$RUST_OUT"
 elif [ -n "$GAITLAB" ] && "$GAITLAB" bench --help >/dev/null 2>&1; then
-  echo "== gaitlab side: $GAITLAB bench ${PLAN_ARGS[*]}"
-  "$GAITLAB" bench "${PLAN_ARGS[@]}" 2>&1 | tee "$RUST_OUT"
+  # gaitlab's own bench (planner, default walk, studies); it takes the walking plan only if it
+  # says so in its --help
+  GB_ARGS=()
+  if "$GAITLAB" bench --help 2>&1 | grep -q -- "--plan"; then GB_ARGS=("${PLAN_ARGS[@]}"); fi
+  echo "== gaitlab side: $GAITLAB bench ${GB_ARGS[*]}"
+  "$GAITLAB" bench "${GB_ARGS[@]}" 2>&1 | tee "$RUST_OUT"
 elif [ -f crates/sim/benches/step.rs ] && command -v cargo >/dev/null 2>&1; then
   echo "== gaitlab side: cargo bench -p sim --bench step -- --noplot"
   cargo bench -p sim --bench step -- --noplot 2>&1 | tee "$RUST_OUT"

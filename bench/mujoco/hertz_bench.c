@@ -372,6 +372,10 @@ static Plan read_plan(const char* path) {
     }
     for (int j = 0; j < NJ; j++)
       if (strcmp(tok, JOINT_NAMES[j]) == 0) {
+        // a repeated name: the last column wins (gaitlab's plan CSV has foot-pose columns such
+        // as l_ankle_pitch before the joint block)
+        for (int c = 0; c < ncol; c++)
+          if (colmap[c] == j) colmap[c] = -2;
         colmap[ncol] = j;
         have[j] = 1;
       }
