@@ -8,8 +8,11 @@
 //!
 //! * Exhaustive: every grid point (the paper's Fig. 4).
 //! * Coarse-to-fine: a 7 × 7 grid in (x_sd, x_ed), then a 5 × 5 grid in (y_sd, y_ed), then a
-//!   pattern search on the 3⁴ − 1 neighbours in all four parameters with steps halving down
-//!   to one grid cell. Candidates are cut as soon as their running minimum falls below the
+//!   pattern search on the 3⁴ − 1 neighbours in all four parameters (the 8 axis moves first,
+//!   the 72 diagonal ones when no axis move improves) with steps halving down to one grid
+//!   cell; it stops at a point that no neighbour one cell away improves. It is a local
+//!   method (trying only the axis moves at the coarser steps ends at a worse optimum for
+//!   Fig. 5); a test checks it against the exhaustive grid. Candidates are cut as soon as their running minimum falls below the
 //!   incumbent's (checked first at the incumbent's worst instant), which gives the same
 //!   optimum as evaluating them fully.
 
@@ -347,31 +350,39 @@ pub(crate) fn search(
                 pow2_below(len[2] / 6),
                 pow2_below(len[2] / 6),
             ];
+            // Neighbour offsets: the 8 along the axes first, then the 72 diagonal ones, which
+            // are only tried when no axis move improves.
+            let codes: Vec<[isize; 4]> = (0..81usize)
+                .filter(|&c| c != 40)
+                .map(|c| [0, 1, 2, 3].map(|k| ((c / 3usize.pow(k)) % 3) as isize - 1))
+                .collect();
+            let (axis_moves, diagonal_moves): (Vec<[isize; 4]>, Vec<[isize; 4]>) = codes
+                .into_iter()
+                .partition(|d| d.iter().filter(|&&x| x != 0).count() == 1);
             while let Some(centre) = st.best.as_ref().map(|b| b.3) {
-                let before = centre;
-                for code in 0..81usize {
-                    if code == 40 {
-                        continue;
-                    }
-                    let mut idx = [0usize; 4];
-                    let mut ok = true;
-                    let mut c = code;
-                    for k in 0..4 {
-                        let d = (c % 3) as isize - 1;
-                        c /= 3;
-                        let v = centre[k] as isize + d * step[k] as isize;
-                        if v < 0 || v >= len[k] as isize {
-                            ok = false;
-                            break;
+                let mut moved = false;
+                for moves in [&axis_moves, &diagonal_moves] {
+                    for d in moves {
+                        let mut idx = [0usize; 4];
+                        let mut ok = true;
+                        for k in 0..4 {
+                            let v = centre[k] as isize + d[k] * step[k] as isize;
+                            if v < 0 || v >= len[k] as isize {
+                                ok = false;
+                                break;
+                            }
+                            idx[k] = v as usize;
                         }
-                        idx[k] = v as usize;
+                        if ok {
+                            st.try_point(ev, &axes, idx);
+                        }
                     }
-                    if ok {
-                        st.try_point(ev, &axes, idx);
+                    if st.best.as_ref().map(|b| b.3) != Some(centre) {
+                        moved = true;
+                        break;
                     }
                 }
-                let after = st.best.as_ref().map(|b| b.3).expect("kept");
-                if after == before {
+                if !moved {
                     if step.iter().all(|&s| s == 1) {
                         break;
                     }

@@ -13,6 +13,10 @@
 use model::RobotModel;
 use nalgebra::{Isometry3, Point3, UnitQuaternion, Vector3};
 
+/// Links with an inertia trace below this (kg m²) contribute no angular term: the shipped
+/// biped's 0.05 kg joint frames (3e-5 kg m²) move the ZMP by less than 1e-6 m.
+const NEGLIGIBLE_INERTIA: f64 = 1e-4;
+
 /// Gravitational acceleration g, m/s².
 pub const GRAVITY: f64 = 9.81;
 
@@ -69,6 +73,9 @@ pub(crate) fn zmp_from_frames(
         ny += w * p.y - m * acc.y * (p.z - z_ref);
         den += w;
         // Angular terms: ω from R(t+h) R(t−h)ᵀ, ω̇ from the two half steps.
+        if link.inertia.trace() < NEGLIGIBLE_INERTIA {
+            continue;
+        }
         let d_plus = small_rotation_vector(&(c.rot * b.rot.inverse()));
         let d_minus = small_rotation_vector(&(b.rot * a.rot.inverse()));
         if d_plus.norm_squared() + d_minus.norm_squared() == 0.0 {
