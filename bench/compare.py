@@ -14,8 +14,9 @@ The gaitlab output may be either
     The middle (estimate) value is used. dt is read from an id part like "dt1ms" or
     "dt0.5ms" when present, else taken as 1 ms, or
   * any other line that names the case ("stand"/"walk") and a number followed by "µs/step",
-    like the table `gaitlab bench` prints (dt taken as 1 ms, compared with every law; its time
-    is the wall time of the whole closed-loop run, controller included).
+    like the table `gaitlab bench` prints (dt = "<T> s of sim, <N> steps" when given, else 1 ms;
+    compared with every law; its time is the wall time of the whole closed-loop run, controller
+    included).
 Standard library only.
 """
 
@@ -30,6 +31,7 @@ UNITS = {"ps": 1e-6, "ns": 1e-3, "µs": 1.0, "us": 1.0, "ms": 1e3, "s": 1e6}
 CRIT = re.compile(r"time:\s*\[\s*([\d.]+)\s*(\S+)\s+([\d.]+)\s*(\S+)\s+([\d.]+)\s*(\S+)\s*\]")
 DT_IN_ID = re.compile(r"dt[_=]?([\d.]+)\s*ms")
 FREE = re.compile(r"([\d.]+)\s*(?:µs|us)/step")
+SIM_STEPS = re.compile(r"([\d.]+)\s*s of sim,\s*(\d+)\s*steps")
 
 
 def case_of(text: str) -> str | None:
@@ -57,8 +59,11 @@ def parse_gaitlab(path: str) -> list[dict]:
             continue
         m = FREE.search(line)
         if m and not CRIT.search(line) and case_of(line):
-            # e.g. gaitlab bench's "| default walk simulated, no log (...) | 3 | 1.2 s wall, 25.1 µs/step, ..."
-            rows.append(dict(case=case_of(line), dt=0.001, us=float(m.group(1)), source=line.strip()))
+            # e.g. gaitlab bench's "| default walk simulated, no log (11.80 s of sim, 23600 steps) | 3 |
+            # 2.673 s wall, 113.3 µs/step, real-time factor 4.4 |": dt from the sim time and steps
+            ds = SIM_STEPS.search(line)
+            dt = float(ds.group(1)) / float(ds.group(2)) if ds else 0.001
+            rows.append(dict(case=case_of(line), dt=round(dt, 9), us=float(m.group(1)), source=line.strip()))
             continue
         m = CRIT.search(line)
         if m:

@@ -202,7 +202,7 @@ def main() -> None:
     ap.add_argument("--plan", help="walking plan CSV (t + 12 joint columns); default: a synthetic one")
     ap.add_argument("--dt", type=float, default=0.001, help="time step of the cases, s")
     ap.add_argument("--stable-dt", type=float, default=0.0005,
-                    help="extra cases of the first law at this dt (0 = skip), s")
+                    help="extra cases of every law at this dt (0 = skip), s")
     ap.add_argument("--stand-duration", type=float, default=10.0, help="s")
     ap.add_argument("--walk-duration", type=float, default=0.0, help="s (0 = the plan's length)")
     ap.add_argument("--runs", type=int, default=3, help="timed runs per case (the median is reported)")
@@ -254,7 +254,7 @@ def main() -> None:
     cases = []  # (case, contact, xml, plan, dt, law)
     for i, law in enumerate(laws):
         cases += [("standing", "hertz", hx, stand_csv, a.dt, law), ("walking", "hertz", hx, walk_csv, a.dt, law)]
-        if i == 0 and a.stable_dt > 0 and a.stable_dt != a.dt:
+        if a.stable_dt > 0 and a.stable_dt != a.dt:
             cases += [("standing", "hertz", hx, stand_csv, a.stable_dt, law),
                       ("walking", "hertz", hx, walk_csv, a.stable_dt, law)]
     if not a.no_mjcontact:
