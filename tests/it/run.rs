@@ -139,7 +139,9 @@ fn a_fall_is_reported_and_the_log_stays_valid() {
     );
     let counts = channel_counts(&dir.join("run.mcap"));
     assert!(counts["/events"] >= 1);
-    assert_eq!(counts["/joint_states"], (t / 1e-3).round() as u64 - 1);
+    // One message per completed 1 ms control tick; the tick in which the fall is detected
+    // (the simulator may run several steps per tick) is not logged.
+    assert_eq!(counts["/joint_states"], (t / 1e-3 - 1e-6).ceil() as u64 - 1);
 }
 
 #[test]

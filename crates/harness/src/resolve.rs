@@ -26,8 +26,12 @@ pub struct Resolved {
     pub settle: f64,
     /// Total simulated time, s (`None`: plan duration + settle).
     pub duration: Option<f64>,
-    /// Log rate of `/tf` and `/joint_states`, Hz (`None`: every step).
+    /// Log rate of `/tf` and `/joint_states`, Hz (`None`: every control tick).
     pub log_rate_hz: Option<f64>,
+    /// The walking controller's tunables.
+    pub control: crate::control::ControlParams,
+    /// Control (and log) period, s: the controller ticks every `round(period / dt)` steps.
+    pub control_period: f64,
 }
 
 /// Range checks with messages that name the file, the line, the key and the allowed range.
@@ -152,6 +156,7 @@ pub fn resolve(sc: &LoadedScenario) -> Result<Resolved, HarnessError> {
     let gait = resolve_gait(&c, &model)?;
     let terrain = resolve_terrain(&c, &gait)?;
     let sim = resolve_sim(&c, &model)?;
+    let (control, rate_hz) = resolve_control(&c, sim.dt)?;
     let s = &f.sim;
     let settle = c.num(
         "sim.settle",
@@ -192,7 +197,77 @@ pub fn resolve(sc: &LoadedScenario) -> Result<Resolved, HarnessError> {
         settle,
         duration,
         log_rate_hz,
+        control,
+        control_period: 1.0 / rate_hz,
     })
+}
+
+fn resolve_control(
+    c: &Checker<'_>,
+    dt: f64,
+) -> Result<(crate::control::ControlParams, f64), HarnessError> {
+    let k = &c.sc.file.control;
+    let d = crate::control::ControlParams::default();
+    let rate_hz = c.num(
+        "control.rate_hz",
+        &k.rate_hz,
+        1000.0,
+        Bound::Closed(10.0),
+        Bound::Closed(1.0 / dt),
+        "Hz (at most 1/dt)",
+    )?;
+    let p = crate::control::ControlParams {
+        enabled: k.stabilizer.unwrap_or(d.enabled),
+        k_dcm: c.num(
+            "control.k_dcm",
+            &k.k_dcm,
+            d.k_dcm,
+            Bound::Closed(0.0),
+            Bound::Closed(20.0),
+            "",
+        )?,
+        k_zmp: c.num(
+            "control.k_zmp",
+            &k.k_zmp,
+            d.k_zmp,
+            Bound::Closed(0.0),
+            Bound::Closed(200.0),
+            "1/s",
+        )?,
+        leak_time: c.num(
+            "control.leak_time",
+            &k.leak_time,
+            d.leak_time,
+            Bound::Open(0.0),
+            Bound::Closed(1000.0),
+            "s",
+        )?,
+        max_offset: c.num(
+            "control.max_offset",
+            &k.max_offset,
+            d.max_offset,
+            Bound::Closed(0.0),
+            Bound::Closed(0.3),
+            "m",
+        )?,
+        k_att: c.num(
+            "control.k_att",
+            &k.k_att,
+            d.k_att,
+            Bound::Closed(-10.0),
+            Bound::Closed(10.0),
+            "rad/rad",
+        )?,
+        zmp_inset: c.num(
+            "control.zmp_inset",
+            &k.zmp_inset,
+            d.zmp_inset,
+            Bound::Closed(0.0),
+            Bound::Closed(0.1),
+            "m",
+        )?,
+    };
+    Ok((p, rate_hz))
 }
 
 fn resolve_gait(c: &Checker<'_>, model: &RobotModel) -> Result<GaitParams, HarnessError> {
@@ -299,6 +374,7 @@ fn resolve_gait(c: &Checker<'_>, model: &RobotModel) -> Result<GaitParams, Harne
     )? {
         "auto" => HipHeight::Auto {
             min_h_hmax: com + sole.l_an + 0.05,
+            max_h_hmax: p.h_hmax,
             resolution: 0.002,
         },
         _ => HipHeight::Fixed,
@@ -493,12 +569,12 @@ fn resolve_sim(c: &Checker<'_>, model: &RobotModel) -> Result<sim::SimConfig, Ha
     cfg.dt = c.num(
         "sim.dt",
         &f.sim.dt,
-        cfg.dt,
+        crate::control::WALK_DT,
         Bound::Open(0.0),
         Bound::Closed(0.01),
         "s",
     )?;
-    cfg.gains = sim::ServoGains::default_for(model, cfg.dt);
+    cfg.gains = crate::control::walking_gains(model, cfg.dt);
     let k = &f.contact;
     let d = cfg.contact;
     cfg.contact.e_m = c.num(

@@ -10,6 +10,7 @@ use planner::{Planner, WalkingPattern};
 use sha2::{Digest, Sha256};
 use sim::{Command, SimError, Simulation};
 
+use crate::control::WalkController;
 use crate::error::HarnessError;
 use crate::log::{LogEvent, LogTick, Recorder, RecorderOptions, SupportPhase};
 use crate::output::{PendingFile, write_atomic};
@@ -138,7 +139,10 @@ pub fn simulate(
     let dt = r.sim.dt;
     let plan_end = pattern.duration();
     let total = opts.duration.or(r.duration).unwrap_or(plan_end + r.settle);
-    let n_steps = (total / dt).round() as u64;
+    // The controller ticks (and the log records) every `substeps` simulator steps.
+    let substeps = (r.control_period / dt).round().max(1.0) as u64;
+    let tick_dt = substeps as f64 * dt;
+    let n_ticks = (total / tick_dt).round() as u64;
     let s0 = pattern.sample(0.0);
     let mut simulation =
         Simulation::new(model, &r.terrain, r.sim.clone(), s0.world_from_trunk, &s0.q).map_err(
@@ -186,40 +190,57 @@ pub fn simulate(
     let mut prev_sat = [false; NUM_JOINTS];
     let series_every = opts
         .series_hz
-        .map(|hz| (1.0 / (hz * dt)).round().max(1.0) as u64);
+        .map(|hz| (1.0 / (hz * tick_dt)).round().max(1.0) as u64);
     let mut series = Vec::new();
     let mut poly_buf: Vec<[f64; 2]> = Vec::with_capacity(16);
-    let progress_every = (0.1 / dt).round().max(1.0) as u64;
+    let progress_every = (0.1 / tick_dt).round().max(1.0) as u64;
 
-    for n in 1..=n_steps {
+    let mut controller = WalkController::new(model, r.control, tick_dt, r.sim.gravity);
+    'ticks: for n in 1..=n_ticks {
         if opts.stop.is_some_and(|s| s.load(Ordering::Relaxed)) {
             interrupted = true;
             break;
         }
-        let t_ref = (n as f64 * dt).min(plan_end);
+        let t_ref = (n as f64 * tick_dt).min(plan_end);
         let reference = pattern.sample(t_ref);
-        let result = simulation.step(Command::Servo {
-            q: &reference.q,
-            qd: &reference.qd,
-            tau_ff: None,
-        });
-        let st = match result {
-            Ok(st) => st,
-            Err(SimError::Fell { t, reason } | SimError::Diverged { t, reason }) => {
-                fall = Some((t, reason));
-                break;
+        let (q_cmd, qd_cmd) = controller.update(model, &reference, simulation.state());
+        for _ in 0..substeps {
+            let result = simulation.step(Command::Servo {
+                q: q_cmd,
+                qd: qd_cmd,
+                tau_ff: None,
+            });
+            let st = match result {
+                Ok(st) => st,
+                Err(SimError::Fell { t, reason } | SimError::Diverged { t, reason }) => {
+                    fall = Some((t, reason));
+                    break 'ticks;
+                }
+                Err(e) => {
+                    fall = Some((simulation.state().t, e.to_string()));
+                    break 'ticks;
+                }
+            };
+            let err: [f64; NUM_JOINTS] = std::array::from_fn(|i| st.q[i] - reference.q[i]);
+            stats.add(&st.tau, &st.qd, &err, &st.saturated);
+            if let Some((_, rec)) = log.as_mut() {
+                for (i, (&now, &before)) in st.saturated.iter().zip(&prev_sat).enumerate() {
+                    if now && !before {
+                        rec.event(
+                            st.t,
+                            &LogEvent::Saturation {
+                                joint: i,
+                                torque: st.tau[i],
+                            },
+                        )
+                        .map_err(log_err)?;
+                    }
+                }
             }
-            Err(e) => {
-                fall = Some((simulation.state().t, e.to_string()));
-                break;
-            }
-        };
-        let in_plan = n as f64 * dt <= plan_end + 1e-12;
-        let mut err = [0.0; NUM_JOINTS];
-        for i in 0..NUM_JOINTS {
-            err[i] = st.q[i] - reference.q[i];
+            prev_sat = st.saturated;
         }
-        stats.add(&st.tau, &st.qd, &err, &st.saturated);
+        let st = simulation.state();
+        let in_plan = n as f64 * tick_dt <= plan_end + 1e-12;
         if in_plan {
             if let Some(m) = st.margin {
                 min_margin_measured = Some(min_margin_measured.map_or(m, |v| v.min(m)));
@@ -255,18 +276,6 @@ pub fn simulate(
                 last_step = reference.step;
                 last_support = Some(reference.support);
             }
-            for i in 0..NUM_JOINTS {
-                if st.saturated[i] && !prev_sat[i] {
-                    rec.event(
-                        st.t,
-                        &LogEvent::Saturation {
-                            joint: i,
-                            torque: st.tau[i],
-                        },
-                    )
-                    .map_err(log_err)?;
-                }
-            }
             poly_buf.clear();
             poly_buf.extend(st.support_polygon.iter().map(|v| [v.x, v.y]));
             // The simulator gives foot wrenches in world axes; the log wants each foot's frame.
@@ -296,7 +305,6 @@ pub fn simulate(
             })
             .map_err(log_err)?;
         }
-        prev_sat = st.saturated;
         if series_every.is_some_and(|k| n % k == 0) {
             series.push(SeriesRow {
                 t: st.t,

@@ -45,6 +45,9 @@ pub struct ScenarioFile {
     /// `[sim]`.
     #[serde(default)]
     pub sim: SimSection,
+    /// `[control]`: the walking controller's stabiliser.
+    #[serde(default)]
+    pub control: ControlSection,
     /// `[output]`.
     #[serde(default)]
     pub output: OutputSection,
@@ -221,6 +224,28 @@ pub struct SimSection {
     pub settle: Num,
     /// Total simulated time, s (default: plan duration + settle).
     pub duration: Num,
+}
+
+/// `[control]`: the walking controller (see `docs/control.md`).
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControlSection {
+    /// Whether the stabiliser runs (`false`: open-loop tracking of the planned angles).
+    pub stabilizer: Option<bool>,
+    /// Control (and log) rate, Hz.
+    pub rate_hz: Num,
+    /// k_dcm: DCM error to desired-ZMP gain, dimensionless.
+    pub k_dcm: Num,
+    /// k_zmp: ZMP-tracking gain, 1/s.
+    pub k_zmp: Num,
+    /// T_leak: time constant pulling the trunk offset back to the plan, s.
+    pub leak_time: Num,
+    /// Largest horizontal trunk offset, m.
+    pub max_offset: Num,
+    /// Trunk attitude gain, rad/rad.
+    pub k_att: Num,
+    /// Inset of the desired ZMP from the planned support-polygon edge, m.
+    pub zmp_inset: Num,
 }
 
 /// `[output]`.

@@ -1,0 +1,279 @@
+//! The walking controller: turns the planned [`PatternSample`] and the measured [`SimState`]
+//! into the joint servo's targets each control tick.
+//!
+//! Method (see `docs/control.md`): the planned pattern is tracked by the stiff joint servo,
+//! and a stabiliser corrects the trunk target before the leg IK:
+//! - divergent component of motion (DCM) feedback gives a desired ZMP
+//!   `p_d = p_ref + k_dcm·(ξ − ξ_ref)`, `ξ = c + ċ/ω`, `ω = √(g / z_c)`, clamped into the
+//!   planned support polygon;
+//! - ZMP tracking moves the commanded trunk position horizontally,
+//!   `Δ̇ = k_zmp·(p − p_d) − Δ / T_leak` (Kajita et al. 2010, "Biped walking stabilization
+//!   based on linear inverted pendulum tracking"), `p` the measured ZMP;
+//! - trunk attitude feedback tilts the commanded trunk against the measured roll and pitch
+//!   error.
+//!
+//! The feet keep their planned poses; the joint targets are the analytic leg IK of the
+//! corrected trunk pose. No allocation per tick.
+
+use model::{NUM_JOINTS, RobotModel, Side};
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector2, Vector3};
+use planner::{Contact, PatternSample};
+use sim::{ServoGains, SimState};
+
+/// The default simulator time step for walking, s: with the walking gains the explicit servo
+/// of the light feet chatters at 1 ms and does not at 0.5 ms (`docs/control.md`).
+pub const WALK_DT: f64 = 5.0e-4;
+
+/// Walking servo gains (Kp N m/rad, Kd N m s/rad) per leg joint, proximal to distal: hip yaw,
+/// hip roll, hip pitch, knee, ankle pitch, ankle roll.
+const WALK_GAINS: [(f64, f64); 6] = [
+    (3000.0, 10.0),
+    (20000.0, 100.0),
+    (20000.0, 150.0),
+    (20000.0, 150.0),
+    (15000.0, 20.0),
+    (10000.0, 20.0),
+];
+
+/// The default servo gains for walking at time step `dt`: [`WALK_GAINS`] limited like
+/// [`sim::ServoGains::default_for`] (Kd ≤ I/dt, Kp ≤ 0.5·I/dt², I the distal inertia about the
+/// joint axis) so that a larger `dt` still gives a stable explicit servo.
+pub fn walking_gains(model: &RobotModel, dt: f64) -> ServoGains {
+    let mut g = ServoGains {
+        kp: [0.0; NUM_JOINTS],
+        kd: [0.0; NUM_JOINTS],
+    };
+    for i in 0..NUM_JOINTS {
+        let (kp, kd) = WALK_GAINS[i % 6];
+        let inertia = sim::joint_inertia(model, i);
+        g.kp[i] = kp.min(0.5 * inertia / (dt * dt));
+        g.kd[i] = kd.min(inertia / dt);
+    }
+    g
+}
+
+/// Time constant of the foothold-drift estimate, s.
+const DRIFT_TIME: f64 = 0.05;
+
+/// The stabiliser's tunables (scenario section `[control]`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ControlParams {
+    /// Whether the stabiliser runs (`false`: plain open-loop tracking of the planned angles).
+    pub enabled: bool,
+    /// k_dcm: gain from the DCM error to the desired-ZMP offset, dimensionless (> 1).
+    pub k_dcm: f64,
+    /// k_zmp: ZMP-tracking gain, 1/s (trunk target speed per metre of ZMP error).
+    pub k_zmp: f64,
+    /// T_leak: time constant that pulls the trunk offset back to the plan, s.
+    pub leak_time: f64,
+    /// Largest horizontal trunk offset, m.
+    pub max_offset: f64,
+    /// Attitude gain: commanded trunk tilt per radian of measured trunk tilt error.
+    pub k_att: f64,
+    /// Distance the desired ZMP keeps from the planned support-polygon edge, m.
+    pub zmp_inset: f64,
+}
+
+impl Default for ControlParams {
+    fn default() -> Self {
+        ControlParams {
+            enabled: true,
+            k_dcm: 2.0,
+            k_zmp: 15.0,
+            leak_time: 2.0,
+            max_offset: 0.08,
+            k_att: 0.0,
+            zmp_inset: 0.01,
+        }
+    }
+}
+
+/// What the controller computed on its last tick (for logs and tests).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ControlTerms {
+    /// Desired ZMP p_d, world x–y, m.
+    pub zmp_desired: Vector2<f64>,
+    /// Measured DCM ξ, world x–y, m.
+    pub dcm: Vector2<f64>,
+    /// Planned DCM ξ_ref, world x–y, m.
+    pub dcm_ref: Vector2<f64>,
+    /// Horizontal trunk offset Δ, m.
+    pub offset: Vector2<f64>,
+    /// Estimated drift of the feet from their planned places, m.
+    pub drift: Vector2<f64>,
+}
+
+/// The walking controller's state.
+#[derive(Debug, Clone)]
+pub struct WalkController {
+    params: ControlParams,
+    gravity: f64,
+    dt: f64,
+    poses: Vec<Isometry3<f64>>,
+    prev_com_ref: Option<Vector3<f64>>,
+    offset: Vector2<f64>,
+    drift: Vector2<f64>,
+    q: [f64; NUM_JOINTS],
+    qd: [f64; NUM_JOINTS],
+    terms: ControlTerms,
+}
+
+impl WalkController {
+    /// A controller for `model` ticking every `dt` seconds under gravity `gravity` (m/s²).
+    pub fn new(model: &RobotModel, params: ControlParams, dt: f64, gravity: f64) -> Self {
+        WalkController {
+            params,
+            gravity,
+            dt,
+            poses: vec![Isometry3::identity(); model.links.len()],
+            prev_com_ref: None,
+            offset: Vector2::zeros(),
+            drift: Vector2::zeros(),
+            q: [0.0; NUM_JOINTS],
+            qd: [0.0; NUM_JOINTS],
+            terms: ControlTerms {
+                zmp_desired: Vector2::zeros(),
+                dcm: Vector2::zeros(),
+                dcm_ref: Vector2::zeros(),
+                offset: Vector2::zeros(),
+                drift: Vector2::zeros(),
+            },
+        }
+    }
+
+    /// The terms of the last tick.
+    pub fn terms(&self) -> &ControlTerms {
+        &self.terms
+    }
+
+    /// One control tick: the servo targets (angles, rad; velocities, rad/s) for the
+    /// planned sample `r` and the measured state `st`.
+    pub fn update(
+        &mut self,
+        model: &RobotModel,
+        r: &PatternSample,
+        st: &SimState,
+    ) -> (&[f64; NUM_JOINTS], &[f64; NUM_JOINTS]) {
+        self.q = r.q;
+        self.qd = r.qd;
+        // Planned whole-body centre of mass and its velocity (backward difference).
+        model.forward_kinematics_into(&r.world_from_trunk, &r.q, &mut self.poses);
+        let c_ref = model.center_of_mass(&self.poses);
+        let cd_ref = match self.prev_com_ref {
+            Some(p) => (c_ref - p) / self.dt,
+            None => Vector3::zeros(),
+        };
+        self.prev_com_ref = Some(c_ref);
+        if !self.params.enabled {
+            return (&self.q, &self.qd);
+        }
+        let p = &self.params;
+        // Drift of the robot from the planned footholds: the load-weighted offset of the
+        // loaded feet's ankles from their planned places, low-passed (T = 50 ms). The
+        // feedback below works in the frame of the feet, so landing a few centimetres off the
+        // plan does not read as a balance error.
+        let mut w_sum = 0.0;
+        let mut d_sum = Vector2::zeros();
+        for side in Side::BOTH {
+            let i = side.index();
+            let fz = st.foot_wrench[i].0.z;
+            if r.feet[i].contact == Contact::Flat && fz > 20.0 {
+                let a = st.world_from_link[model.feet[i]].translation.vector.xy();
+                let b = r.feet[i].world_from_foot.translation.vector.xy();
+                w_sum += fz;
+                d_sum += fz * (a - b);
+            }
+        }
+        if w_sum > 0.0 {
+            let a = (self.dt / DRIFT_TIME).min(1.0);
+            self.drift += a * (d_sum / w_sum - self.drift);
+        }
+        let z_c = (c_ref.z - r.zmp.z).max(0.1);
+        let omega = (self.gravity / z_c).sqrt();
+        let xi_ref = c_ref.xy() + cd_ref.xy() / omega;
+        let xi = st.com.xy() - self.drift + st.com_velocity.xy() / omega;
+        let mut p_d = r.zmp.xy() + p.k_dcm * (xi - xi_ref);
+        p_d = clamp_into(&r.support_polygon, p_d, p.zmp_inset);
+        if let Some(z) = st.zmp {
+            let e = z.xy() - self.drift - p_d;
+            self.offset += self.dt * (p.k_zmp * e - self.offset / p.leak_time);
+        } else {
+            self.offset -= self.dt * self.offset / p.leak_time;
+        }
+        let n = self.offset.norm();
+        if n > p.max_offset {
+            self.offset *= p.max_offset / n;
+        }
+        // Trunk attitude error (roll, pitch) in world axes.
+        let r_err = st.world_from_trunk.rotation * r.world_from_trunk.rotation.inverse();
+        let e = r_err.scaled_axis();
+        let tilt =
+            UnitQuaternion::from_scaled_axis(Vector3::new(-p.k_att * e.x, -p.k_att * e.y, 0.0));
+        let mut trunk = r.world_from_trunk;
+        trunk.translation = Translation3::from(
+            trunk.translation.vector + Vector3::new(self.offset.x, self.offset.y, 0.0),
+        );
+        trunk.rotation = tilt * trunk.rotation;
+        let trunk_inv = trunk.inverse();
+        for side in Side::BOTH {
+            let tf = trunk_inv * r.feet[side.index()].world_from_foot;
+            if let Ok(qs) = model.leg_ik_unlimited(side, &tf) {
+                let k = side.index() * 6;
+                self.q[k..k + 6].copy_from_slice(&qs);
+            }
+        }
+        self.terms = ControlTerms {
+            zmp_desired: p_d,
+            dcm: xi,
+            dcm_ref: xi_ref,
+            offset: self.offset,
+            drift: self.drift,
+        };
+        (&self.q, &self.qd)
+    }
+}
+
+/// `p` moved into the convex polygon `poly` (counter-clockwise) shrunk by `inset`, by
+/// clipping against each edge's inward half-plane in turn (exact for a point outside one edge,
+/// close enough near corners). A polygon with fewer than 3 vertices leaves `p` unchanged.
+fn clamp_into(poly: &[[f64; 2]], p: Vector2<f64>, inset: f64) -> Vector2<f64> {
+    let n = poly.len();
+    if n < 3 {
+        return p;
+    }
+    let mut q = p;
+    for _ in 0..2 {
+        for i in 0..n {
+            let a = Vector2::new(poly[i][0], poly[i][1]);
+            let b = Vector2::new(poly[(i + 1) % n][0], poly[(i + 1) % n][1]);
+            let d = b - a;
+            let len = d.norm();
+            if len < 1e-9 {
+                continue;
+            }
+            // Inward normal of a counter-clockwise edge.
+            let nrm = Vector2::new(-d.y, d.x) / len;
+            let s = (q - a).dot(&nrm) - inset;
+            if s < 0.0 {
+                q -= s * nrm;
+            }
+        }
+    }
+    q
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn clamp_keeps_inside_points_and_moves_outside_ones_to_the_inset_edge() {
+        let sq = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]];
+        let inside = clamp_into(&sq, Vector2::new(0.5, 0.5), 0.1);
+        assert_eq!(inside, Vector2::new(0.5, 0.5));
+        let out = clamp_into(&sq, Vector2::new(1.5, 0.5), 0.1);
+        assert!((out - Vector2::new(0.9, 0.5)).norm() < 1e-12, "{out}");
+        let corner = clamp_into(&sq, Vector2::new(-1.0, -1.0), 0.1);
+        assert!((corner - Vector2::new(0.1, 0.1)).norm() < 1e-12, "{corner}");
+    }
+}
