@@ -64,14 +64,26 @@ struct Pre {
 struct Scratch {
     active: Vec<usize>,
     pre: Vec<Pre>,
-    /// Contact Jacobian rows (3 per active sphere) × generalised velocities.
+    /// Distinct bodies carrying touching spheres.
+    bodies: Vec<usize>,
+    /// Body slot of each touching sphere.
+    slot: Vec<usize>,
+    /// Body Jacobian rows (6 per body: mass-centre velocity, angular velocity) × generalised
+    /// velocities.
     jac: DMatrix<f64>,
-    /// M⁻¹·Jᵀ.
+    /// M⁻¹·J_bᵀ.
     minv_jt: DMatrix<f64>,
-    /// Contact-space inverse inertia W = J·M⁻¹·Jᵀ.
-    w: DMatrix<f64>,
-    /// W for the active contacts, compact row-major.
-    wc: Vec<f64>,
+    /// Body-space inverse inertia J_b·M⁻¹·J_bᵀ.
+    wb: DMatrix<f64>,
+    /// Wb compact row-major.
+    wbc: Vec<f64>,
+    /// Body-space matrix S = dt·Tᵀ·D·T.
+    s: Vec<f64>,
+    /// D = ∂g/∂u per touching sphere at the current iterate.
+    dm: Vec<Matrix3<f64>>,
+    /// Body-space vectors: y (first half) and z / x (second half) in `y`, z in `z`.
+    y: Vec<f64>,
+    z: Vec<f64>,
     a: Vec<f64>,
     b: Vec<f64>,
     /// Newton iterate: stacked damping forces.
@@ -342,18 +354,25 @@ impl World {
             }
         }
         let ns = spheres.len();
+        let nbs = mech.bodies.iter().filter(|b| !b.spheres.is_empty()).count();
         let scratch = Scratch {
             active: Vec::with_capacity(ns),
             pre: vec![Pre::default(); ns],
-            jac: DMatrix::zeros(3 * ns, ndofs),
-            minv_jt: DMatrix::zeros(ndofs, 3 * ns),
-            w: DMatrix::zeros(3 * ns, 3 * ns),
-            a: vec![0.0; 9 * ns * ns],
-            wc: vec![0.0; 9 * ns * ns],
+            bodies: Vec::with_capacity(nbs),
+            slot: vec![0; ns],
+            jac: DMatrix::zeros(6 * nbs, ndofs),
+            minv_jt: DMatrix::zeros(ndofs, 6 * nbs),
+            wb: DMatrix::zeros(6 * nbs, 6 * nbs),
+            wbc: vec![0.0; 36 * nbs * nbs],
+            s: vec![0.0; 36 * nbs * nbs],
+            dm: vec![Matrix3::zeros(); ns],
+            y: vec![0.0; 12 * nbs],
+            z: vec![0.0; 6 * nbs],
+            a: vec![0.0; 36 * nbs * nbs],
             b: vec![0.0; 3 * ns],
             f: vec![0.0; 3 * ns],
             ft: vec![0.0; 3 * ns],
-            piv: vec![0; 3 * ns],
+            piv: vec![0; 6 * nbs],
             r: vec![0.0; 3 * ns],
         };
         let mut world = World {
@@ -628,54 +647,55 @@ impl World {
         let sc = &mut self.scratch;
         let m = sc.active.len();
         let nn = 3 * m;
-        sc.w.fill(0.0);
-        // Multibody part.
+        // Distinct bodies among the touching spheres, and each sphere's slot.
+        sc.bodies.clear();
+        for a in 0..m {
+            let body = self.spheres[sc.active[a]].body;
+            let slot = match sc.bodies.iter().position(|&b| b == body) {
+                Some(k) => k,
+                None => {
+                    sc.bodies.push(body);
+                    sc.bodies.len() - 1
+                }
+            };
+            sc.slot[a] = slot;
+        }
+        let nb = sc.bodies.len();
+        let n6 = 6 * nb;
+        // Body-space inverse inertia Wb (6 rows per body: mass-centre velocity, angular
+        // velocity): J_b·M⁻¹·J_bᵀ for multibody links, diag(I/m, I_w⁻¹) for standalone bodies.
+        sc.wb.fill(0.0);
         if let Some(mbi) = self.mb
             && self.ndofs > 0
         {
             let mbody = &self.pw.multibody_joints[mbi];
             let nd = self.ndofs;
-            for (a, &i) in sc.active.iter().enumerate() {
-                let body = self.spheres[i].body;
-                let r = sc.pre[i].r;
+            for (k, &body) in sc.bodies.iter().enumerate() {
                 match self.link_ids[body] {
                     Some(lid) => {
                         let bj = mbody.body_jacobian(lid);
                         if bj.ncols() != nd {
                             return;
                         }
-                        for col in 0..nd {
-                            let jv = Vector3::new(bj[(0, col)], bj[(1, col)], bj[(2, col)]);
-                            let jw = Vector3::new(bj[(3, col)], bj[(4, col)], bj[(5, col)]);
-                            let jp = jv + jw.cross(&r);
-                            for k in 0..3 {
-                                sc.jac[(3 * a + k, col)] = jp[k];
-                            }
-                        }
+                        sc.jac.view_mut((6 * k, 0), (6, nd)).copy_from(bj);
                     }
-                    None => {
-                        for k in 0..3 {
-                            sc.jac.row_mut(3 * a + k).fill(0.0);
-                        }
-                    }
+                    None => sc.jac.rows_mut(6 * k, 6).fill(0.0),
                 }
             }
             {
-                let jac = sc.jac.rows(0, nn);
-                let mut x = sc.minv_jt.columns_mut(0, nn);
+                let jac = sc.jac.rows(0, n6);
+                let mut x = sc.minv_jt.columns_mut(0, n6);
                 x.tr_copy_from(&jac);
                 if !mbody.inv_augmented_mass().solve_mut(&mut x) {
                     return;
                 }
             }
-            let jac = sc.jac.rows(0, nn);
-            let x = sc.minv_jt.columns(0, nn);
-            let mut w = sc.w.view_mut((0, 0), (nn, nn));
-            w.gemm(1.0, &jac, &x, 0.0);
+            let jac = sc.jac.rows(0, n6);
+            let x = sc.minv_jt.columns(0, n6);
+            let mut wb = sc.wb.view_mut((0, 0), (n6, n6));
+            wb.gemm(1.0, &jac, &x, 0.0);
         }
-        // Standalone bodies (not in the multibody): rigid-body inverse inertia.
-        for (a, &i) in sc.active.iter().enumerate() {
-            let bi = self.spheres[i].body;
+        for (k, &bi) in sc.bodies.iter().enumerate() {
             if self.link_ids[bi].is_some() || self.masses[bi] <= 0.0 {
                 continue;
             }
@@ -686,30 +706,25 @@ impl World {
             let Some(iinv) = iw.try_inverse() else {
                 continue;
             };
-            let ri = sc.pre[i].r.cross_matrix();
-            for (b, &j) in sc.active.iter().enumerate() {
-                if self.spheres[j].body != bi {
-                    continue;
-                }
-                let rj = sc.pre[j].r.cross_matrix();
-                let wij = Matrix3::identity() / self.masses[bi] - ri * iinv * rj;
-                for r in 0..3 {
-                    for c in 0..3 {
-                        sc.w[(3 * a + r, 3 * b + c)] = wij[(r, c)];
-                    }
+            for r in 0..3 {
+                sc.wb[(6 * k + r, 6 * k + r)] = 1.0 / self.masses[bi];
+                for c in 0..3 {
+                    sc.wb[(6 * k + 3 + r, 6 * k + 3 + c)] = iinv[(r, c)];
                 }
             }
         }
-        // Compact row-major copy of W for the Newton loop.
-        for r in 0..nn {
-            for c in 0..nn {
-                sc.wc[r * nn + c] = sc.w[(r, c)];
+        // Compact row-major copy of Wb for the Newton loop.
+        for r in 0..n6 {
+            for c in 0..n6 {
+                sc.wbc[r * n6 + c] = sc.wb[(r, c)];
             }
         }
-        // Newton on R(f) = f − g(v + dt·W·f): the damping force evaluated at the velocity it
-        // produces by the end of the step, started from the explicit force g(v), with a
-        // backtracking line search on |R|² (the bracket saturates at v_t, where plain Newton
-        // cycles).
+        // Newton on R(f) = f − g(v + dt·W·f), W = T·Wb·Tᵀ with T_a = [I, −[r_a]×] (the
+        // velocity of sphere a's contact point from its body's (v, ω)): the damping force
+        // evaluated at the velocity it produces by the end of the step, started from the
+        // explicit force g(v), with a backtracking line search on |R|² (the bracket saturates
+        // at v_t, where plain Newton cycles). The Newton matrix I − dt·D·W is inverted through
+        // the Woodbury identity in body space (6 per body instead of 3 per sphere).
         let dt = self.dt;
         let params = self.params;
         for a in 0..m {
@@ -719,9 +734,16 @@ impl World {
                 sc.f[3 * a + r] = g[r];
             }
         }
-        let mut norm = residual(
-            &params, &sc.pre, &sc.active, &sc.wc, dt, &sc.f, &mut sc.r, None,
-        );
+        let ws = Work {
+            pre: &sc.pre,
+            active: &sc.active,
+            slot: &sc.slot,
+            wb: &sc.wbc[..n6 * n6],
+            n6,
+            dt,
+            params: &params,
+        };
+        let mut norm = ws.residual(&sc.f, &mut sc.r, &mut sc.dm, &mut sc.y, &mut sc.z);
         self.implicit_solves += 1;
         for _ in 0..NEWTON_ITERATIONS {
             self.newton_iterations += 1;
@@ -729,35 +751,26 @@ impl World {
             if norm.sqrt() <= NEWTON_TOLERANCE * (1.0 + f_max) {
                 break;
             }
-            // Full Newton: the matrix is refactored at every iterate (a chord variant that
-            // kept the first factor converged too slowly at the bracket's saturation and let
-            // the feet chatter).
-            residual(
-                &params,
-                &sc.pre,
-                &sc.active,
-                &sc.wc,
-                dt,
-                &sc.f,
-                &mut sc.r,
-                Some(&mut sc.a),
-            );
-            if !lu_factor(&mut sc.a[..nn * nn], &mut sc.piv[..nn], nn) {
+            // Full Newton (a chord variant that kept the first factor converged too slowly at
+            // the bracket's saturation and let the feet chatter).
+            if !ws.newton_step(
+                &sc.r,
+                &sc.dm,
+                &mut sc.s,
+                &mut sc.a,
+                &mut sc.piv,
+                &mut sc.y,
+                &mut sc.b,
+            ) {
                 break;
             }
-            for k in 0..nn {
-                sc.b[k] = -sc.r[k];
-            }
-            lu_solve(&sc.a[..nn * nn], &sc.piv[..nn], &mut sc.b[..nn], nn);
             let mut step = 1.0;
             let mut accepted = false;
             for _ in 0..LINE_SEARCH_HALVINGS {
                 for k in 0..nn {
                     sc.ft[k] = sc.f[k] + step * sc.b[k];
                 }
-                let trial = residual(
-                    &params, &sc.pre, &sc.active, &sc.wc, dt, &sc.ft, &mut sc.r, None,
-                );
+                let trial = ws.residual(&sc.ft, &mut sc.r, &mut sc.dm, &mut sc.y, &mut sc.z);
                 if trial < (1.0 - 1e-4 * step) * norm {
                     accepted = true;
                     norm = trial;
@@ -778,48 +791,132 @@ impl World {
     }
 }
 
-/// R(f) = f − g(v + dt·W·f) into `r`; returns |R|². With `a`, also fills the Newton matrix
-/// A = ∂R/∂f = I − dt·D·W (row-major).
-fn residual(
-    params: &ContactParams,
-    pre: &[Pre],
-    active: &[usize],
-    w: &[f64],
+/// Read-only data of one semi-implicit solve.
+struct Work<'a> {
+    pre: &'a [Pre],
+    active: &'a [usize],
+    slot: &'a [usize],
+    /// Body-space inverse inertia, `n6 × n6` row-major.
+    wb: &'a [f64],
+    n6: usize,
     dt: f64,
-    f: &[f64],
-    r: &mut [f64],
-    mut a: Option<&mut Vec<f64>>,
-) -> f64 {
-    let nn = 3 * active.len();
-    let mut norm = 0.0;
-    for (ai, &i) in active.iter().enumerate() {
-        let mut u = pre[i].v;
-        for k in 0..3 {
-            let row = 3 * ai + k;
-            let wr = &w[row * nn..row * nn + nn];
-            let s: f64 = wr.iter().zip(&f[..nn]).map(|(a, b)| a * b).sum();
-            u[k] += dt * s;
-        }
-        let (g, d) = damping(params, &pre[i], &u);
-        for k in 0..3 {
-            let row = 3 * ai + k;
-            let res = f[row] - g[k];
-            r[row] = res;
-            norm += res * res;
-            if let Some(a) = a.as_deref_mut() {
-                let (d0, d1, d2) = (dt * d[(k, 0)], dt * d[(k, 1)], dt * d[(k, 2)]);
-                let base = 3 * ai * nn;
-                let (w0, rest) = w[base..base + 3 * nn].split_at(nn);
-                let (w1, w2) = rest.split_at(nn);
-                let ar = &mut a[row * nn..row * nn + nn];
-                for col in 0..nn {
-                    ar[col] = -(d0 * w0[col] + d1 * w1[col] + d2 * w2[col]);
-                }
-                ar[row] += 1.0;
+    params: &'a ContactParams,
+}
+
+/// T·x for a body 6-vector x = (v, ω) seen at lever `r`: v − r × ω.
+fn t_apply(r: &Vector3<f64>, x: &[f64]) -> Vector3<f64> {
+    let v = Vector3::new(x[0], x[1], x[2]);
+    let w = Vector3::new(x[3], x[4], x[5]);
+    v - r.cross(&w)
+}
+
+impl Work<'_> {
+    /// y = Tᵀ·f (body wrenches about the mass centres), then z = Wb·y.
+    fn body_velocity_change(&self, f: &[f64], y: &mut [f64], z: &mut [f64]) {
+        let n6 = self.n6;
+        y[..n6].fill(0.0);
+        for (a, &i) in self.active.iter().enumerate() {
+            let fa = Vector3::new(f[3 * a], f[3 * a + 1], f[3 * a + 2]);
+            let tq = self.pre[i].r.cross(&fa);
+            let k = 6 * self.slot[a];
+            for j in 0..3 {
+                y[k + j] += fa[j];
+                y[k + 3 + j] += tq[j];
             }
         }
+        for (row, zr) in z[..n6].iter_mut().enumerate() {
+            let wr = &self.wb[row * n6..row * n6 + n6];
+            *zr = wr.iter().zip(&y[..n6]).map(|(a, b)| a * b).sum();
+        }
     }
-    norm
+
+    /// R(f) = f − g(v + dt·W·f) into `r` and D = ∂g/∂u at that velocity into `dm`;
+    /// returns |R|².
+    fn residual(
+        &self,
+        f: &[f64],
+        r: &mut [f64],
+        dm: &mut [Matrix3<f64>],
+        y: &mut [f64],
+        z: &mut [f64],
+    ) -> f64 {
+        self.body_velocity_change(f, y, z);
+        let mut norm = 0.0;
+        for (a, &i) in self.active.iter().enumerate() {
+            let k = 6 * self.slot[a];
+            let u = self.pre[i].v + self.dt * t_apply(&self.pre[i].r, &z[k..k + 6]);
+            let (g, d) = damping(self.params, &self.pre[i], &u);
+            dm[a] = d;
+            for j in 0..3 {
+                let res = f[3 * a + j] - g[j];
+                r[3 * a + j] = res;
+                norm += res * res;
+            }
+        }
+        norm
+    }
+
+    /// The Newton step δ = −(I − dt·D·T·Wb·Tᵀ)⁻¹·R into `delta`, by Woodbury:
+    /// δ = −R − dt·D·T·x with (I − Wb·S)·x = Wb·Tᵀ·R and S = dt·Tᵀ·D·T (block diagonal).
+    /// Returns `false` if the body-space matrix is singular.
+    fn newton_step(
+        &self,
+        r: &[f64],
+        dm: &[Matrix3<f64>],
+        s: &mut [f64],
+        mat: &mut [f64],
+        piv: &mut [usize],
+        y: &mut [f64],
+        delta: &mut [f64],
+    ) -> bool {
+        let n6 = self.n6;
+        // S = dt·Σ_a T_aᵀ·D_a·T_a, with T = [I, K], K = −[r]×:
+        // TᵀDT = [[D, D·K], [Kᵀ·D, Kᵀ·D·K]].
+        s[..n6 * n6].fill(0.0);
+        for (a, &i) in self.active.iter().enumerate() {
+            let d = dm[a] * self.dt;
+            let kx = -self.pre[i].r.cross_matrix();
+            let dk = d * kx;
+            let kd = kx.transpose() * d;
+            let kdk = kx.transpose() * dk;
+            let o = 6 * self.slot[a];
+            for p in 0..3 {
+                for q in 0..3 {
+                    s[(o + p) * n6 + o + q] += d[(p, q)];
+                    s[(o + p) * n6 + o + 3 + q] += dk[(p, q)];
+                    s[(o + 3 + p) * n6 + o + q] += kd[(p, q)];
+                    s[(o + 3 + p) * n6 + o + 3 + q] += kdk[(p, q)];
+                }
+            }
+        }
+        // mat = I − Wb·S.
+        for i in 0..n6 {
+            let wr = &self.wb[i * n6..i * n6 + n6];
+            for j in 0..n6 {
+                let mut acc = 0.0;
+                for (k, w) in wr.iter().enumerate() {
+                    acc += w * s[k * n6 + j];
+                }
+                mat[i * n6 + j] = if i == j { 1.0 } else { 0.0 } - acc;
+            }
+        }
+        if !lu_factor(&mut mat[..n6 * n6], &mut piv[..n6], n6) {
+            return false;
+        }
+        // x = (I − Wb·S)⁻¹·Wb·Tᵀ·R (the solve overwrites z with x).
+        let (yy, zz) = y.split_at_mut(n6);
+        self.body_velocity_change(r, yy, zz);
+        lu_solve(&mat[..n6 * n6], &piv[..n6], &mut zz[..n6], n6);
+        for (a, &i) in self.active.iter().enumerate() {
+            let k = 6 * self.slot[a];
+            let tx = t_apply(&self.pre[i].r, &zz[k..k + 6]);
+            let corr = dm[a] * tx * self.dt;
+            for j in 0..3 {
+                delta[3 * a + j] = -r[3 * a + j] - corr[j];
+            }
+        }
+        true
+    }
 }
 
 /// Halvings of the Newton step tried by the line search.

@@ -310,7 +310,10 @@ fn block_rests_on_a_stair_tread_at_its_height() {
     }
     let delta = (10.0 * G / 4.0 / p.hertz_stiffness(R)).powf(2.0 / 3.0);
     let z = w.body_pose(0).translation.z;
-    println!("block on tread 2: frame z {z:.6} m, expected {:.6} m", 0.30 - delta);
+    println!(
+        "block on tread 2: frame z {z:.6} m, expected {:.6} m",
+        0.30 - delta
+    );
     assert!((z - (0.30 - delta)).abs() < 1e-5, "z {z}");
     assert!(w.contacts().iter().all(|c| c.in_contact));
 }

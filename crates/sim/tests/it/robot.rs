@@ -21,7 +21,10 @@ fn standing_robot_is_placed_at_static_penetration_and_zmp_is_under_the_com() {
     let p = ContactParams::default();
     let share = model.total_mass() * 9.81 / 8.0;
     let expect = p.static_penetration(0.02, share);
-    println!("placement: static penetration {:.4} mm per sphere ({share:.1} N each)", expect * 1e3);
+    println!(
+        "placement: static penetration {:.4} mm per sphere ({share:.1} N each)",
+        expect * 1e3
+    );
     for c in &s0.contacts {
         assert!(
             (c.penetration - expect).abs() < 1e-9,
