@@ -67,6 +67,12 @@ fn main() {
         "Fig. 5 level ground, fixed pivot",
         &Planner::plan(&model, &gf, &flat).expect("fixed pivot"),
     );
+    let mut ga = g.clone();
+    ga.start_stance = planner::Stance::FeetApart;
+    match Planner::plan(&model, &ga, &flat) {
+        Ok(p) => describe("Fig. 5 from feet apart", &p),
+        Err(e) => println!("Fig. 5 from feet apart: {e}"),
+    }
     let mut g6 = g.clone();
     g6.h_ao = 0.08;
     let t6 = fig6_terrain(&g6);

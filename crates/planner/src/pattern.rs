@@ -98,6 +98,9 @@ const IK_SLACK_RAD: f64 = 0.02;
 /// Safety margin of the search's IK from the stretched leg, m.
 const IK_SLACK_M: f64 = 0.005;
 
+/// Sample step of the start / end knot tuning, s (contact losses are sampled exactly).
+const TUNE_DT: f64 = 0.03;
+
 /// Step halvings of the start / end knot tuning.
 const TUNE_LEVELS: usize = 4;
 
@@ -314,7 +317,7 @@ fn plan_at(
     };
     // Start and end phases: tune their free knot values for the largest margin.
     let mut shape = PhaseShape::initial(&optimum);
-    let dt = gait.search.dt;
+    let dt = TUNE_DT;
     if timeline.t_a > 0.0 {
         let mut evs = Evaluator::new(&kin_search, &feet, spec, 0.0, timeline.t_a, dt);
         let w2 = 0.5 * gait.step_width;
