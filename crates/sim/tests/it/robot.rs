@@ -38,6 +38,11 @@ fn standing_robot_is_placed_at_static_penetration_and_zmp_is_under_the_com() {
         .map(|&f| s0.world_from_link[f].translation.vector)
         .collect();
     hold(&mut sim, 2000).unwrap();
+    let (solves, iters) = sim.world().implicit_stats();
+    println!(
+        "semi-implicit damping: {solves} solves, {:.2} Newton steps per solve",
+        (iters - solves) as f64 / solves as f64
+    );
     let s = sim.state();
     // Contact settling: mean penetration and foot heights move by far less than 1 mm.
     let settle = mean_penetration(s) - mean_penetration(&s0);
@@ -404,4 +409,58 @@ fn zmp_is_under_the_com_when_standing_on_a_slope() {
     );
     assert!(ft > 50.0, "the test needs tangential forces: {ft}");
     assert!(err < 5e-3, "ZMP {zmp} vs CoM {}", s.com);
+}
+
+#[test]
+fn rapier_poses_match_the_model_kinematics_for_the_measured_angles() {
+    // Joint frames and angle signs: for random postures (seeded), the rapier body poses equal
+    // model.forward_kinematics of the joint angles the simulator reports, at the start and
+    // after the legs have swung freely for 0.3 s (fixed trunk, gravity on).
+    let model = RobotModel::default_biped();
+    let mut seed = 0x2545f4914f6cdd1du64;
+    let mut rnd = || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 11) as f64 / (1u64 << 53) as f64
+    };
+    for _ in 0..3 {
+        let mut q = [0.0; NUM_JOINTS];
+        for (i, qi) in q.iter_mut().enumerate() {
+            let j = model.actuated_joint(i);
+            *qi = j.lower + (j.upper - j.lower) * (0.25 + 0.5 * rnd());
+        }
+        let mut cfg = SimConfig::default_for(&model);
+        cfg.fixed_base = true;
+        let trunk = nalgebra::Isometry3::from_parts(
+            nalgebra::Translation3::new(0.3, -0.2, 2.0),
+            nalgebra::UnitQuaternion::from_euler_angles(0.1, -0.2, 0.3),
+        );
+        let mut sim =
+            sim::Simulation::new(&model, &model::Terrain::flat(), cfg, trunk, &q).unwrap();
+        for phase in 0..2 {
+            let s = sim.state();
+            let fk = model.forward_kinematics(&s.world_from_trunk, &s.q);
+            for (li, pose) in fk.iter().enumerate() {
+                let d = (pose.translation.vector - s.world_from_link[li].translation.vector).norm();
+                let a = pose.rotation.angle_to(&s.world_from_link[li].rotation);
+                assert!(
+                    d < 1e-9 && a < 1e-9,
+                    "phase {phase} link {li}: {d} m, {a} rad"
+                );
+            }
+            if phase == 0 {
+                for (i, qi) in q.iter().enumerate() {
+                    assert!((s.q[i] - qi).abs() < 1e-12);
+                }
+                for _ in 0..300 {
+                    sim.step(Command::Torque(&[0.0; NUM_JOINTS])).unwrap();
+                }
+                assert!(
+                    sim.state().qd.iter().any(|v| v.abs() > 0.1),
+                    "legs did not move"
+                );
+            }
+        }
+    }
 }
