@@ -72,6 +72,8 @@ pub struct ControlParams {
     pub k_att: f64,
     /// Distance the desired ZMP keeps from the planned support-polygon edge, m.
     pub zmp_inset: f64,
+    /// Fraction of the correction's joint rate added to the planned joint velocities, [0, 1].
+    pub rate_feed: f64,
 }
 
 impl Default for ControlParams {
@@ -84,6 +86,7 @@ impl Default for ControlParams {
             max_offset: 0.08,
             k_att: 0.0,
             zmp_inset: 0.01,
+            rate_feed: 0.0,
         }
     }
 }
@@ -113,6 +116,8 @@ pub struct WalkController {
     prev_com_ref: Option<Vector3<f64>>,
     offset: Vector2<f64>,
     drift: Vector2<f64>,
+    prev_correction: [f64; NUM_JOINTS],
+    have_prev: bool,
     q: [f64; NUM_JOINTS],
     qd: [f64; NUM_JOINTS],
     terms: ControlTerms,
@@ -129,6 +134,8 @@ impl WalkController {
             prev_com_ref: None,
             offset: Vector2::zeros(),
             drift: Vector2::zeros(),
+            prev_correction: [0.0; NUM_JOINTS],
+            have_prev: false,
             q: [0.0; NUM_JOINTS],
             qd: [0.0; NUM_JOINTS],
             terms: ControlTerms {
@@ -153,7 +160,7 @@ impl WalkController {
         model: &RobotModel,
         r: &PatternSample,
         st: &SimState,
-    ) -> (&[f64; NUM_JOINTS], &[f64; NUM_JOINTS]) {
+    ) -> ([f64; NUM_JOINTS], [f64; NUM_JOINTS]) {
         self.q = r.q;
         self.qd = r.qd;
         // Planned whole-body centre of mass and its velocity (backward difference).
@@ -165,7 +172,7 @@ impl WalkController {
         };
         self.prev_com_ref = Some(c_ref);
         if !self.params.enabled {
-            return (&self.q, &self.qd);
+            return (self.q, self.qd);
         }
         let p = &self.params;
         // Drift of the robot from the planned footholds: the load-weighted offset of the
@@ -229,7 +236,17 @@ impl WalkController {
             offset: self.offset,
             drift: self.drift,
         };
-        (&self.q, &self.qd)
+        // The correction's own rate joins the planned velocity, so the servo's damping does
+        // not resist the stabiliser's motion.
+        for i in 0..NUM_JOINTS {
+            let c = self.q[i] - r.q[i];
+            if self.have_prev {
+                self.qd[i] += p.rate_feed * (c - self.prev_correction[i]) / self.dt;
+            }
+            self.prev_correction[i] = c;
+        }
+        self.have_prev = true;
+        (self.q, self.qd)
     }
 }
 

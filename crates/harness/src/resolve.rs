@@ -266,6 +266,14 @@ fn resolve_control(
             Bound::Closed(0.1),
             "m",
         )?,
+        rate_feed: c.num(
+            "control.rate_feed",
+            &k.rate_feed,
+            d.rate_feed,
+            Bound::Closed(0.0),
+            Bound::Closed(1.0),
+            "",
+        )?,
     };
     Ok((p, rate_hz))
 }

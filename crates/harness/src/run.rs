@@ -206,8 +206,8 @@ pub fn simulate(
         let (q_cmd, qd_cmd) = controller.update(model, &reference, simulation.state());
         for _ in 0..substeps {
             let result = simulation.step(Command::Servo {
-                q: q_cmd,
-                qd: qd_cmd,
+                q: &q_cmd,
+                qd: &qd_cmd,
                 tau_ff: None,
             });
             let st = match result {
@@ -221,7 +221,9 @@ pub fn simulate(
                     break 'ticks;
                 }
             };
-            let err: [f64; NUM_JOINTS] = std::array::from_fn(|i| st.q[i] - reference.q[i]);
+            // Servo tracking error: measured minus commanded (the planned angles corrected by
+            // the stabiliser).
+            let err: [f64; NUM_JOINTS] = std::array::from_fn(|i| st.q[i] - q_cmd[i]);
             stats.add(&st.tau, &st.qd, &err, &st.saturated);
             if let Some((_, rec)) = log.as_mut() {
                 for (i, (&now, &before)) in st.saturated.iter().zip(&prev_sat).enumerate() {

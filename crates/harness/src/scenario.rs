@@ -246,6 +246,8 @@ pub struct ControlSection {
     pub k_att: Num,
     /// Inset of the desired ZMP from the planned support-polygon edge, m.
     pub zmp_inset: Num,
+    /// Fraction of the correction's joint rate fed to the servo's velocity target.
+    pub rate_feed: Num,
 }
 
 /// `[output]`.
