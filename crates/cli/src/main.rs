@@ -56,6 +56,21 @@ enum Command {
     },
     /// Run a parameter study (actuator sizing): a base scenario and a grid over its keys.
     Sweep(SweepArgs),
+    /// Time the planner, the default walk and the paper's three studies on this machine.
+    Bench {
+        /// Folder of the study sweep files.
+        #[arg(long, default_value = "scenarios/sweeps")]
+        studies: PathBuf,
+        /// Scratch folder for the outputs.
+        #[arg(long, default_value = "target/bench-out")]
+        scratch: PathBuf,
+        /// Worker threads for the studies (default: all cores).
+        #[arg(short, long)]
+        jobs: Option<usize>,
+        /// Repetitions of each timing (the median is reported).
+        #[arg(long, default_value_t = 3)]
+        repeats: usize,
+    },
     /// Scenario files.
     Scenario {
         /// Print the built-in default scenario as commented TOML.
@@ -212,6 +227,18 @@ fn run(cli: Cli) -> Result<ExitCode, HarnessError> {
                 eprintln!();
             }
             println!("{report}");
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Bench {
+            studies,
+            scratch,
+            jobs,
+            repeats,
+        } => {
+            let jobs = jobs
+                .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+                .max(1);
+            print!("{}", harness::bench(&studies, &scratch, jobs, repeats)?);
             Ok(ExitCode::SUCCESS)
         }
         Command::Scenario { print_default } => {

@@ -12,14 +12,14 @@ pub enum HarnessError {
     },
     /// The URDF was rejected.
     #[error(transparent)]
-    Model(#[from] model::ModelError),
+    Model(Box<model::ModelError>),
     /// No walking pattern satisfies the parameters.
     #[error("{source_name}: no feasible walking pattern: {error}")]
     Plan {
         /// Scenario that asked for it.
         source_name: String,
         /// The planner's reason.
-        error: planner::PlanError,
+        error: Box<planner::PlanError>,
     },
     /// Writing an output failed.
     #[error("{path}: {message}")]
@@ -36,6 +36,12 @@ pub enum HarnessError {
         /// What happened, with the time.
         message: String,
     },
+}
+
+impl From<model::ModelError> for HarnessError {
+    fn from(e: model::ModelError) -> Self {
+        HarnessError::Model(Box::new(e))
+    }
 }
 
 impl HarnessError {

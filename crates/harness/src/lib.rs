@@ -1,6 +1,7 @@
 //! gaitlab's harness: scenario → plan → simulation → MCAP log and summary; sweeps. It is the
 //! only crate that writes files.
 
+mod bench;
 mod control;
 mod error;
 pub mod log;
@@ -14,6 +15,7 @@ mod scenario;
 mod summary;
 mod sweep;
 
+pub use bench::bench;
 pub use control::{ControlParams, ControlTerms, WALK_DT, WalkController, walking_gains};
 pub use error::HarnessError;
 pub use model_report::model_summary;

@@ -117,7 +117,7 @@ pub fn sha256_hex(bytes: &[u8]) -> String {
 pub fn plan(sc: &LoadedScenario, r: &Resolved) -> Result<WalkingPattern, HarnessError> {
     Planner::plan(&r.model, &r.gait, &r.terrain).map_err(|error| HarnessError::Plan {
         source_name: sc.source_name.clone(),
-        error,
+        error: Box::new(error),
     })
 }
 
