@@ -73,7 +73,8 @@ pub struct SearchParams {
     pub resolution_x: f64,
     /// Grid resolution of y_sd and y_ed, m. Default 0.005.
     pub resolution_y: f64,
-    /// Time step of the ZMP samples over the steady window (two steps), s. Default 0.02.
+    /// Time step of the ZMP samples over the steady window (two steps), s. Default 0.02
+    /// (the instants where a sole sphere leaves the ground are sampled in addition).
     pub dt: f64,
     /// Skip the search and use these hip parameters.
     pub fixed: Option<HipParams>,

@@ -18,9 +18,9 @@
 
 use model::{IkError, Side};
 
-use crate::body::{BodyState, HipSource, Kin, body_at, contact_losses};
+use crate::body::{BodyState, HipSource, Kin, contact_losses};
 use crate::error::ik_excess;
-use crate::foot::FootTrajectory;
+use crate::foot::{FootState, FootTrajectory};
 use crate::hip::{HipParams, SteadyHip, SteadySpec};
 use crate::margin::{convex_hull, signed_margin};
 use crate::params::{SearchMethod, SearchParams};
@@ -37,7 +37,7 @@ pub(crate) struct Failure {
 }
 
 enum Eval {
-    Feasible { margin: f64, worst: f64 },
+    Feasible { margin: f64, worst: usize },
     Pruned,
     Infeasible(Failure),
 }
@@ -50,32 +50,46 @@ pub(crate) struct SearchOutcome {
     pub(crate) evaluations: usize,
 }
 
-/// Evaluates candidates over the steady window; reuses its buffers.
+/// One instant of the window: the feet do not depend on the hip, so they are computed once.
+struct Instant {
+    t: f64,
+    feet: [FootState; 2],
+}
+
+/// A margin evaluation: instants (t − h, t, t + h) and the support polygon at t.
+struct Stencil {
+    idx: [usize; 3],
+    hull: Vec<[f64; 2]>,
+    z_ref: f64,
+}
+
+/// Evaluates candidates over a window; the hip-independent parts (feet, support polygons)
+/// are computed once, the link frames once per candidate and instant.
 pub(crate) struct Evaluator<'a> {
     kin: &'a Kin<'a>,
-    feet: &'a [FootTrajectory; 2],
     spec: SteadySpec,
-    t0: f64,
     dt: f64,
-    n: usize,
-    critical: Vec<f64>,
+    instants: Vec<Instant>,
+    /// Contact-loss stencils first, then the regular grid in time order.
+    stencils: Vec<Stencil>,
     poses: Vec<nalgebra::Isometry3<f64>>,
-    frames: [Vec<LinkFrame>; 3],
-    bodies: [Option<BodyState>; 3],
-    pts: Vec<[f64; 2]>,
+    frames: Vec<Vec<LinkFrame>>,
+    stamp: Vec<u64>,
+    generation: u64,
 }
 
 impl std::fmt::Debug for Evaluator<'_> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Evaluator")
-            .field("t0", &self.t0)
-            .field("n", &self.n)
+            .field("dt", &self.dt)
+            .field("stencils", &self.stencils.len())
             .finish()
     }
 }
 
 impl<'a> Evaluator<'a> {
-    /// Window `[t0, t0 + len]` sampled every `dt` (rounded to a whole number of samples).
+    /// Window `[t0, t0 + len]` sampled every `dt` (rounded to a whole number of samples), plus
+    /// every contact loss in it.
     pub(crate) fn new(
         kin: &'a Kin<'a>,
         feet: &'a [FootTrajectory; 2],
@@ -85,25 +99,71 @@ impl<'a> Evaluator<'a> {
         dt: f64,
     ) -> Self {
         let n = ((len / dt).round() as usize).max(4);
+        let dt = len / n as f64;
         let critical = contact_losses(kin, feet, t0, t0 + len);
+        let mut instants: Vec<Instant> = Vec::new();
+        let push = |instants: &mut Vec<Instant>, t: f64| {
+            instants.push(Instant {
+                t,
+                feet: [feet[0].eval(t), feet[1].eval(t)],
+            });
+            instants.len() - 1
+        };
+        let mut idx = Vec::new();
+        for &c in &critical {
+            let a = push(&mut instants, c - dt);
+            let b = push(&mut instants, c);
+            let e = push(&mut instants, c + dt);
+            idx.push([a, b, e]);
+        }
+        let g0 = instants.len();
+        for k in 0..n + 2 {
+            push(&mut instants, t0 + (k as f64 - 1.0) * dt);
+        }
+        for i in 0..n {
+            idx.push([g0 + i, g0 + i + 1, g0 + i + 2]);
+        }
+        let mut pts = Vec::with_capacity(8);
+        let stencils = idx
+            .into_iter()
+            .map(|idx| {
+                let b = BodyState {
+                    hip: [[0.0; 3]; 3],
+                    feet: instants[idx[1]].feet,
+                };
+                let (z_ref, _) = kin.contact_points(&b, &mut pts);
+                Stencil {
+                    idx,
+                    hull: convex_hull(&pts),
+                    z_ref,
+                }
+            })
+            .collect();
+        let m = instants.len();
         Evaluator {
-            critical,
             kin,
-            feet,
             spec,
-            t0,
-            dt: len / n as f64,
-            n,
+            dt,
+            instants,
+            stencils,
             poses: Vec::with_capacity(kin.model.links.len()),
-            frames: Default::default(),
-            bodies: [None; 3],
-            pts: Vec::with_capacity(8),
+            frames: (0..m).map(|_| Vec::new()).collect(),
+            stamp: vec![0; m],
+            generation: 0,
         }
     }
 
-    /// Frames at time `t` into slot `slot`.
-    fn sample(&mut self, hip: &impl HipSource, t: f64, slot: usize) -> Result<(), Failure> {
-        let b = body_at(hip, self.feet, t);
+    /// Link frames of instant `j` for the current candidate.
+    fn frames_at(&mut self, hip: &impl HipSource, j: usize) -> Result<(), Failure> {
+        if self.stamp[j] == self.generation {
+            return Ok(());
+        }
+        let inst = &self.instants[j];
+        let b = BodyState {
+            hip: hip.hip_at(inst.t),
+            feet: inst.feet,
+        };
+        let t = inst.t;
         let q = self.kin.ik(&b).map_err(|(leg, e)| Failure {
             params: HipParams::default(),
             t,
@@ -116,28 +176,30 @@ impl<'a> Evaluator<'a> {
         self.kin
             .model
             .forward_kinematics_into(&wt, &q, &mut self.poses);
-        link_frames(self.kin.model, &self.poses, &mut self.frames[slot]);
-        self.bodies[slot] = Some(b);
+        link_frames(self.kin.model, &self.poses, &mut self.frames[j]);
+        self.stamp[j] = self.generation;
         Ok(())
     }
 
-    /// Margin of the sample whose three frames are in slots (prev, cur, next).
-    fn margin(&mut self, slots: [usize; 3]) -> f64 {
-        let b = self.bodies[slots[1]].expect("sampled");
-        let (z_ref, _) = self.kin.contact_points(&b, &mut self.pts);
+    /// Margin of stencil `s` for the current candidate.
+    fn stencil_margin(&mut self, hip: &impl HipSource, s: usize) -> Result<f64, Failure> {
+        let idx = self.stencils[s].idx;
+        for j in idx {
+            self.frames_at(hip, j)?;
+        }
+        let st = &self.stencils[s];
         let zmp = zmp_from_frames(
             self.kin.model,
-            &self.frames[slots[0]],
-            &self.frames[slots[1]],
-            &self.frames[slots[2]],
+            &self.frames[idx[0]],
+            &self.frames[idx[1]],
+            &self.frames[idx[2]],
             self.dt,
-            z_ref,
+            st.z_ref,
         );
-        let hull = convex_hull(&self.pts);
-        signed_margin([zmp.x, zmp.y], &hull)
+        Ok(signed_margin([zmp.x, zmp.y], &st.hull))
     }
 
-    fn evaluate(&mut self, p: &HipParams, bound: f64, check_first: Option<f64>) -> Eval {
+    fn evaluate(&mut self, p: &HipParams, bound: f64, check_first: Option<usize>) -> Eval {
         let hip = SteadyHip::new(self.spec, p);
         match self.evaluate_hip(&hip, bound, check_first) {
             Eval::Infeasible(mut f) => {
@@ -148,47 +210,30 @@ impl<'a> Evaluator<'a> {
         }
     }
 
-    fn evaluate_hip(&mut self, hip: &impl HipSource, bound: f64, check_first: Option<f64>) -> Eval {
-        let fail = Eval::Infeasible;
+    fn evaluate_hip(
+        &mut self,
+        hip: &impl HipSource,
+        bound: f64,
+        check_first: Option<usize>,
+    ) -> Eval {
+        self.generation += 1;
         let mut min = f64::INFINITY;
-        let mut worst = self.t0;
-        // The incumbent's worst instant and the contact losses first: they usually decide.
-        let extra: Vec<f64> = check_first
+        let mut worst = 0;
+        // The incumbent's worst instant first, then the contact losses, then the grid.
+        let order = check_first
             .into_iter()
-            .chain(self.critical.iter().copied())
-            .collect();
-        for t in extra {
-            for (k, tk) in [t - self.dt, t, t + self.dt].into_iter().enumerate() {
-                if let Err(f) = self.sample(hip, tk, k) {
-                    return fail(f);
-                }
-            }
-            let m = self.margin([0, 1, 2]);
+            .chain((0..self.stencils.len()).filter(|&s| Some(s) != check_first));
+        for s in order {
+            let m = match self.stencil_margin(hip, s) {
+                Ok(m) => m,
+                Err(f) => return Eval::Infeasible(f),
+            };
             if m < min {
                 min = m;
-                worst = t;
+                worst = s;
             }
             if min < bound {
                 return Eval::Pruned;
-            }
-        }
-        for i in -1..=(self.n as isize) {
-            let slot = (i + 1) as usize % 3;
-            let t = self.t0 + i as f64 * self.dt;
-            if let Err(f) = self.sample(hip, t, slot) {
-                return fail(f);
-            }
-            if i >= 1 {
-                let c = i as usize;
-                let s = [(c - 1) % 3, c % 3, (c + 1) % 3];
-                let m = self.margin(s);
-                if m < min {
-                    min = m;
-                    worst = self.t0 + (c - 1) as f64 * self.dt;
-                }
-                if min < bound {
-                    return Eval::Pruned;
-                }
             }
         }
         Eval::Feasible { margin: min, worst }
@@ -217,7 +262,7 @@ fn grid(upper: f64, res: f64) -> Vec<f64> {
 
 struct State {
     visited: std::collections::HashSet<[usize; 4]>,
-    best: Option<(HipParams, f64, f64, [usize; 4])>,
+    best: Option<(HipParams, f64, usize, [usize; 4])>,
     closest: Option<Failure>,
     evals: usize,
 }

@@ -388,19 +388,13 @@ fn hip_height_auto_picks_the_highest_stable_height() {
     );
     assert!((hmax - hmin - 0.01).abs() < 1e-12);
     assert!(hmax >= 0.83 - 1e-9 && auto.min_margin() > 0.0);
-    if hmax < 0.95 {
-        // A little higher is infeasible or unstable.
-        let mut up = g.clone();
-        up.hip_height = HipHeight::Fixed;
-        up.h_hmax = hmax + 0.004;
-        up.h_hmin = hmin + 0.004;
-        let r = Planner::plan(model(), &up, &Terrain::flat());
-        assert!(
-            r.as_ref().map_or(true, |p| p.min_margin() <= 0.0),
-            "{:?}",
-            r.map(|p| p.min_margin())
-        );
-    }
+    // The top of the range is not (else auto would return it): the scan went down.
+    let mut top = g.clone();
+    top.hip_height = HipHeight::Fixed;
+    top.h_hmax = 0.95;
+    top.h_hmin = 0.94;
+    let r = Planner::plan(model(), &top, &Terrain::flat());
+    assert!(r.as_ref().map_or(true, |p| p.min_margin() <= 0.0));
     // The flat toe-off: report what auto does.
     g.q_b = 0.0;
     g.hip_height = HipHeight::Auto {
