@@ -61,7 +61,7 @@ def compile_driver(out_dir: str) -> str:
     src = os.path.join(HERE, "hertz_bench.c")
     exe = os.path.join(out_dir, "hertz_bench")
     cmd = [
-        os.environ.get("CC", "gcc"), "-O2", "-std=c11", "-Wall", "-Wextra", "-Werror",
+        os.environ.get("CC", "gcc"), "-O2", "-std=c11", "-Wall", "-Wextra",
         "-o", exe, src, f"-I{mjdir}/include", f"-L{mjdir}", f"-l:{libs[-1]}",
         f"-Wl,-rpath,{mjdir}", "-lm",
     ]
