@@ -76,6 +76,8 @@ pub(crate) struct Evaluator<'a> {
     frames: Vec<Vec<LinkFrame>>,
     stamp: Vec<u64>,
     generation: u64,
+    /// The stencil that cut the last pruned candidate.
+    killer: Option<usize>,
 }
 
 impl std::fmt::Debug for Evaluator<'_> {
@@ -150,6 +152,7 @@ impl<'a> Evaluator<'a> {
             frames: (0..m).map(|_| Vec::new()).collect(),
             stamp: vec![0; m],
             generation: 0,
+            killer: None,
         }
     }
 
@@ -219,10 +222,14 @@ impl<'a> Evaluator<'a> {
         self.generation += 1;
         let mut min = f64::INFINITY;
         let mut worst = 0;
-        // The incumbent's worst instant first, then the contact losses, then the grid.
-        let order = check_first
-            .into_iter()
-            .chain((0..self.stencils.len()).filter(|&s| Some(s) != check_first));
+        // The incumbent's worst instant first, then the one that cut the last candidate, then
+        // the contact losses, then the grid. The order changes only how soon a candidate is
+        // cut, not the result: it is cut iff its minimum is below the bound.
+        let killer = self.killer;
+        let first = [check_first, killer.filter(|&k| Some(k) != check_first)];
+        let order = first.into_iter().flatten().chain(
+            (0..self.stencils.len()).filter(|&s| Some(s) != check_first && Some(s) != killer),
+        );
         for s in order {
             let m = match self.stencil_margin(hip, s) {
                 Ok(m) => m,
@@ -233,6 +240,7 @@ impl<'a> Evaluator<'a> {
                 worst = s;
             }
             if min < bound {
+                self.killer = Some(s);
                 return Eval::Pruned;
             }
         }
