@@ -317,3 +317,37 @@ fn block_rests_on_a_stair_tread_at_its_height() {
     assert!((z - (0.30 - delta)).abs() < 1e-5, "z {z}");
     assert!(w.contacts().iter().all(|c| c.in_contact));
 }
+
+#[test]
+fn sliding_block_stops_at_the_coulomb_distance_and_then_sticks() {
+    // A block resting on the floor is given 1 m/s along x: Coulomb friction decelerates it at
+    // mu g, so it stops after v0^2 / (2 mu g), and then stays put (bristle stiction).
+    let mu = 0.5;
+    let p = ContactParams {
+        mu,
+        ..ContactParams::default()
+    };
+    let mut w = block_world(10.0, p, &Terrain::flat(), Isometry3::identity(), 1e-3);
+    for _ in 0..300 {
+        w.step(&[]);
+    }
+    let x0 = w.body_com(0).x;
+    let v0 = 1.0;
+    assert!(w.set_body_velocity(0, &Vector3::new(v0, 0.0, 0.0), &Vector3::zeros()));
+    for _ in 0..1000 {
+        w.step(&[]);
+    }
+    let x1 = w.body_com(0).x;
+    for _ in 0..1000 {
+        w.step(&[]);
+    }
+    let x2 = w.body_com(0).x;
+    let expect = v0 * v0 / (2.0 * mu * G);
+    println!(
+        "sliding block: stopped after {:.5} m (Coulomb {expect:.5} m), moved {:.2e} m in the next 1 s",
+        x1 - x0,
+        x2 - x1
+    );
+    assert!(((x1 - x0) - expect).abs() < 0.02 * expect);
+    assert!((x2 - x1).abs() < 1e-6);
+}
