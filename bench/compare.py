@@ -55,6 +55,8 @@ def parse_gaitlab(path: str) -> list[dict]:
                        us=float(kv["us_per_step"]), source=line.strip())
             if "law" in kv:
                 row["law"] = kv["law"]
+            if "kir_per_step" in kv:
+                row["kir"] = float(kv["kir_per_step"])
             rows.append(row)
             continue
         m = FREE.search(line)
@@ -82,33 +84,39 @@ def parse_gaitlab(path: str) -> list[dict]:
 def main() -> None:
     mj = json.load(open(sys.argv[1]))
     rust = parse_gaitlab(sys.argv[2] if len(sys.argv) > 2 else "")
-    print("\n== side by side (thread CPU µs per step; ratio = gaitlab / MuJoCo on the same contact law)")
-    print(f"{'case':9} {'law':8} {'dt ms':>6} {'MuJoCo+Hertz':>13} {'MuJoCo soft':>12} {'gaitlab':>12} {'ratio':>7}")
+    print("\n== side by side (thread CPU µs per step and callgrind kIr per step; ratio = gaitlab / MuJoCo,")
+    print("   same contact law, dt and trajectory)")
+    print(f"{'case':9} {'law':8} {'dt ms':>6} {'MuJoCo+Hertz':>13} {'MuJoCo soft':>12} {'gaitlab':>12} {'ratio':>7}"
+          f" {'MuJoCo kIr':>10} {'gaitlab kIr':>11} {'Ir ratio':>8}")
     matched = set()
     for c in mj["cases"]:
         if c["contact"] != "hertz":
             continue
         soft = [x for x in mj["cases"] if x["contact"] == "mujoco" and x["case"] == c["case"]
                 and abs(x["dt"] - c["dt"]) < 1e-12]
-        g = [i for i, r in enumerate(rust) if r["case"] == c["case"] and abs(r["dt"] - c["dt"]) < 1e-12
-             and r.get("law", c["law_name"]) == c["law_name"]]
+        same = [i for i, r in enumerate(rust) if r["case"] == c["case"] and abs(r["dt"] - c["dt"]) < 1e-12]
+        exact = [i for i in same if rust[i].get("law") == c["law_name"]]
+        lawless = [i for i in same if "law" not in rust[i]]
+        g = exact or lawless
         matched.update(g)
         soft_s = f"{soft[0]['us_per_step']:.2f}" if soft else "-"
         g_s = f"{rust[g[0]]['us']:.2f}" if g else "not measured"
         ratio = f"{rust[g[0]]['us'] / c['us_per_step']:.2f}x" if g else "-"
+        mk = (c.get("callgrind") or {}).get("ir_per_step")
+        gk = rust[g[0]].get("kir") if g else None
+        mk_s = f"{mk / 1e3:.1f}" if mk else "-"
+        gk_s = f"{gk:.1f}" if gk else "-"
+        ir = f"{gk / (mk / 1e3):.2f}x" if mk and gk else "-"
+        flag = "" if exact or not g else "  (gaitlab line without law=: not like for like)"
         print(f"{c['case']:9} {c['law_name']:8} {c['dt'] * 1e3:6.2f} {c['us_per_step']:13.2f} {soft_s:>12} "
-              f"{g_s:>12} {ratio:>7}")
+              f"{g_s:>12} {ratio:>7} {mk_s:>10} {gk_s:>11} {ir:>8}{flag}")
     for i, r in enumerate(rust):
         if i not in matched:
             print(f"gaitlab result without a MuJoCo case of the same case/dt/law: {r['source']} ({r['us']:.2f} µs)")
     if "synthetic" in mj.get("walking_plan", ""):
-        print("note: MuJoCo's walking case replays the synthetic stepping plan open loop "
-              "(target/bench/plan_synthetic.csv); a like-for-like gaitlab walking number replays the same CSV")
+        print("note: the walking case replays the synthetic stepping plan open loop (target/bench/plan_synthetic.csv)")
     if not rust:
         print("(gaitlab side not measured: no parsable output; see bench/README.md for the expected format)")
-    else:
-        print("A gaitlab line without law=... is compared with every law; the row whose law is the one")
-        print("gaitlab ran (bristle = crates/sim's ContactParams) is the like-for-like ratio.")
 
 
 if __name__ == "__main__":

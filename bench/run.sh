@@ -72,24 +72,38 @@ fi
 echo "== MuJoCo side"
 "$VENV/bin/python" bench/mujoco/run_mujoco.py --out "$OUT" "${PLAN_ARGS[@]}" "$@"
 
-# ---- 4. gaitlab side (when it exists) and the ratio
+# ---- 4. gaitlab side and the ratio
 RUST_OUT="$OUT/gaitlab_bench.txt"
 rm -f "$RUST_OUT"
+# 4a. the like-for-like replay: bench/gaitlab_replay (its own cargo workspace, never in the
+# project's workspace or CI) drives sim::Simulation through the same CSVs, gains and law
+if [ "${SKIP_GAITLAB:-0}" != 1 ] && command -v cargo >/dev/null 2>&1; then
+  echo "== gaitlab side: bench/gaitlab_replay (sim::Simulation replaying the same CSVs)"
+  cp Cargo.lock bench/gaitlab_replay/Cargo.lock
+  if CARGO_TARGET_DIR="$ROOT/target" cargo build --release --manifest-path bench/gaitlab_replay/Cargo.toml \
+      2>"$OUT/replay_build.log"; then
+    "$VENV/bin/python" bench/gaitlab_side.py "$OUT/mujoco_results.json" target/release/gaitlab-replay-bench \
+      | tee -a "$RUST_OUT"
+  else
+    echo "   bench/gaitlab_replay did not build against the current crates (see $OUT/replay_build.log)"
+  fi
+fi
+# 4b. gaitlab's own benchmark command (other figures: planner, closed-loop walk, studies)
 if [ "${SKIP_GAITLAB:-0}" = 1 ]; then
   echo "== gaitlab side skipped (SKIP_GAITLAB=1)"
 elif [ -n "${GAITLAB_BENCH_CMD:-}" ]; then
   echo "== gaitlab side: $GAITLAB_BENCH_CMD"
-  bash -c "$GAITLAB_BENCH_CMD" 2>&1 | tee "$RUST_OUT"
+  bash -c "$GAITLAB_BENCH_CMD" 2>&1 | tee -a "$RUST_OUT"
 elif [ -n "$GAITLAB" ] && "$GAITLAB" bench --help >/dev/null 2>&1; then
   # gaitlab's own bench (planner, default walk, studies); it takes the walking plan only if it
   # says so in its --help
   GB_ARGS=()
   if "$GAITLAB" bench --help 2>&1 | grep -q -- "--plan"; then GB_ARGS=("${PLAN_ARGS[@]}"); fi
   echo "== gaitlab side: $GAITLAB bench ${GB_ARGS[*]}"
-  "$GAITLAB" bench "${GB_ARGS[@]}" 2>&1 | tee "$RUST_OUT"
+  "$GAITLAB" bench "${GB_ARGS[@]}" 2>&1 | tee -a "$RUST_OUT"
 elif [ -f crates/sim/benches/step.rs ] && command -v cargo >/dev/null 2>&1; then
   echo "== gaitlab side: cargo bench -p sim --bench step -- --noplot"
-  cargo bench -p sim --bench step -- --noplot 2>&1 | tee "$RUST_OUT"
+  cargo bench -p sim --bench step -- --noplot 2>&1 | tee -a "$RUST_OUT"
 else
   echo "== gaitlab side: no 'gaitlab bench' command and no crates/sim/benches/step.rs yet: not measured"
 fi

@@ -330,7 +330,8 @@ def main() -> None:
                   f"(equal share W/8: {s['delta_equal_share'] * 1e3:.4f} mm); worst sphere error "
                   f"{s['delta_rel_err_max'] * 100:.2f} %" + ("  [feet chatter: not static]" if r["chatter"] else ""))
     with open(os.path.join(a.out, "mujoco_results.json"), "w") as f:
-        json.dump(dict(mujoco=mujoco.__version__, laws=laws, gains=a.gains, walking_plan=walk_src,
+        json.dump(dict(mujoco=mujoco.__version__, laws=laws, gains=a.gains, kp=kp, kd=kd, walking_plan=walk_src,
+                       plans=dict(standing=os.path.abspath(stand_csv), walking=os.path.abspath(walk_csv)),
                        loadavg=[load_start, load_end], cases=results), f, indent=1)
     print(f"\nwrote {os.path.join(a.out, 'mujoco_results.json')} and trace_*.csv (joint angles every 10 steps)")
 
