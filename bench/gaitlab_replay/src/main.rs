@@ -29,7 +29,10 @@ impl Plan {
         let mut lines = text.lines();
         let header = lines.next().ok_or(format!("{path}: empty"))?;
         let cols: Vec<&str> = header.split(',').map(str::trim).collect();
-        let tcol = cols.iter().position(|c| *c == "t").ok_or(format!("{path}: no column t"))?;
+        let tcol = cols
+            .iter()
+            .position(|c| *c == "t")
+            .ok_or(format!("{path}: no column t"))?;
         let mut jcol = [0usize; NUM_JOINTS];
         for (j, name) in JOINT_NAMES.iter().enumerate() {
             jcol[j] = cols
@@ -74,7 +77,13 @@ impl Plan {
     }
 
     /// q_ref, q̇_ref at time `t`; `cursor` is a monotone segment index.
-    fn sample(&self, t: f64, cursor: &mut usize, q: &mut [f64; NUM_JOINTS], qd: &mut [f64; NUM_JOINTS]) {
+    fn sample(
+        &self,
+        t: f64,
+        cursor: &mut usize,
+        q: &mut [f64; NUM_JOINTS],
+        qd: &mut [f64; NUM_JOINTS],
+    ) {
         let n = self.t.len();
         if n == 1 || t <= self.t[0] {
             *q = self.q[0];
@@ -102,14 +111,19 @@ impl Plan {
 }
 
 fn thread_cpu_s() -> f64 {
-    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
     // SAFETY: clock_gettime writes one timespec into the pointer we own.
     unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
     ts.tv_sec as f64 + 1e-9 * ts.tv_nsec as f64
 }
 
 fn list(s: &str, what: &str) -> Result<Vec<f64>, String> {
-    s.split(',').map(|x| x.trim().parse::<f64>().map_err(|e| format!("{what}: {e}"))).collect()
+    s.split(',')
+        .map(|x| x.trim().parse::<f64>().map_err(|e| format!("{what}: {e}")))
+        .collect()
 }
 
 fn run() -> Result<(), String> {
@@ -138,8 +152,12 @@ fn run() -> Result<(), String> {
             "--Cr" => base.contact.cr = v()?.parse().map_err(|e| format!("--Cr: {e}"))?,
             "--vt" => base.contact.v_t = v()?.parse().map_err(|e| format!("--vt: {e}"))?,
             "--mu" => base.contact.mu = v()?.parse().map_err(|e| format!("--mu: {e}"))?,
-            "--kb" => base.contact.friction.stiffness = v()?.parse().map_err(|e| format!("--kb: {e}"))?,
-            "--cb" => base.contact.friction.damping = v()?.parse().map_err(|e| format!("--cb: {e}"))?,
+            "--kb" => {
+                base.contact.friction.stiffness = v()?.parse().map_err(|e| format!("--kb: {e}"))?
+            }
+            "--cb" => {
+                base.contact.friction.damping = v()?.parse().map_err(|e| format!("--cb: {e}"))?
+            }
             _ => return Err(format!("unknown option {a}")),
         }
     }
@@ -163,8 +181,14 @@ fn run() -> Result<(), String> {
             let mut times = Vec::new();
             let mut last = None;
             for _ in 0..runs {
-                let mut s = Simulation::new(&model, &terrain, cfg.clone(), Isometry3::identity(), &plan.q[0])
-                    .map_err(|e| e.to_string())?;
+                let mut s = Simulation::new(
+                    &model,
+                    &terrain,
+                    cfg.clone(),
+                    Isometry3::identity(),
+                    &plan.q[0],
+                )
+                .map_err(|e| e.to_string())?;
                 let (mut q, mut qd) = ([0.0; NUM_JOINTS], [0.0; NUM_JOINTS]);
                 let mut cursor = 0;
                 let mut fell = None;
@@ -172,7 +196,11 @@ fn run() -> Result<(), String> {
                 let mut done = 0usize;
                 for k in 0..nsteps {
                     plan.sample(k as f64 * dt, &mut cursor, &mut q, &mut qd);
-                    if let Err(e) = s.step(Command::Servo { q: &q, qd: &qd, tau_ff: None }) {
+                    if let Err(e) = s.step(Command::Servo {
+                        q: &q,
+                        qd: &qd,
+                        tau_ff: None,
+                    }) {
                         fell = Some(e.to_string());
                         break;
                     }
@@ -187,7 +215,11 @@ fn run() -> Result<(), String> {
             let med = sorted[sorted.len() / 2];
             println!(
                 "bench case={case} dt={dt} law=bristle us_per_step={med:.3} runs={} rtf={:.1}",
-                times.iter().map(|x| format!("{x:.3}")).collect::<Vec<_>>().join("/"),
+                times
+                    .iter()
+                    .map(|x| format!("{x:.3}"))
+                    .collect::<Vec<_>>()
+                    .join("/"),
                 dt / (med * 1e-6)
             );
             if let Some((s, fell, done)) = last {
@@ -200,7 +232,11 @@ fn run() -> Result<(), String> {
                     p.x,
                     p.y,
                     p.z,
-                    if solves > 0 { its as f64 / solves as f64 } else { 0.0 }
+                    if solves > 0 {
+                        its as f64 / solves as f64
+                    } else {
+                        0.0
+                    }
                 );
             }
         }
