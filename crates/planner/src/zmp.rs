@@ -81,11 +81,15 @@ pub(crate) fn zmp_from_frames(
         if d_plus.norm_squared() + d_minus.norm_squared() == 0.0 {
             continue;
         }
-        let omega = (d_plus + d_minus) / (2.0 * h);
-        let omega_dot = (d_plus - d_minus) / (h * h);
-        let r = b.rot.to_rotation_matrix();
-        let inertia = r.matrix() * link.inertia * r.matrix().transpose();
-        let l_dot = inertia * omega_dot + omega.cross(&(inertia * omega));
+        // L̇ = R (I_b ω̇_b + ω_b × I_b ω_b) with ω_b = Rᵀ ω: the same as with I = R I_b Rᵀ.
+        let omega_b = b
+            .rot
+            .inverse_transform_vector(&((d_plus + d_minus) / (2.0 * h)));
+        let omega_dot_b = b
+            .rot
+            .inverse_transform_vector(&((d_plus - d_minus) / (h * h)));
+        let ib = &link.inertia;
+        let l_dot = b.rot * (ib * omega_dot_b + omega_b.cross(&(ib * omega_b)));
         nx -= l_dot.y;
         ny += l_dot.x;
     }
