@@ -10,10 +10,12 @@
 //!   `Δ̇ = k_zmp·(p − p_d) − Δ / T_leak` (Kajita et al. 2010, "Biped walking stabilization
 //!   based on linear inverted pendulum tracking"), `p` the measured ZMP;
 //! - trunk attitude feedback tilts the commanded trunk against the measured roll and pitch
-//!   error.
+//!   error;
+//! - swing-foot placement: the swing foot's target is shifted so that it lands at its planned
+//!   place relative to the measured stance foot, not relative to the (slightly tilted) trunk.
 //!
-//! The feet keep their planned poses; the joint targets are the analytic leg IK of the
-//! corrected trunk pose. No allocation per tick.
+//! The joint targets are the analytic leg IK of the corrected trunk pose to the (shifted)
+//! planned foot poses. No allocation per tick.
 
 use model::{NUM_JOINTS, RobotModel, Side};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector2, Vector3};
@@ -52,6 +54,12 @@ pub fn walking_gains(model: &RobotModel, dt: f64) -> ServoGains {
     g
 }
 
+/// Time constant of the swing-foot placement correction, s.
+const PLACE_TIME: f64 = 0.05;
+
+/// Foot load below which a foot does not count as bearing weight, N.
+const MIN_LOAD: f64 = 20.0;
+
 /// Time constant of the foothold-drift estimate, s.
 const DRIFT_TIME: f64 = 0.05;
 
@@ -74,6 +82,8 @@ pub struct ControlParams {
     pub zmp_inset: f64,
     /// Fraction of the correction's joint rate added to the planned joint velocities, [0, 1].
     pub rate_feed: f64,
+    /// Place the swing foot relative to the measured stance foot instead of the trunk.
+    pub foot_placement: bool,
 }
 
 impl Default for ControlParams {
@@ -87,6 +97,7 @@ impl Default for ControlParams {
             k_att: 0.0,
             zmp_inset: 0.01,
             rate_feed: 0.0,
+            foot_placement: true,
         }
     }
 }
@@ -116,6 +127,7 @@ pub struct WalkController {
     prev_com_ref: Option<Vector3<f64>>,
     offset: Vector2<f64>,
     drift: Vector2<f64>,
+    place: [Vector3<f64>; 2],
     prev_correction: [f64; NUM_JOINTS],
     have_prev: bool,
     q: [f64; NUM_JOINTS],
@@ -134,6 +146,7 @@ impl WalkController {
             prev_com_ref: None,
             offset: Vector2::zeros(),
             drift: Vector2::zeros(),
+            place: [Vector3::zeros(); 2],
             prev_correction: [0.0; NUM_JOINTS],
             have_prev: false,
             q: [0.0; NUM_JOINTS],
@@ -174,21 +187,21 @@ impl WalkController {
         if !self.params.enabled {
             return (self.q, self.qd);
         }
-        let p = &self.params;
+        let p = self.params;
         // Drift of the robot from the planned footholds: the load-weighted offset of the
         // loaded feet's ankles from their planned places, low-passed (T = 50 ms). The
         // feedback below works in the frame of the feet, so landing a few centimetres off the
         // plan does not read as a balance error.
+        let share = planned_load_share(r);
         let mut w_sum = 0.0;
         let mut d_sum = Vector2::zeros();
         for side in Side::BOTH {
             let i = side.index();
-            let fz = st.foot_wrench[i].0.z;
-            if r.feet[i].contact == Contact::Flat && fz > 20.0 {
+            if r.feet[i].contact == Contact::Flat && st.foot_wrench[i].0.z > MIN_LOAD {
                 let a = st.world_from_link[model.feet[i]].translation.vector.xy();
                 let b = r.feet[i].world_from_foot.translation.vector.xy();
-                w_sum += fz;
-                d_sum += fz * (a - b);
+                w_sum += share[i];
+                d_sum += share[i] * (a - b);
             }
         }
         if w_sum > 0.0 {
@@ -221,9 +234,16 @@ impl WalkController {
             trunk.translation.vector + Vector3::new(self.offset.x, self.offset.y, 0.0),
         );
         trunk.rotation = tilt * trunk.rotation;
+        if p.foot_placement {
+            self.place_swing_foot(model, r, st);
+        }
         let trunk_inv = trunk.inverse();
         for side in Side::BOTH {
-            let tf = trunk_inv * r.feet[side.index()].world_from_foot;
+            let tf = trunk_inv
+                * shifted(
+                    &r.feet[side.index()].world_from_foot,
+                    &self.place[side.index()],
+                );
             if let Ok(qs) = model.leg_ik_unlimited(side, &tf) {
                 let k = side.index() * 6;
                 self.q[k..k + 6].copy_from_slice(&qs);
@@ -248,6 +268,72 @@ impl WalkController {
         self.have_prev = true;
         (self.q, self.qd)
     }
+
+    /// Swing-foot placement: the commanded feet are the planned ones shifted by `place[i]`
+    /// (plan frame). While a foot swings, its shift is driven (time constant
+    /// [`PLACE_TIME`]) so that, with the stance foot where it really is (tilted, slipped) and
+    /// the joints at their targets, it would land at its planned place plus the stance foot's
+    /// own offset from plan: the planned step relative to the real stance foot (horizontally;
+    /// heights stay those of the plan frame). The shifts are re-centred every tick on their
+    /// mean weighted by [`planned_load_share`]: the trunk, commanded without a shift, thereby
+    /// keeps its planned place relative to the foot that bears the weight, and moves smoothly
+    /// to the new foot's frame across double support.
+    fn place_swing_foot(&mut self, model: &RobotModel, r: &PatternSample, st: &SimState) {
+        let w = planned_load_share(r);
+        let w_sum = w[0] + w[1];
+        if w_sum <= 0.0 {
+            return;
+        }
+        let anchor = (w[0] * self.place[0] + w[1] * self.place[1]) / w_sum;
+        self.place[0] -= anchor;
+        self.place[1] -= anchor;
+        let a = (self.dt / PLACE_TIME).min(1.0);
+        for i in 0..2 {
+            let s = 1 - i;
+            if r.feet[i].contact != Contact::Air || r.feet[s].contact == Contact::Air {
+                continue;
+            }
+            let planned_s = &r.feet[s].world_from_foot;
+            let cmd_s = shifted(planned_s, &self.place[s]);
+            let cmd_i = shifted(&r.feet[i].world_from_foot, &self.place[i]);
+            let actual_s = &st.world_from_link[model.feet[s]];
+            let predicted = actual_s * cmd_s.inverse() * cmd_i;
+            let drift_s = actual_s.translation.vector - planned_s.translation.vector;
+            let desired = r.feet[i].world_from_foot.translation.vector + drift_s;
+            let e = desired - predicted.translation.vector;
+            // Horizontal only: the heights stay those of the plan frame, so the heel strikes
+            // when planned.
+            self.place[i] += a * Vector3::new(e.x, e.y, 0.0);
+        }
+    }
+}
+
+/// Planned share of the weight on each foot: 0 for a swinging foot, otherwise split by the
+/// planned ZMP's distance to the two ankles (the nearer foot bears more). Smooth in time,
+/// unlike the measured forces, so it can weight commands without feeding contact noise back.
+fn planned_load_share(r: &PatternSample) -> [f64; 2] {
+    let on = [0, 1].map(|i| r.feet[i].contact != Contact::Air);
+    match on {
+        [true, false] => [1.0, 0.0],
+        [false, true] => [0.0, 1.0],
+        [false, false] => [0.0, 0.0],
+        [true, true] => {
+            let d = [0, 1].map(|i| (r.feet[i].ankle.xy() - r.zmp.xy()).norm());
+            let sum = d[0] + d[1];
+            if sum < 1e-9 {
+                [0.5, 0.5]
+            } else {
+                [d[1] / sum, d[0] / sum]
+            }
+        }
+    }
+}
+
+/// `pose` moved by `by` (world axes).
+fn shifted(pose: &Isometry3<f64>, by: &Vector3<f64>) -> Isometry3<f64> {
+    let mut p = *pose;
+    p.translation.vector += by;
+    p
 }
 
 /// `p` moved into the convex polygon `poly` (counter-clockwise) shrunk by `inset`, by

@@ -218,6 +218,7 @@ fn resolve_control(
     )?;
     let p = crate::control::ControlParams {
         enabled: k.stabilizer.unwrap_or(d.enabled),
+        foot_placement: k.foot_placement.unwrap_or(d.foot_placement),
         k_dcm: c.num(
             "control.k_dcm",
             &k.k_dcm,

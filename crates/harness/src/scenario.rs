@@ -248,6 +248,8 @@ pub struct ControlSection {
     pub zmp_inset: Num,
     /// Fraction of the correction's joint rate fed to the servo's velocity target.
     pub rate_feed: Num,
+    /// Place the swing foot relative to the measured stance foot.
+    pub foot_placement: Option<bool>,
 }
 
 /// `[output]`.
