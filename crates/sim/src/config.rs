@@ -38,6 +38,20 @@ impl Default for FallLimits {
     }
 }
 
+/// How [`crate::Command::Servo`] applies its PD law.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ServoMode {
+    /// Explicit PD from the state at the start of the step (stable for Kd < 2I/dt).
+    #[default]
+    Explicit,
+    /// Kp and Kd as rapier's implicit joint spring and damper (backward Euler, stable for
+    /// stiff gains); the target-velocity and feed-forward terms stay explicit. The torque is
+    /// reported after the step as Kp·(q_ref − q_{n+1}) + Kd·(q̇_ref − q̇_{n+1}) + τ_ff, which is
+    /// what was applied. A joint whose explicit prediction exceeds 80 % of its effort limit
+    /// falls back to the explicit, clipped torque for that step.
+    Implicit,
+}
+
 /// Everything [`crate::Simulation::new`] needs besides the robot, the ground and the start.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SimConfig {
@@ -53,6 +67,8 @@ pub struct SimConfig {
     pub fall: FallLimits,
     /// Weld the trunk to the world (for bench tests of the legs); default `false`.
     pub fixed_base: bool,
+    /// Servo integration (default [`ServoMode::Explicit`]).
+    pub servo: ServoMode,
 }
 
 impl SimConfig {
@@ -66,6 +82,7 @@ impl SimConfig {
             gains: ServoGains::default_for(model, DEFAULT_DT),
             fall: FallLimits::default(),
             fixed_base: false,
+            servo: ServoMode::Explicit,
         }
     }
 }

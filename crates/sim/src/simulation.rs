@@ -3,7 +3,7 @@
 use model::{NUM_JOINTS, RobotModel, Terrain};
 use nalgebra::{Isometry3, Point3, Vector2, Vector3};
 
-use crate::config::SimConfig;
+use crate::config::{ServoMode, SimConfig};
 use crate::contact::ContactPoint;
 use crate::error::SimError;
 use crate::mechanism::Mechanism;
@@ -11,6 +11,10 @@ use crate::polygon::{convex_hull, signed_distance};
 use crate::servo::Command;
 use crate::state::SimState;
 use crate::world::World;
+
+/// A joint uses the implicit servo only while its explicit prediction stays below this
+/// fraction of the effort limit.
+const IMPLICIT_HEADROOM: f64 = 0.8;
 
 /// Spheres closer than this to the lowest one (m) count as touching when the robot is placed.
 const PLACE_TOLERANCE: f64 = 1e-3;
@@ -30,6 +34,8 @@ pub struct Simulation {
     state: SimState,
     stopped: Option<SimError>,
     hull_pts: Vec<Vector2<f64>>,
+    /// Joints driven by rapier's implicit spring in the current step.
+    implicit: [bool; NUM_JOINTS],
 }
 
 impl Simulation {
@@ -115,6 +121,7 @@ impl Simulation {
             state,
             stopped: None,
             hull_pts: Vec::with_capacity(ns),
+            implicit: [false; NUM_JOINTS],
         };
         sim.measure();
         Ok(sim)
@@ -143,31 +150,65 @@ impl Simulation {
         }
         let s = &mut self.state;
         let mut tau = [0.0; NUM_JOINTS];
+        let implicit_mode = self.cfg.servo == ServoMode::Implicit;
         for i in 0..NUM_JOINTS {
-            let raw = match cmd {
-                Command::Torque(t) => t[i],
+            let k = self.jmap[i];
+            let lim = self.effort[i];
+            let (raw, spring) = match cmd {
+                Command::Torque(t) => (t[i], None),
                 Command::Servo { q, qd, tau_ff } => {
-                    self.cfg.gains.kp[i] * (q[i] - s.q[i])
-                        + self.cfg.gains.kd[i] * (qd[i] - s.qd[i])
-                        + tau_ff.map_or(0.0, |f| f[i])
+                    let (kp, kd) = (self.cfg.gains.kp[i], self.cfg.gains.kd[i]);
+                    let ff = tau_ff.map_or(0.0, |f| f[i]);
+                    let raw = kp * (q[i] - s.q[i]) + kd * (qd[i] - s.qd[i]) + ff;
+                    let spring = (implicit_mode && raw.abs() <= IMPLICIT_HEADROOM * lim)
+                        .then_some((kp, q[i], kd, kd * qd[i] + ff));
+                    (raw, spring)
                 }
             };
-            let lim = self.effort[i];
-            let sat = raw.is_nan() || raw.abs() > lim;
-            s.saturated[i] = sat;
-            if sat {
-                s.saturation_count[i] += 1;
+            match spring {
+                Some((kp, q_ref, kd, explicit_part)) => {
+                    self.world.set_joint_spring(k, kp, q_ref, kd);
+                    self.implicit[i] = true;
+                    s.saturated[i] = false;
+                    tau[k] = explicit_part;
+                }
+                None => {
+                    if self.implicit[i] {
+                        self.world.set_joint_spring(k, 0.0, 0.0, 0.0);
+                        self.implicit[i] = false;
+                    }
+                    let sat = raw.is_nan() || raw.abs() > lim;
+                    s.saturated[i] = sat;
+                    if sat {
+                        s.saturation_count[i] += 1;
+                    }
+                    let applied = if raw.is_nan() {
+                        0.0
+                    } else {
+                        raw.clamp(-lim, lim)
+                    };
+                    s.tau[i] = applied;
+                    tau[k] = applied;
+                }
             }
-            let applied = if raw.is_nan() {
-                0.0
-            } else {
-                raw.clamp(-lim, lim)
-            };
-            s.tau[i] = applied;
-            tau[self.jmap[i]] = applied;
         }
         self.world.step(&tau);
         self.measure();
+        if let Command::Servo { q, qd, tau_ff } = cmd {
+            let s = &mut self.state;
+            for i in (0..NUM_JOINTS).filter(|&i| self.implicit[i]) {
+                // What rapier's backward-Euler spring and damper applied, plus the explicit part.
+                let t = self.cfg.gains.kp[i] * (q[i] - s.q[i])
+                    + self.cfg.gains.kd[i] * (qd[i] - s.qd[i])
+                    + tau_ff.map_or(0.0, |f| f[i]);
+                s.tau[i] = t;
+                s.power[i] = t * s.qd[i];
+                if t.abs() > self.effort[i] {
+                    s.saturated[i] = true;
+                    s.saturation_count[i] += 1;
+                }
+            }
+        }
         if let Some(e) = self.check() {
             self.stopped = Some(e.clone());
             return Err(e);

@@ -511,6 +511,26 @@ impl World {
         }
     }
 
+    /// Sets rapier's implicit joint spring and damper on revolute joint `k`: generalised force
+    /// −kp·(q − q_ref) − kd·q̇, integrated backward-Euler inside the multibody solve (the force
+    /// actually applied over a step is −kp·(q_{n+1} − q_ref) − kd·q̇_{n+1}). `kp = kd = 0`
+    /// removes it. No effect on mechanisms without a multibody.
+    pub fn set_joint_spring(&mut self, k: usize, kp: f64, q_ref: f64, kd: f64) {
+        let link_id = self.joints[k].link;
+        let Some(mbi) = self.mb else {
+            return;
+        };
+        let Some(m) = self.pw.multibody_joints.get_multibody_mut(mbi) else {
+            return;
+        };
+        let Some(link) = m.link_mut(link_id) else {
+            return;
+        };
+        link.joint.set_spring(3, kp, q_ref);
+        let aid = link.assembly_id();
+        m.damping_mut()[aid] = kd;
+    }
+
     fn multibody(&self) -> Option<&rapier3d_f64::prelude::Multibody> {
         self.mb.map(|i| &self.pw.multibody_joints[i])
     }

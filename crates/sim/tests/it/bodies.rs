@@ -351,3 +351,33 @@ fn sliding_block_stops_at_the_coulomb_distance_and_then_sticks() {
     assert!(((x1 - x0) - expect).abs() < 0.02 * expect);
     assert!((x2 - x1).abs() < 1e-6);
 }
+
+#[test]
+fn implicit_joint_spring_is_backward_euler() {
+    // Rapier's implicit spring and damper on the pendulum (gravity off), one step from rest:
+    // I_p v1 = dt [kp (q_ref - q0 - dt v1) - kd v1], i.e.
+    // v1 = dt kp (q_ref - q0) / (I_p + dt kd + dt^2 kp); the torque that acted,
+    // kp (q_ref - q1) - kd v1, equals I_p v1 / dt.
+    let (m, l, ic) = (2.0, 0.5, 0.01);
+    let ip = ic + m * l * l;
+    let (kp, kd, q_ref, dt) = (5.0e4, 50.0, 0.3, 1e-3);
+    let mut w = World::new(
+        &pendulum(m, l, ic),
+        &Terrain::flat(),
+        ContactParams::default(),
+        dt,
+        0.0,
+        &Isometry3::identity(),
+        &[0.0],
+    )
+    .unwrap();
+    w.set_joint_spring(0, kp, q_ref, kd);
+    w.step(&[0.0]);
+    let v1 = w.qd(0);
+    let expect = dt * kp * q_ref / (ip + dt * kd + dt * dt * kp);
+    println!("implicit spring: v1 {v1:.9} rad/s, backward Euler {expect:.9}");
+    assert!(((v1 - expect) / expect).abs() < 1e-9, "v1 {v1} vs {expect}");
+    assert!((w.q(0) - dt * v1).abs() < 1e-15);
+    let tau = kp * (q_ref - w.q(0)) - kd * v1;
+    assert!((tau - ip * v1 / dt).abs() < 1e-6 * tau.abs());
+}

@@ -464,3 +464,129 @@ fn rapier_poses_match_the_model_kinematics_for_the_measured_angles() {
         }
     }
 }
+
+/// Stiff walking-type gains (Kp up to 20000 N m/rad), uncapped.
+fn stiff_gains() -> ServoGains {
+    let per_leg: [(f64, f64); 6] = [
+        (3000.0, 10.0),
+        (20000.0, 100.0),
+        (20000.0, 150.0),
+        (20000.0, 150.0),
+        (15000.0, 20.0),
+        (10000.0, 20.0),
+    ];
+    ServoGains {
+        kp: std::array::from_fn(|i| per_leg[i % 6].0),
+        kd: std::array::from_fn(|i| per_leg[i % 6].1),
+    }
+}
+
+/// Stands 2 s; returns the mean left-knee torque over the last 0.5 s (or None on a fall).
+fn mean_knee_torque(cfg: SimConfig) -> Option<f64> {
+    let dt = cfg.dt;
+    let mut sim = standing(cfg);
+    let knee = LegJoint::Knee.index(Side::Left);
+    let n = (2.0 / dt) as usize;
+    let tail = (0.5 / dt) as usize;
+    let mut sum = 0.0;
+    let q = crouch();
+    for i in 0..n {
+        let s = sim
+            .step(Command::Servo {
+                q: &q,
+                qd: &[0.0; NUM_JOINTS],
+                tau_ff: None,
+            })
+            .ok()?;
+        if i >= n - tail {
+            sum += s.tau[knee];
+        }
+    }
+    Some(sum / tail as f64)
+}
+
+#[test]
+fn implicit_servo_holds_stiff_gains_at_large_steps() {
+    let model = RobotModel::default_biped();
+    let cfg = |dt: f64, mode: sim::ServoMode| {
+        let mut c = SimConfig::default_for(&model);
+        c.dt = dt;
+        c.gains = stiff_gains();
+        c.servo = mode;
+        c
+    };
+    // Explicit: quiet at 0.5 ms, but unstable at 1 ms with these gains.
+    let (w_e05, _, _) = stand_stats(cfg(5e-4, sim::ServoMode::Explicit), 2.0);
+    let (w_e1, _, _) = stand_stats(cfg(1e-3, sim::ServoMode::Explicit), 2.0);
+    // Implicit: quiet at 1 and 2 ms.
+    let (w_i1, _, _) = stand_stats(cfg(1e-3, sim::ServoMode::Implicit), 2.0);
+    let (w_i2, _, _) = stand_stats(cfg(2e-3, sim::ServoMode::Implicit), 2.0);
+    println!(
+        "stiff gains, RMS foot angular velocity: explicit 0.5 ms {w_e05:.2e}, explicit 1 ms {w_e1:.2e}, implicit 1 ms {w_i1:.2e}, implicit 2 ms {w_i2:.2e} rad/s"
+    );
+    assert!(w_e05 < 1e-2 && w_e1 > 1.0);
+    assert!(w_i1 < 1e-2 && w_i2 < 1e-2);
+    // The torque the implicit servo reports is the one that acted: holding the same posture,
+    // the knee carries the same static torque as with the explicit servo.
+    let te = mean_knee_torque(cfg(5e-4, sim::ServoMode::Explicit)).unwrap();
+    let ti = mean_knee_torque(cfg(2e-3, sim::ServoMode::Implicit)).unwrap();
+    println!("static left-knee torque: explicit 0.5 ms {te:.3} N m, implicit 2 ms {ti:.3} N m");
+    assert!((ti - te).abs() < 0.02 * te.abs(), "{ti} vs {te}");
+}
+
+#[test]
+fn implicit_servo_falls_back_to_the_clipped_explicit_torque_near_the_limit() {
+    let model = RobotModel::default_biped();
+    let mut cfg = SimConfig::default_for(&model);
+    cfg.fixed_base = true;
+    cfg.gravity = 0.0;
+    cfg.servo = sim::ServoMode::Implicit;
+    let mut sim = sim::Simulation::new(
+        &model,
+        &model::Terrain::flat(),
+        cfg,
+        nalgebra::Isometry3::translation(0.0, 0.0, 2.0),
+        &crouch(),
+    )
+    .unwrap();
+    let knee = LegJoint::Knee.index(Side::Left);
+    let effort = model.actuated_joint(knee).effort;
+    let mut q = crouch();
+    q[knee] += 2.0;
+    sim.step(Command::Servo {
+        q: &q,
+        qd: &[0.0; NUM_JOINTS],
+        tau_ff: None,
+    })
+    .unwrap();
+    let s = sim.state();
+    assert_eq!(s.tau[knee], effort);
+    assert!(s.saturated[knee]);
+    assert_eq!(s.saturation_count[knee], 1);
+    // Small targets use the implicit spring: the reported torque is Kp (q_ref - q1) - Kd q1'.
+    let mut sim2 = sim::Simulation::new(
+        &model,
+        &model::Terrain::flat(),
+        sim.config().clone(),
+        nalgebra::Isometry3::translation(0.0, 0.0, 2.0),
+        &crouch(),
+    )
+    .unwrap();
+    let mut q = crouch();
+    q[knee] += 0.01;
+    let s = sim2
+        .step(Command::Servo {
+            q: &q,
+            qd: &[0.0; NUM_JOINTS],
+            tau_ff: None,
+        })
+        .unwrap();
+    let g = &sim.config().gains;
+    let expect = g.kp[knee] * (q[knee] - s.q[knee]) - g.kd[knee] * s.qd[knee];
+    assert!(!s.saturated[knee]);
+    assert_eq!(s.tau[knee], expect);
+    assert!(
+        s.tau[knee] < g.kp[knee] * 0.01,
+        "the implicit torque already sees the motion"
+    );
+}
