@@ -1,3 +1,4 @@
 //! Integration tests of the harness.
 
+mod control;
 mod log;
