@@ -2,7 +2,7 @@
 //! process (`perf stat`, `valgrind --tool=callgrind`):
 //!
 //! `cargo build --release -p sim --example step_scene`, then
-//! `target/release/examples/step_scene <implicit|explicit|sway|rapier|none> [steps]`.
+//! `target/release/examples/step_scene <implicit|explicit|implicit-servo|sway|rapier|none> [steps]`.
 
 use model::{LegJoint, NUM_JOINTS, RobotModel, Side, Terrain};
 use nalgebra::Isometry3;
@@ -79,6 +79,9 @@ fn main() {
         _ => {
             let mut cfg = SimConfig::default_for(&model);
             cfg.contact.implicit_damping = mode != "explicit";
+            if mode == "implicit-servo" {
+                cfg.servo = sim::ServoMode::Implicit;
+            }
             let mut s = standing(&model, cfg);
             for _ in 0..n {
                 let _ = s.step(Command::Servo {
