@@ -4,6 +4,23 @@
 use model::{Patch, RobotModel, Side, Terrain};
 use planner::{GaitParams, HipHeight, PivotMode, Planner, WalkingPattern};
 
+/// Lowest point of any sole sphere of a foot on or near the ground, over a 1 kHz sampling, m.
+fn lowest_sphere(model: &RobotModel, p: &WalkingPattern) -> f64 {
+    let foot = &model.links[model.feet[0]];
+    let mut lo = f64::INFINITY;
+    for s in p.iter(1000.0) {
+        for f in &s.feet {
+            for c in &foot.contacts {
+                let z = (f.world_from_foot * nalgebra::Point3::from(c.center)).z - c.radius;
+                if f.contact != planner::Contact::Air || z < 0.005 {
+                    lo = lo.min(z);
+                }
+            }
+        }
+    }
+    lo
+}
+
 fn describe(name: &str, p: &WalkingPattern) {
     let o = p.optimum();
     let (toe, heel) = p.pivot_drift();
@@ -63,9 +80,12 @@ fn main() {
     describe("Fig. 5 level ground (default, splined pivot)", &p);
     let mut gf = g.clone();
     gf.pivot = PivotMode::FixedPivot;
-    describe(
-        "Fig. 5 level ground, fixed pivot",
-        &Planner::plan(&model, &gf, &flat).expect("fixed pivot"),
+    let pf = Planner::plan(&model, &gf, &flat).expect("fixed pivot");
+    describe("Fig. 5 level ground, fixed pivot", &pf);
+    println!(
+        "lowest sole-sphere point (penetration if negative): splined {:.2} mm, fixed pivot {:.2} mm",
+        lowest_sphere(&model, &p) * 1e3,
+        lowest_sphere(&model, &pf) * 1e3
     );
     let mut ga = g.clone();
     ga.start_stance = planner::Stance::FeetApart;
