@@ -20,7 +20,7 @@
     below it; ground contact = four collision spheres of radius 0.02 m, one at each sole corner,
     whose lowest points lie in the sole plane;
   * joint limits wide enough for the paper's gaits (q_b down to -1.0 rad needs ankle pitch past
-    1 rad), efforts sized above the torques the paper's Figs. 7-9 report, velocity 12 rad/s.
+    1 rad; the Fig. 7 swing apex H_ao = 0.23 m needs 1.41 rad of ankle pitch, so +-1.7), efforts sized above the torques the paper's Figs. 7-9 report, velocity 12 rad/s.
 -->
 <robot name="huang2001_biped">
   <material name="grey"><color rgba="0.6 0.6 0.65 1"/></material>
@@ -136,7 +136,7 @@
     <child link="l_ankle_pitch_link"/>
     <origin xyz="0 0 -0.30" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="-1.4" upper="1.4" effort="400" velocity="12"/>
+    <limit lower="-1.7" upper="1.7" effort="400" velocity="12"/>
   </joint>
   <!-- foot: Table I 3.3 kg, I_y 0.01; I_x 0.005, I_z 0.012; sole 0.23 x 0.12 m at z = -l_an -->
   <link name="l_foot">
@@ -270,7 +270,7 @@
     <child link="r_ankle_pitch_link"/>
     <origin xyz="0 0 -0.30" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="-1.4" upper="1.4" effort="400" velocity="12"/>
+    <limit lower="-1.7" upper="1.7" effort="400" velocity="12"/>
   </joint>
   <!-- foot: Table I 3.3 kg, I_y 0.01; I_x 0.005, I_z 0.012; sole 0.23 x 0.12 m at z = -l_an -->
   <link name="r_foot">

@@ -271,8 +271,15 @@ fn plan_at(
     let mut kin_search = kin.clone();
     kin_search.slack = (IK_SLACK_RAD, IK_SLACK_M);
     let spec = timeline.steady_spec(h_hmax, h_hmin);
-    // Steady window: two steady steps (one lateral period).
-    let t_window = timeline.t_a;
+    // Steady window: two steady steps (one lateral period). From feet together the first
+    // steady step still has the half step's foot landing in it, so start one step later
+    // when the steady phase is long enough.
+    let steady_steps = timeline.steady.1 - timeline.steady.0;
+    let t_window = if gait.start_stance == Stance::FeetTogether && steady_steps >= 3 {
+        timeline.t_a + gait.tc
+    } else {
+        timeline.t_a
+    };
     let mut ev = Evaluator::new(
         &kin_search,
         &feet,
