@@ -57,6 +57,9 @@ pub fn walking_gains(model: &RobotModel, dt: f64) -> ServoGains {
 /// Time constant of the swing-foot placement correction, s.
 const PLACE_TIME: f64 = 0.05;
 
+/// Fraction of the stance foot's drift from plan that each step takes back.
+const PLACE_RETURN: f64 = 0.3;
+
 /// Foot load below which a foot does not count as bearing weight, N.
 const MIN_LOAD: f64 = 20.0;
 
@@ -273,7 +276,8 @@ impl WalkController {
     /// (plan frame). While a foot swings, its shift is driven (time constant
     /// [`PLACE_TIME`]) so that, with the stance foot where it really is (tilted, slipped) and
     /// the joints at their targets, it would land at its planned place plus the stance foot's
-    /// own offset from plan: the planned step relative to the real stance foot (horizontally;
+    /// offset from plan, less [`PLACE_RETURN`] of it: the planned step relative to the real
+    /// stance foot, pulled a little back onto the planned footholds each step (horizontally;
     /// heights stay those of the plan frame). The shifts are re-centred every tick on their
     /// mean weighted by [`planned_load_share`]: the trunk, commanded without a shift, thereby
     /// keeps its planned place relative to the foot that bears the weight, and moves smoothly
@@ -299,7 +303,8 @@ impl WalkController {
             let actual_s = &st.world_from_link[model.feet[s]];
             let predicted = actual_s * cmd_s.inverse() * cmd_i;
             let drift_s = actual_s.translation.vector - planned_s.translation.vector;
-            let desired = r.feet[i].world_from_foot.translation.vector + drift_s;
+            let desired =
+                r.feet[i].world_from_foot.translation.vector + (1.0 - PLACE_RETURN) * drift_s;
             let e = desired - predicted.translation.vector;
             // Horizontal only: the heights stay those of the plan frame, so the heel strikes
             // when planned.
