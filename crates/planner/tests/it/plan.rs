@@ -435,3 +435,14 @@ fn pivot_drift_and_fixed_pivot_option() {
         f.min_margin()
     );
 }
+
+#[test]
+fn planning_is_deterministic() {
+    let a = default_plan();
+    let b = Planner::plan(model(), &GaitParams::paper_fig5(), &Terrain::flat()).expect("plan");
+    assert_eq!(a.optimum(), b.optimum());
+    assert_eq!(a.min_margin().to_bits(), b.min_margin().to_bits());
+    for (sa, sb) in a.iter(50.0).zip(b.iter(50.0)) {
+        assert_eq!(sa, sb);
+    }
+}
