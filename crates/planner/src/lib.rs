@@ -7,9 +7,6 @@
 //! stability margin of the multibody ZMP (eqs. 11–14) over the steady step; joint angles come
 //! from the model's analytic leg IK. See `docs/planner.md`.
 
-mod spline;
-
-pub use spline::{End, Spline, SplineError, solve_cyclic, solve_tridiagonal};
 mod body;
 mod error;
 mod foot;
@@ -19,6 +16,7 @@ mod params;
 mod pattern;
 mod phases;
 mod search;
+mod spline;
 mod zmp;
 
 pub use error::PlanError;
@@ -30,4 +28,5 @@ pub use pattern::{
     FootPlan, FootSample, PatternSample, Planner, Support, WalkingPattern, foot_trajectories,
 };
 pub use phases::Phase;
+pub use spline::{End, Spline, SplineError, solve_cyclic, solve_tridiagonal};
 pub use zmp::{GRAVITY, zmp_from_poses};
