@@ -50,3 +50,22 @@ fn planned_zmp_agrees_with_fk_point_masses() {
     // The angular-momentum terms of the light limbs move the ZMP by millimetres only.
     assert!(worst < 0.01, "worst difference {worst} m");
 }
+
+#[test]
+fn plan_csv_columns_are_unique_and_documented() {
+    let header = harness::csv_header();
+    let cols: Vec<&str> = header.split(',').collect();
+    assert_eq!(cols.len(), 5 + 8 + 12 + 3);
+    let mut sorted = cols.clone();
+    sorted.sort_unstable();
+    sorted.dedup();
+    assert_eq!(sorted.len(), cols.len(), "duplicate column in {header}");
+    assert_eq!(&cols[..5], &["t", "phase", "hip_x", "hip_y", "hip_z"]);
+    assert_eq!(&cols[13..25], &model::JOINT_NAMES);
+    let m = RobotModel::default_biped();
+    let p = Planner::plan(&m, &GaitParams::for_model(&m), &model::Terrain::flat()).unwrap();
+    let csv = harness::pattern_csv(&p, 100.0);
+    let rows: Vec<&str> = csv.lines().collect();
+    assert_eq!(rows.len(), 1 + (p.duration() * 100.0).floor() as usize + 1);
+    assert!(rows[1..].iter().all(|r| r.split(',').count() == cols.len()));
+}

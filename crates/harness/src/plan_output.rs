@@ -14,11 +14,14 @@ use crate::resolve::resolve;
 use crate::run::plan;
 use crate::scenario::LoadedScenario;
 
-/// The CSV header, in the documented order.
+/// The CSV header: `t, phase, hip_{x,y,z}, {l,r}_ankle_{x,y,z,theta_a}`, the 12 joint names,
+/// `zmp_x, zmp_y, margin`. Hip = the trunk's mass centre; θ_a in the paper's sign.
 pub fn csv_header() -> String {
     let mut h = String::from("t,phase,hip_x,hip_y,hip_z");
+    // The foot angle θ_a (paper sign, positive toe up) is `<side>_ankle_theta_a`, not
+    // `<side>_ankle_pitch`, which is the name of a joint column too.
     for s in ["l", "r"] {
-        for c in ["x", "y", "z", "pitch"] {
+        for c in ["x", "y", "z", "theta_a"] {
             let _ = write!(h, ",{s}_ankle_{c}");
         }
     }
