@@ -32,7 +32,7 @@ pub enum PlanError {
     },
     /// No hip parameter candidate of the search is kinematically feasible.
     #[error(
-        "no feasible hip trajectory: the best candidate (x_sd {:.3}, x_ed {:.3}, y_sd {:.3}, y_ed {:.3}) fails at t = {t:.3} s, step {step}, {leg} leg, {excess_m:.4} beyond the limit: {source}",
+        "no feasible hip trajectory: the best candidate (x_sd {:.3}, x_ed {:.3}, y_sd {:.3}, y_ed {:.3}) fails at t = {t:.3} s, step {step}, {leg} leg, {excess_m:.4} beyond the limit (the search keeps 5 mm from full stretch and 0.02 rad from joint limits): {source}",
         best.x_sd, best.x_ed, best.y_sd, best.y_ed
     )]
     NoFeasibleHip {
