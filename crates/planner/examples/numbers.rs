@@ -87,6 +87,12 @@ fn main() {
         lowest_sphere(&model, &p) * 1e3,
         lowest_sphere(&model, &pf) * 1e3
     );
+    let mut ge = g.clone();
+    ge.search.method = planner::SearchMethod::Exhaustive;
+    describe(
+        "Fig. 5, exhaustive 5 mm grid",
+        &Planner::plan(&model, &ge, &flat).expect("exhaustive"),
+    );
     let mut ga = g.clone();
     ga.start_stance = planner::Stance::FeetApart;
     match Planner::plan(&model, &ga, &flat) {

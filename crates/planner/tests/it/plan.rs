@@ -318,13 +318,12 @@ fn check_heel_up(p: &WalkingPattern) {
 
 #[test]
 fn refined_search_reaches_the_exhaustive_optimum() {
+    // The default 5 mm grid: 49 × 49 × 17 × 17 candidates exhaustively (a few seconds in
+    // release thanks to the cuts), against the default coarse-to-fine plan.
     let mut g = GaitParams::paper_fig5();
-    g.search.resolution_x = 0.02;
-    g.search.resolution_y = 0.015;
     g.search.method = SearchMethod::Exhaustive;
     let ex = Planner::plan(model(), &g, &Terrain::flat()).expect("exhaustive");
-    g.search.method = SearchMethod::CoarseToFine;
-    let cf = Planner::plan(model(), &g, &Terrain::flat()).expect("coarse to fine");
+    let cf = default_plan();
     println!(
         "exhaustive {:?} {:.5} ({} candidates) vs coarse-to-fine {:?} {:.5} ({} candidates)",
         ex.optimum(),
@@ -336,7 +335,8 @@ fn refined_search_reaches_the_exhaustive_optimum() {
     );
     assert_eq!(ex.optimum(), cf.optimum());
     assert!((ex.steady_margin() - cf.steady_margin()).abs() < 1e-12);
-    assert!(cf.search_evaluations() < ex.search_evaluations() / 4);
+    assert_eq!(ex.search_evaluations(), 49 * 49 * 17 * 17);
+    assert!(cf.search_evaluations() * 100 < ex.search_evaluations());
 }
 
 #[test]
