@@ -111,6 +111,14 @@ fn main() {
         "Fig. 6 rough terrain, fixed pivot",
         &Planner::plan(&model, &g6, &t6).expect("Fig. 6 fixed"),
     );
+    g6.apex = planner::ApexHeight::SoleClearance;
+    for pivot in [PivotMode::Splined, PivotMode::FixedPivot] {
+        g6.pivot = pivot;
+        match Planner::plan(&model, &g6, &t6) {
+            Ok(p) => describe(&format!("Fig. 6, H_ao as sole clearance, {pivot:?}"), &p),
+            Err(e) => println!("Fig. 6, H_ao as sole clearance, {pivot:?}: {e}"),
+        }
+    }
     for q_b in [-0.2, 0.0, -1.0] {
         let mut ga = g.clone();
         ga.q_b = q_b;

@@ -9,7 +9,7 @@
 //! the flat foot about its toe / heel edge by q_b / q_f, which reduce to eqs. (2)–(3) on level
 //! ground. θ_a is positive toe-up (the figures' sign); the URDF pitch is −θ_a.
 
-use crate::params::{FootEnds, PivotMode};
+use crate::params::{ApexHeight, FootEnds, PivotMode};
 use crate::spline::{End, Spline};
 
 /// Which part of a foot touches the ground.
@@ -87,6 +87,7 @@ pub(crate) struct FootParams {
     pub(crate) l_ao: f64,
     pub(crate) full_stride: f64,
     pub(crate) h_ao: f64,
+    pub(crate) apex: ApexHeight,
     pub(crate) pivot: PivotMode,
     pub(crate) ends: FootEnds,
     pub(crate) sole: Sole,
@@ -173,9 +174,13 @@ impl Swing {
             [heel4[0] - r[0], heel4[1] - r[1]]
         };
         let scale = (to.x - from.x) / p.full_stride;
+        let lift = match p.apex {
+            ApexHeight::Ankle => p.h_ao,
+            ApexHeight::SoleClearance => sole.l_an + p.h_ao,
+        };
         let apex = [
             from.x + p.l_ao * scale,
-            from.ground_z.max(to.ground_z) + p.h_ao,
+            from.ground_z.max(to.ground_z) + lift,
         ];
         let knots = [t0, t0 + p.td, t0 + p.tm, t0 + p.tc, t0 + p.tc + p.td];
         let values = [
@@ -368,6 +373,7 @@ mod tests {
             l_ao: 0.25,
             full_stride: 1.0,
             h_ao: 0.16,
+            apex: ApexHeight::Ankle,
             pivot,
             ends,
             sole: Sole {
@@ -446,6 +452,16 @@ mod tests {
         let toe_z = st.z[0] + toe[1];
         assert!(heel_z > 0.18, "heel at {heel_z}");
         assert!(toe_z.abs() < 1e-9, "toe at {toe_z}");
+    }
+
+    #[test]
+    fn sole_clearance_apex() {
+        let mut p = fig5_params(PivotMode::Splined, FootEnds::ClampedC2);
+        p.apex = ApexHeight::SoleClearance;
+        p.h_ao = 0.08;
+        let s = Swing::new(&p, 0.0, level(0.0), level(1.0));
+        assert!((s.eval(p.tm).z[0] - 0.18).abs() < 1e-12);
+        assert!((s.peak_height() - 0.18).abs() < 0.01);
     }
 
     #[test]

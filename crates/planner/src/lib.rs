@@ -23,7 +23,9 @@ pub use error::PlanError;
 pub use foot::Contact;
 pub use hip::HipParams;
 pub use margin::{convex_hull, signed_margin};
-pub use params::{FootEnds, GaitParams, HipHeight, PivotMode, SearchMethod, SearchParams, Stance};
+pub use params::{
+    ApexHeight, FootEnds, GaitParams, HipHeight, PivotMode, SearchMethod, SearchParams, Stance,
+};
 pub use pattern::{
     FootPlan, FootSample, PatternSample, Planner, Support, WalkingPattern, foot_trajectories,
 };

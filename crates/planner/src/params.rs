@@ -22,6 +22,17 @@ pub enum HipHeight {
     },
 }
 
+/// What H_ao measures (eq. 3).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ApexHeight {
+    /// The paper's eq. (3): the ankle's height at the apex, above the higher foothold's ground.
+    Ankle,
+    /// The sole's clearance at the apex: the ankle is `l_an + H_ao` above the higher foothold's
+    /// ground. Use it when H_ao is small (Fig. 6's 0.08 m is below the toe-off ankle height, so
+    /// read as an ankle height the swing dips and the sole passes below the ground).
+    SoleClearance,
+}
+
 /// Stance at the start (standing still) and at the end of the walk.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Stance {
@@ -120,6 +131,8 @@ pub struct GaitParams {
     /// H_ao: ankle height at the swing apex above the higher of the two footholds' ground, m
     /// (eq. 3; absolute on level ground). Default 0.16.
     pub h_ao: f64,
+    /// What `h_ao` measures. Default [`ApexHeight::Ankle`] (eq. 3).
+    pub apex: ApexHeight,
     /// H_hmax: trunk-COM height at mid single support, m (eq. 7). Default 0.83.
     pub h_hmax: f64,
     /// H_hmin: trunk-COM height at mid double support, m (eq. 7). Default 0.82.
@@ -164,6 +177,7 @@ impl GaitParams {
             q_f: 0.2,
             l_ao: 0.25,
             h_ao: 0.16,
+            apex: ApexHeight::Ankle,
             h_hmax: 0.83,
             h_hmin: 0.82,
             step_width: 0.18,

@@ -183,6 +183,7 @@ impl Timeline {
             l_ao: g.l_ao,
             full_stride: 2.0 * g.ds,
             h_ao: g.h_ao,
+            apex: g.apex,
             pivot: g.pivot,
             ends: g.foot_ends,
             sole,
