@@ -7,7 +7,7 @@
 //!   `p_d = p_ref + k_dcm·(ξ − ξ_ref)`, `ξ = c + ċ/ω`, `ω = √(g / z_c)`, clamped into the
 //!   planned support polygon;
 //! - ZMP tracking moves the commanded trunk position horizontally,
-//!   `Δ̇ = k_zmp·(p − p_d) − Δ / T_leak` (Kajita et al. 2010, "Biped walking stabilization
+//!   `Δ̇ = k_zmp·(p − p_d) − k_com·(ξ − ξ_ref) − Δ / T_leak` (Kajita et al. 2010, "Biped walking stabilization
 //!   based on linear inverted pendulum tracking"), `p` the measured ZMP;
 //! - trunk attitude feedback tilts the commanded trunk against the measured roll and pitch
 //!   error;
@@ -75,6 +75,8 @@ pub struct ControlParams {
     pub k_dcm: f64,
     /// k_zmp: ZMP-tracking gain, 1/s (trunk target speed per metre of ZMP error).
     pub k_zmp: f64,
+    /// k_com: direct DCM feedback on the trunk offset, 1/s (Δ̇ gains −k_com·(ξ − ξ_ref)).
+    pub k_com: f64,
     /// T_leak: time constant that pulls the trunk offset back to the plan, s.
     pub leak_time: f64,
     /// Largest horizontal trunk offset, m.
@@ -95,6 +97,7 @@ impl Default for ControlParams {
             enabled: true,
             k_dcm: 2.0,
             k_zmp: 15.0,
+            k_com: 0.0,
             leak_time: 2.0,
             max_offset: 0.08,
             k_att: 0.0,
@@ -217,12 +220,18 @@ impl WalkController {
         let xi = st.com.xy() - self.drift + st.com_velocity.xy() / omega;
         let mut p_d = r.zmp.xy() + p.k_dcm * (xi - xi_ref);
         p_d = clamp_into(&r.support_polygon, p_d, p.zmp_inset);
-        if let Some(z) = st.zmp {
-            let e = z.xy() - self.drift - p_d;
-            self.offset += self.dt * (p.k_zmp * e - self.offset / p.leak_time);
-        } else {
-            self.offset -= self.dt * self.offset / p.leak_time;
-        }
+        // The measured ZMP is clamped like the desired one: when both sit on the sole's edge
+        // (the foot tipping) the ZMP term stops, instead of winding the offset up by the
+        // inset, and the DCM term alone pulls the trunk back over the feet.
+        let zmp_term = match st.zmp {
+            Some(z) => {
+                let pm = clamp_into(&r.support_polygon, z.xy() - self.drift, p.zmp_inset);
+                p.k_zmp * (pm - p_d)
+            }
+            None => Vector2::zeros(),
+        };
+        let dcm_term = -p.k_com * (xi - xi_ref);
+        self.offset += self.dt * (zmp_term + dcm_term - self.offset / p.leak_time);
         let n = self.offset.norm();
         if n > p.max_offset {
             self.offset *= p.max_offset / n;

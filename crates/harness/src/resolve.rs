@@ -235,6 +235,14 @@ fn resolve_control(
             Bound::Closed(200.0),
             "1/s",
         )?,
+        k_com: c.num(
+            "control.k_com",
+            &k.k_com,
+            d.k_com,
+            Bound::Closed(0.0),
+            Bound::Closed(100.0),
+            "1/s",
+        )?,
         leak_time: c.num(
             "control.leak_time",
             &k.leak_time,

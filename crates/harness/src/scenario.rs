@@ -238,6 +238,8 @@ pub struct ControlSection {
     pub k_dcm: Num,
     /// k_zmp: ZMP-tracking gain, 1/s.
     pub k_zmp: Num,
+    /// k_com: direct DCM feedback on the trunk offset, 1/s.
+    pub k_com: Num,
     /// T_leak: time constant pulling the trunk offset back to the plan, s.
     pub leak_time: Num,
     /// Largest horizontal trunk offset, m.
