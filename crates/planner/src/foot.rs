@@ -461,7 +461,9 @@ mod tests {
         p.h_ao = 0.08;
         let s = Swing::new(&p, 0.0, level(0.0), level(1.0));
         assert!((s.eval(p.tm).z[0] - 0.18).abs() < 1e-12);
-        assert!((s.peak_height() - 0.18).abs() < 0.01);
+        // The spline overshoots its apex knot a little (the peak is not H_ao).
+        let peak = s.peak_height();
+        assert!((0.18..0.21).contains(&peak), "peak {peak}");
     }
 
     #[test]
