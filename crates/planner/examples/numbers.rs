@@ -119,6 +119,11 @@ fn main() {
             Err(e) => println!("Fig. 6, H_ao as sole clearance, {pivot:?}: {e}"),
         }
     }
+    g6.search.method = planner::SearchMethod::Exhaustive;
+    describe(
+        "Fig. 6, H_ao as sole clearance, FixedPivot, exhaustive 5 mm grid",
+        &Planner::plan(&model, &g6, &t6).expect("Fig. 6 exhaustive"),
+    );
     for q_b in [-0.2, 0.0, -1.0] {
         let mut ga = g.clone();
         ga.q_b = q_b;
