@@ -119,6 +119,15 @@ fn main() {
             Err(e) => println!("Fig. 6, H_ao as sole clearance, {pivot:?}: {e}"),
         }
     }
+    let pz = Planner::plan(&model, &g6, &t6).expect("Fig. 6 fixed pivot, sole clearance");
+    let zx: Vec<String> = [2.87, 2.88, 2.89]
+        .iter()
+        .map(|&t| format!("t = {t}: {:.3} m", pz.sample(t).zmp.x))
+        .collect();
+    println!(
+        "  its ZMP x across the toe-off at 2.88 s: {}",
+        zx.join(", ")
+    );
     g6.search.method = planner::SearchMethod::Exhaustive;
     describe(
         "Fig. 6, H_ao as sole clearance, FixedPivot, exhaustive 5 mm grid",
