@@ -54,6 +54,9 @@ pub fn walking_gains(model: &RobotModel, dt: f64) -> ServoGains {
     g
 }
 
+/// Low-pass time constant of the planned CoM acceleration, s.
+const ACC_TIME: f64 = 0.02;
+
 /// Time constant of the swing-foot placement correction, s.
 const PLACE_TIME: f64 = 0.05;
 
@@ -89,6 +92,9 @@ pub struct ControlParams {
     pub rate_feed: f64,
     /// Place the swing foot relative to the measured stance foot instead of the trunk.
     pub foot_placement: bool,
+    /// Add quasi-static feed-forward torques (weight of the distal links against the planned
+    /// ground reaction) to the servo.
+    pub feedforward: bool,
 }
 
 impl Default for ControlParams {
@@ -104,6 +110,7 @@ impl Default for ControlParams {
             zmp_inset: 0.01,
             rate_feed: 0.0,
             foot_placement: true,
+            feedforward: true,
         }
     }
 }
@@ -136,6 +143,12 @@ pub struct WalkController {
     place: [Vector3<f64>; 2],
     prev_correction: [f64; NUM_JOINTS],
     have_prev: bool,
+    prev_cd_ref: Option<Vector3<f64>>,
+    cdd_ref: Vector3<f64>,
+    /// `subtree[i][l]`: link l is distal to actuated joint i.
+    subtree: Vec<[bool; NUM_JOINTS]>,
+    mass: f64,
+    tau_ff: [f64; NUM_JOINTS],
     q: [f64; NUM_JOINTS],
     qd: [f64; NUM_JOINTS],
     terms: ControlTerms,
@@ -155,6 +168,11 @@ impl WalkController {
             place: [Vector3::zeros(); 2],
             prev_correction: [0.0; NUM_JOINTS],
             have_prev: false,
+            prev_cd_ref: None,
+            cdd_ref: Vector3::zeros(),
+            subtree: subtrees(model),
+            mass: model.total_mass(),
+            tau_ff: [0.0; NUM_JOINTS],
             q: [0.0; NUM_JOINTS],
             qd: [0.0; NUM_JOINTS],
             terms: ControlTerms {
@@ -164,6 +182,48 @@ impl WalkController {
                 offset: Vector2::zeros(),
                 drift: Vector2::zeros(),
             },
+        }
+    }
+
+    /// Feed-forward joint torques of the last tick, N m (zero unless
+    /// [`ControlParams::feedforward`]).
+    pub fn tau_ff(&self) -> &[f64; NUM_JOINTS] {
+        &self.tau_ff
+    }
+
+    /// Quasi-static feed-forward torques of the planned posture: each leg joint holds the
+    /// weight of the links distal to it against the planned ground reaction on its foot. The
+    /// reaction is the planned load share `w_i` (see [`planned_load_share`]) of
+    /// `m·(g ẑ + c̈_ref)` (c̈_ref: the planned CoM acceleration, low-passed 20 ms), acting at
+    /// the foot's share of the planned ZMP (both feet's centres of pressure shifted from their
+    /// ankles by the planned ZMP's offset from the load-weighted ankle point). For joint i with
+    /// axis `a` through `o`: `τ_i = −a · [Σ_distal (c_l − o) × m_l·g⃗ + (p_f − o) × F_f]`.
+    /// A swinging foot has no reaction, so its leg gets pure gravity compensation.
+    fn feedforward(&mut self, model: &RobotModel, r: &PatternSample) {
+        let w = planned_load_share(r);
+        let g_vec = Vector3::new(0.0, 0.0, -self.gravity);
+        let f_tot = self.mass * (self.cdd_ref - g_vec);
+        let centre = w[0] * r.feet[0].ankle + w[1] * r.feet[1].ankle;
+        let shift = r.zmp - centre;
+        for i in 0..NUM_JOINTS {
+            let joint = model.actuated_joint(i);
+            let child = &self.poses[joint.child];
+            let o = child.translation.vector;
+            let a = child.rotation * joint.axis.into_inner();
+            let mut m = Vector3::zeros();
+            for (l, link) in model.links.iter().enumerate() {
+                if self.subtree[l][i] {
+                    let c = (self.poses[l] * nalgebra::Point3::from(link.com)).coords;
+                    m += (c - o).cross(&(link.mass * g_vec));
+                }
+            }
+            let side = i / 6;
+            if w[side] > 0.0 {
+                let mut p_f = r.feet[side].ankle + shift;
+                p_f.z = r.zmp.z;
+                m += (p_f - o).cross(&(w[side] * f_tot));
+            }
+            self.tau_ff[i] = -a.dot(&m);
         }
     }
 
@@ -182,6 +242,7 @@ impl WalkController {
     ) -> ([f64; NUM_JOINTS], [f64; NUM_JOINTS]) {
         self.q = r.q;
         self.qd = r.qd;
+        self.tau_ff = [0.0; NUM_JOINTS];
         // Planned whole-body centre of mass and its velocity (backward difference).
         model.forward_kinematics_into(&r.world_from_trunk, &r.q, &mut self.poses);
         let c_ref = model.center_of_mass(&self.poses);
@@ -190,6 +251,14 @@ impl WalkController {
             None => Vector3::zeros(),
         };
         self.prev_com_ref = Some(c_ref);
+        if let Some(prev) = self.prev_cd_ref {
+            let a = (self.dt / ACC_TIME).min(1.0);
+            self.cdd_ref += a * ((cd_ref - prev) / self.dt - self.cdd_ref);
+        }
+        self.prev_cd_ref = Some(cd_ref);
+        if self.params.feedforward {
+            self.feedforward(model, r);
+        }
         if !self.params.enabled {
             return (self.q, self.qd);
         }
@@ -341,6 +410,27 @@ fn planned_load_share(r: &PatternSample) -> [f64; 2] {
             }
         }
     }
+}
+
+/// `out[l][i]`: link `l` lies in the subtree of actuated joint `i`'s child.
+fn subtrees(model: &RobotModel) -> Vec<[bool; NUM_JOINTS]> {
+    let mut out = vec![[false; NUM_JOINTS]; model.links.len()];
+    for i in 0..NUM_JOINTS {
+        let top = model.actuated_joint(i).child;
+        for (l, row) in out.iter_mut().enumerate() {
+            let mut k = l;
+            row[i] = loop {
+                if k == top {
+                    break true;
+                }
+                match model.links[k].parent_joint {
+                    Some(pj) => k = model.joints[pj].parent,
+                    None => break false,
+                }
+            };
+        }
+    }
+    out
 }
 
 /// `pose` moved by `by` (world axes).

@@ -219,6 +219,7 @@ fn resolve_control(
     let p = crate::control::ControlParams {
         enabled: k.stabilizer.unwrap_or(d.enabled),
         foot_placement: k.foot_placement.unwrap_or(d.foot_placement),
+        feedforward: k.feedforward.unwrap_or(d.feedforward),
         k_dcm: c.num(
             "control.k_dcm",
             &k.k_dcm,

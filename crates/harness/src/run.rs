@@ -204,11 +204,12 @@ pub fn simulate(
         let t_ref = (n as f64 * tick_dt).min(plan_end);
         let reference = pattern.sample(t_ref);
         let (q_cmd, qd_cmd) = controller.update(model, &reference, simulation.state());
+        let tau_ff = r.control.feedforward.then(|| *controller.tau_ff());
         for _ in 0..substeps {
             let result = simulation.step(Command::Servo {
                 q: &q_cmd,
                 qd: &qd_cmd,
-                tau_ff: None,
+                tau_ff: tau_ff.as_ref(),
             });
             let st = match result {
                 Ok(st) => st,

@@ -252,6 +252,8 @@ pub struct ControlSection {
     pub rate_feed: Num,
     /// Place the swing foot relative to the measured stance foot.
     pub foot_placement: Option<bool>,
+    /// Add quasi-static feed-forward torques to the servo.
+    pub feedforward: Option<bool>,
 }
 
 /// `[output]`.

@@ -43,3 +43,56 @@ fn control_ranges_name_line_key_and_range() {
     let sc = LoadedScenario::from_str("[control]\nk_p = 1.0\n", "bad.toml");
     assert!(sc.is_err());
 }
+
+#[test]
+fn feedforward_equals_the_standing_torques_of_the_simulator() {
+    // Standing still in the planned start posture, the servo's PD part dies out and the
+    // torques the simulator applies are what holds the robot up: they must equal the
+    // controller's quasi-static feed-forward (computed from the model, not from rapier).
+    use harness::{ControlParams, WalkController};
+    use sim::{Command, Simulation};
+    let sc = LoadedScenario::builtin_default();
+    let r = harness::resolve(&sc).unwrap();
+    let pattern = harness::plan(&sc, &r).unwrap();
+    let s0 = pattern.sample(0.0);
+    let mut simulation = Simulation::new(
+        &r.model,
+        &r.terrain,
+        r.sim.clone(),
+        s0.world_from_trunk,
+        &s0.q,
+    )
+    .unwrap();
+    let params = ControlParams {
+        enabled: false,
+        ..ControlParams::default()
+    };
+    let substeps = (1e-3 / r.sim.dt).round() as usize;
+    let mut ctl = WalkController::new(&r.model, params, substeps as f64 * r.sim.dt, 9.81);
+    let mut ff = [0.0; 12];
+    for _ in 0..500 {
+        let (q, qd) = ctl.update(&r.model, &s0, simulation.state());
+        ff = *ctl.tau_ff();
+        for _ in 0..substeps {
+            simulation
+                .step(Command::Servo {
+                    q: &q,
+                    qd: &qd,
+                    tau_ff: Some(&ff),
+                })
+                .unwrap();
+        }
+    }
+    let tau = simulation.state().tau;
+    let knee = model::LegJoint::Knee.index(model::Side::Left);
+    assert!(ff[knee].abs() > 50.0, "knee feed-forward {}", ff[knee]);
+    for i in 0..12 {
+        assert!(
+            (tau[i] - ff[i]).abs() < 3.0,
+            "{}: applied {:.2} N m, feed-forward {:.2} N m",
+            model::JOINT_NAMES[i],
+            tau[i],
+            ff[i]
+        );
+    }
+}
