@@ -14,6 +14,9 @@
 //! - swing-foot placement: the swing foot's target is shifted so that it lands at its planned
 //!   place relative to the measured stance foot, not relative to the (slightly tilted) trunk.
 //!
+//! - quasi-static feed-forward torques: each leg joint holds the weight of its distal links
+//!   against the planned ground reaction on its foot.
+//!
 //! The joint targets are the analytic leg IK of the corrected trunk pose to the (shifted)
 //! planned foot poses. No allocation per tick.
 
