@@ -88,8 +88,12 @@ impl RobotModel {
         let alpha = (a * (std::f64::consts::PI - knee).sin() / c)
             .clamp(-1.0, 1.0)
             .asin();
-        let ankle_roll = r.y.atan2(r.z);
-        let ankle_pitch = -r.x.atan2(r.z.signum() * (r.y * r.y + r.z * r.z).sqrt()) - alpha;
+        // With the hip on the −z side of the foot frame (a foot pitched past the vertical of
+        // the leg, e.g. a steep toe-off), the ankle pitch takes the other branch below and the
+        // roll stays small: sign(r_z) on both keeps them consistent.
+        let s = if r.z < 0.0 { -1.0 } else { 1.0 };
+        let ankle_roll = (s * r.y).atan2(s * r.z);
+        let ankle_pitch = -r.x.atan2(s * (r.y * r.y + r.z * r.z).sqrt()) - alpha;
         let rot = r7
             * Rotation3::from_axis_angle(&Vector3::x_axis(), ankle_roll).inverse()
             * Rotation3::from_axis_angle(&Vector3::y_axis(), knee + ankle_pitch).inverse();

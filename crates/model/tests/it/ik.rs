@@ -24,19 +24,19 @@ proptest! {
         q[o..o + 6].copy_from_slice(&[yaw, roll, pitch, knee, ap, ar]);
         let poses = m.forward_kinematics(&Isometry3::identity(), &q);
         let target = poses[m.feet[side.index()]];
-        // The closed form covers the branch in which the hip lies on the +z side of the foot
-        // frame (a foot facing the ground); the other branch is not a walking posture.
+        // Which side of the foot frame the hip is on decides the ankle branch (a foot pitched
+        // past the leg's line, as at a steep toe-off, puts it on the −z side).
         let r = target.inverse_transform_vector(&(m.legs[side.index()].hip_offset - target.translation.vector));
-        prop_assume!(r.z > 0.0);
-        let sol = m.leg_ik(side, &target).expect("reachable");
+        let sol = m.leg_ik_unlimited(side, &target).expect("reachable");
         let mut q2 = [0.0; 12];
         q2[o..o + 6].copy_from_slice(&sol);
         let back = m.forward_kinematics(&Isometry3::identity(), &q2)[m.feet[side.index()]];
         let dp = (back.translation.vector - target.translation.vector).norm();
         let dr = back.rotation.angle_to(&target.rotation);
         prop_assert!(dp < 1e-9 && dr < 1e-9, "dp {dp} dr {dr} q {:?} sol {:?}", &q[o..o + 6], sol);
-        // Unique with the knee bent and |pitch| < pi/2: the angles themselves come back.
-        for k in 0..6 {
+        // With the hip on the +z side and the knee bent the solution is unique: the angles
+        // themselves come back.
+        for k in (0..6).filter(|_| r.z > 0.0) {
             prop_assert!((sol[k] - q[o + k]).abs() < 1e-7, "joint {k}: {} vs {}", sol[k], q[o + k]);
         }
     }
