@@ -220,7 +220,15 @@ impl Sweep {
                 let v = vals[pick[k]].clone();
                 set_dotted(&mut t, key, v.clone())
                     .map_err(|e| HarnessError::input(format!("{src}: axis key {key}: {e}")))?;
-                values.push((key.clone(), v.to_string()));
+                // A table value sweeps several keys together: one column per sub-key.
+                match &v {
+                    toml::Value::Table(t) => {
+                        for (sub, sv) in t {
+                            values.push((format!("{key}.{sub}"), value_text(sv)));
+                        }
+                    }
+                    _ => values.push((key.clone(), value_text(&v))),
+                }
             }
             let id = format!("c{index:04}");
             t.insert(
@@ -272,10 +280,31 @@ impl Sweep {
             base_dir,
             mcap: file.mcap,
             plot_joints,
-            keys: axes.into_iter().map(|a| a.0).collect(),
+            keys: column_keys(&cases),
             cases,
         })
     }
+}
+
+/// A swept value as table text: strings without their TOML quotes.
+fn value_text(v: &toml::Value) -> String {
+    match v {
+        toml::Value::String(s) => s.clone(),
+        other => other.to_string(),
+    }
+}
+
+/// The swept keys as table columns, in order of first appearance.
+fn column_keys(cases: &[Case]) -> Vec<String> {
+    let mut keys: Vec<String> = Vec::new();
+    for c in cases {
+        for (k, _) in &c.values {
+            if !keys.contains(k) {
+                keys.push(k.clone());
+            }
+        }
+    }
+    keys
 }
 
 /// `--shard I/N`: which cases this process runs.
@@ -579,7 +608,7 @@ pub fn finalize(out: &Path) -> Result<String, HarnessError> {
     csv.push_str(",joint,peak_torque_nm,peak_speed_rad_s,peak_power_w,rms_torque_nm,max_tracking_error_rad,saturations,fell,reason\n");
     for c in &cases {
         let prefix = std::iter::once(c.id.clone())
-            .chain(c.values.iter().cloned())
+            .chain(c.values.iter().map(|v| csv_field(v)))
             .collect::<Vec<_>>()
             .join(",");
         match &c.summary {
@@ -615,21 +644,14 @@ pub fn finalize(out: &Path) -> Result<String, HarnessError> {
             .keys
             .iter()
             .zip(&c.values)
-            .map(
-                |(k, v)| match v.strip_prefix('{').and_then(|v| v.strip_suffix('}')) {
-                    // A table value sweeps several keys together: list them.
-                    Some(inner) => inner
-                        .split(',')
-                        .map(|kv| kv.replace(' ', ""))
-                        .collect::<Vec<_>>()
-                        .join(" "),
-                    None => format!(
-                        "{}={}",
-                        k.rsplit('.').next().unwrap_or(k),
-                        v.trim_matches('"')
-                    ),
-                },
-            )
+            .filter(|(_, v)| !v.is_empty())
+            .map(|(k, v)| {
+                format!(
+                    "{}={}",
+                    k.rsplit('.').next().unwrap_or(k),
+                    v.trim_matches('"')
+                )
+            })
             .collect::<Vec<_>>()
             .join(" ");
         if c.summary.as_ref().is_some_and(|s| s.fell) {
