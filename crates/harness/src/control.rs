@@ -20,7 +20,7 @@
 //! The joint targets are the analytic leg IK of the corrected trunk pose to the (shifted)
 //! planned foot poses. No allocation per tick.
 
-use model::{NUM_JOINTS, RobotModel, Side};
+use model::{NUM_JOINTS, RobotModel, Side, Terrain};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector2, Vector3};
 use planner::{Contact, PatternSample};
 use sim::{ServoGains, SimState};
@@ -60,6 +60,13 @@ pub fn walking_gains(model: &RobotModel, dt: f64) -> ServoGains {
 /// Low-pass time constant of the planned CoM acceleration, s.
 const ACC_TIME: f64 = 0.02;
 
+/// Height difference within a sphere's reach that the clearance guard treats as a ground
+/// step, m.
+const EDGE_STEP: f64 = 0.002;
+
+/// Decay time of the clearance guard's lift, s.
+const LIFT_TIME: f64 = 0.05;
+
 /// Time constant of the swing-foot placement correction, s.
 const PLACE_TIME: f64 = 0.05;
 
@@ -98,6 +105,9 @@ pub struct ControlParams {
     /// Add quasi-static feed-forward torques (weight of the distal links against the planned
     /// ground reaction) to the servo.
     pub feedforward: bool,
+    /// Swing-foot clearance guard: smallest gap kept between a swinging sole sphere and the
+    /// ground, m (0: off).
+    pub clearance: f64,
 }
 
 impl Default for ControlParams {
@@ -114,6 +124,7 @@ impl Default for ControlParams {
             rate_feed: 0.0,
             foot_placement: true,
             feedforward: true,
+            clearance: 0.01,
         }
     }
 }
@@ -152,6 +163,8 @@ pub struct WalkController {
     subtree: Vec<[bool; NUM_JOINTS]>,
     mass: f64,
     tau_ff: [f64; NUM_JOINTS],
+    terrain: Option<Terrain>,
+    lift: [f64; 2],
     q: [f64; NUM_JOINTS],
     qd: [f64; NUM_JOINTS],
     terms: ControlTerms,
@@ -176,6 +189,8 @@ impl WalkController {
             subtree: subtrees(model),
             mass: model.total_mass(),
             tau_ff: [0.0; NUM_JOINTS],
+            terrain: None,
+            lift: [0.0; 2],
             q: [0.0; NUM_JOINTS],
             qd: [0.0; NUM_JOINTS],
             terms: ControlTerms {
@@ -185,6 +200,49 @@ impl WalkController {
                 offset: Vector2::zeros(),
                 drift: Vector2::zeros(),
             },
+        }
+    }
+
+    /// Lets the swing-foot clearance guard ([`ControlParams::clearance`]) see the ground.
+    pub fn with_terrain(mut self, terrain: &Terrain) -> Self {
+        self.terrain = Some(terrain.clone());
+        self
+    }
+
+    /// Swing-foot clearance guard: raises a swinging foot's target when one of its sole
+    /// spheres would enter the ground under it, or come closer than `clearance` to a ground
+    /// step (ground within one sphere radius ahead or behind that stands more than
+    /// [`EDGE_STEP`] above the ground under the sphere); the lift follows the need at once and
+    /// decays with [`LIFT_TIME`].
+    fn guard_clearance(&mut self, model: &RobotModel, r: &PatternSample) {
+        let Some(terrain) = &self.terrain else {
+            return;
+        };
+        let c = self.params.clearance;
+        let decay = (self.dt / LIFT_TIME).min(1.0);
+        for i in 0..2 {
+            let mut need = 0.0f64;
+            if r.feet[i].contact == Contact::Air && c > 0.0 {
+                let pose = shifted(&r.feet[i].world_from_foot, &self.place[i]);
+                for sphere in &model.links[model.feet[i]].contacts {
+                    let p = pose * nalgebra::Point3::from(sphere.center);
+                    let low = p.z - sphere.radius;
+                    let under = terrain.height(p.x, p.y);
+                    need = need.max(under - low);
+                    for dx in [-sphere.radius, sphere.radius] {
+                        // A ground step within the sphere's reach: keep `c` above its top.
+                        let h = terrain.height(p.x + dx, p.y);
+                        if h > under + EDGE_STEP {
+                            need = need.max(h + c - low);
+                        }
+                    }
+                }
+            }
+            self.lift[i] = if need > self.lift[i] {
+                need
+            } else {
+                self.lift[i] + decay * (need - self.lift[i])
+            };
         }
     }
 
@@ -321,13 +379,12 @@ impl WalkController {
         if p.foot_placement {
             self.place_swing_foot(model, r, st);
         }
+        self.guard_clearance(model, r);
         let trunk_inv = trunk.inverse();
         for side in Side::BOTH {
-            let tf = trunk_inv
-                * shifted(
-                    &r.feet[side.index()].world_from_foot,
-                    &self.place[side.index()],
-                );
+            let k = side.index();
+            let by = self.place[k] + Vector3::new(0.0, 0.0, self.lift[k]);
+            let tf = trunk_inv * shifted(&r.feet[k].world_from_foot, &by);
             if let Ok(qs) = model.leg_ik_unlimited(side, &tf) {
                 let k = side.index() * 6;
                 self.q[k..k + 6].copy_from_slice(&qs);

@@ -236,6 +236,14 @@ fn resolve_control(
             Bound::Closed(200.0),
             "1/s",
         )?,
+        clearance: c.num(
+            "control.clearance",
+            &k.clearance,
+            d.clearance,
+            Bound::Closed(0.0),
+            Bound::Closed(0.1),
+            "m",
+        )?,
         k_com: c.num(
             "control.k_com",
             &k.k_com,

@@ -195,7 +195,8 @@ pub fn simulate(
     let mut poly_buf: Vec<[f64; 2]> = Vec::with_capacity(16);
     let progress_every = (0.1 / tick_dt).round().max(1.0) as u64;
 
-    let mut controller = WalkController::new(model, r.control, tick_dt, r.sim.gravity);
+    let mut controller =
+        WalkController::new(model, r.control, tick_dt, r.sim.gravity).with_terrain(&r.terrain);
     'ticks: for n in 1..=n_ticks {
         if opts.stop.is_some_and(|s| s.load(Ordering::Relaxed)) {
             interrupted = true;

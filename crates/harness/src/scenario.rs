@@ -254,6 +254,8 @@ pub struct ControlSection {
     pub foot_placement: Option<bool>,
     /// Add quasi-static feed-forward torques to the servo.
     pub feedforward: Option<bool>,
+    /// Swing-foot clearance guard, m (0: off).
+    pub clearance: Num,
 }
 
 /// `[output]`.
