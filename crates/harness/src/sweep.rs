@@ -581,6 +581,62 @@ fn read_case(
     })
 }
 
+/// `summary.md`: peak torque / speed / power per joint, one column per case, and the cases
+/// that did not run or fell with their reasons.
+fn markdown_table(name: &str, cases: &[CaseData], label: &dyn Fn(&CaseData) -> String) -> String {
+    let ran: Vec<&CaseData> = cases.iter().filter(|c| c.summary.is_some()).collect();
+    let mut s = format!(
+        "# {name}\n\nPeak torque N m / peak speed rad/s / peak power W per joint.\n\n| joint |"
+    );
+    for c in &ran {
+        let _ = write!(s, " {} |", label(c));
+    }
+    s.push_str("\n|---|");
+    for _ in &ran {
+        s.push_str("---|");
+    }
+    s.push('\n');
+    for n in JOINT_NAMES {
+        let _ = write!(s, "| {n} |");
+        for c in &ran {
+            let j = c.summary.as_ref().map(|x| x.joints[n]).unwrap_or_default();
+            let _ = write!(
+                s,
+                " {:.1} / {:.2} / {:.0} |",
+                j.peak_torque_nm, j.peak_speed_rad_s, j.peak_power_w
+            );
+        }
+        s.push('\n');
+    }
+    s.push('\n');
+    for c in &ran {
+        if let Some(sm) = &c.summary {
+            let _ = writeln!(
+                s,
+                "- {} ({}): {}, {}/{} steps, {:.3} m, ZMP rms error {}, margin min planned {:.4} m.",
+                c.id,
+                label(c),
+                if sm.fell { "fell" } else { "walked" },
+                sm.steps_completed,
+                sm.steps_planned,
+                sm.distance_m,
+                sm.zmp_rms_error_m
+                    .map_or_else(|| "n/a".to_string(), |v| format!("{v:.4} m")),
+                sm.min_margin_planned_m
+            );
+        }
+    }
+    for c in cases.iter().filter(|c| c.summary.is_none()) {
+        let _ = writeln!(
+            s,
+            "- {}: not simulated: {}",
+            c.id,
+            c.error.as_deref().unwrap_or("")
+        );
+    }
+    s
+}
+
 fn csv_field(s: &str) -> String {
     if s.contains([',', '"', '\n']) {
         format!("\"{}\"", s.replace('"', "\"\""))
@@ -766,6 +822,10 @@ pub fn finalize(out: &Path) -> Result<String, HarnessError> {
             chart.to_svg().as_bytes(),
         )?;
     }
+    write_atomic(
+        &out.join("summary.md"),
+        markdown_table(&m.name, &cases, &label).as_bytes(),
+    )?;
     let fell = ran
         .iter()
         .filter(|c| c.summary.as_ref().is_some_and(|s| s.fell))
