@@ -132,11 +132,11 @@ fn a_fall_is_reported_and_the_log_stays_valid() {
     assert!(s.fell);
     let t = s.fall_time_s.unwrap();
     assert!(t > 0.0 && t < 3.0);
-    assert!(
-        s.fall_reason.as_deref().unwrap().contains("trunk"),
-        "{:?}",
-        s.fall_reason
-    );
+    // The reason names the limit crossed and what preceded it.
+    let why = s.fall_reason.as_deref().unwrap();
+    for part in ["trunk", "support polygon", "slip", "limit"] {
+        assert!(why.contains(part), "{why}");
+    }
     let counts = channel_counts(&dir.join("run.mcap"));
     assert!(counts["/events"] >= 1);
     // One message per completed 1 ms control tick; the tick in which the fall is detected

@@ -3,7 +3,7 @@
 use std::f64::consts::FRAC_PI_2;
 
 use model::{Patch, RobotModel, Terrain};
-use planner::{GaitParams, HipHeight, SearchMethod, Stance};
+use planner::{ApexHeight, GaitParams, HipHeight, PivotMode, SearchMethod, Stance};
 use toml::Spanned;
 
 use crate::error::HarnessError;
@@ -358,14 +358,32 @@ fn resolve_gait(c: &Checker<'_>, model: &RobotModel) -> Result<GaitParams, Harne
         "m (inside the stride, 0 < l_ao < 2 ds)",
     )?;
     let sole = model.soles[0];
-    p.h_ao = c.num(
-        "gait.h_ao",
-        &g.h_ao,
-        p.h_ao,
-        Bound::Open(sole.l_an),
-        Bound::Closed(reach),
-        "m (the ankle apex must clear the ground by more than the ankle height l_an)",
-    )?;
+    p.apex = match c.choice("gait.apex", &g.apex, "ankle", &["ankle", "sole_clearance"])? {
+        "sole_clearance" => ApexHeight::SoleClearance,
+        _ => ApexHeight::Ankle,
+    };
+    p.pivot = match c.choice("gait.pivot", &g.pivot, "splined", &["splined", "fixed"])? {
+        "fixed" => PivotMode::FixedPivot,
+        _ => PivotMode::Splined,
+    };
+    p.h_ao = match p.apex {
+        ApexHeight::Ankle => c.num(
+            "gait.h_ao",
+            &g.h_ao,
+            p.h_ao,
+            Bound::Open(sole.l_an),
+            Bound::Closed(reach),
+            "m (an ankle apex must be higher than the ankle height l_an; for a small H_ao set apex = \"sole_clearance\")",
+        )?,
+        ApexHeight::SoleClearance => c.num(
+            "gait.h_ao",
+            &g.h_ao,
+            p.h_ao,
+            Bound::Open(0.0),
+            Bound::Closed(reach - sole.l_an),
+            "m (sole clearance at the apex)",
+        )?,
+    };
     let com = model.trunk_com_height();
     let max_hip = com + reach + sole.l_an;
     p.h_hmax = c.num(

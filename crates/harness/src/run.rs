@@ -107,6 +107,52 @@ fn fmt_opt(v: Option<f64>, unit: &str) -> String {
     v.map_or_else(|| "n/a".to_string(), |v| format!("{v:.4} {unit}"))
 }
 
+/// The measured margin below which the ZMP counts as on the support polygon's edge, m.
+const EDGE_MARGIN: f64 = 1e-3;
+/// Distance from a joint limit that counts as at the limit, rad.
+const LIMIT_MARGIN: f64 = 0.01;
+
+/// What was going on before a fall: the start of the last uninterrupted stretch of each
+/// warning sign, in sim time.
+#[derive(Debug, Default)]
+struct FallDiagnosis {
+    /// Measured ZMP on the edge of the support polygon (or no contact) since.
+    edge_since: Option<f64>,
+    /// A touching sole sphere sliding since.
+    slip_since: Option<f64>,
+    /// A joint within [`LIMIT_MARGIN`] of its URDF limit since (joint index, time).
+    limit_since: Option<(usize, f64)>,
+}
+
+impl FallDiagnosis {
+    /// The "why did it fall" line.
+    fn describe(&self, first_zmp_exit: Option<f64>) -> String {
+        let mut parts = Vec::new();
+        match self.edge_since {
+            Some(t) => parts.push(format!(
+                "the measured ZMP had been on the edge of the support polygon since t = {t:.3} s"
+            )),
+            None => parts
+                .push("the measured ZMP was inside the support polygon until the end".to_string()),
+        }
+        if let Some(t) = first_zmp_exit {
+            parts.push(format!("it first reached the edge at t = {t:.3} s"));
+        }
+        match self.slip_since {
+            Some(t) => parts.push(format!("a sole was slipping since t = {t:.3} s")),
+            None => parts.push("no slip".to_string()),
+        }
+        match self.limit_since {
+            Some((i, t)) => parts.push(format!(
+                "{} at its limit since t = {t:.3} s",
+                model::JOINT_NAMES[i]
+            )),
+            None => parts.push("no joint at its limit".to_string()),
+        }
+        parts.join("; ")
+    }
+}
+
 /// SHA-256 of bytes as lowercase hex.
 pub fn sha256_hex(bytes: &[u8]) -> String {
     let d = Sha256::digest(bytes);
@@ -181,6 +227,7 @@ pub fn simulate(
     let mut zmp_n = 0u64;
     let mut fall: Option<(f64, String)> = None;
     let mut first_zmp_exit: Option<f64> = None;
+    let mut diag = FallDiagnosis::default();
     let mut interrupted = false;
     let x0 = simulation.state().world_from_link[model::RobotModel::ROOT]
         .translation
@@ -252,6 +299,33 @@ pub fn simulate(
                     first_zmp_exit = Some(st.t);
                 }
             }
+        }
+        // For the "why did it fall" line: since when the measured ZMP has been on the edge of
+        // the support polygon, a sole sphere has been sliding, a joint has been at its limit.
+        {
+            let on_edge = st.margin.is_none_or(|m| m < EDGE_MARGIN);
+            diag.edge_since = if on_edge {
+                diag.edge_since.or(Some(st.t))
+            } else {
+                None
+            };
+            let slipping = st.contacts.iter().any(|c| c.in_contact && c.sliding);
+            diag.slip_since = if slipping {
+                diag.slip_since.or(Some(st.t))
+            } else {
+                None
+            };
+            let at_limit = (0..NUM_JOINTS).find(|&i| {
+                let j = model.actuated_joint(i);
+                st.q[i] < j.lower + LIMIT_MARGIN || st.q[i] > j.upper - LIMIT_MARGIN
+            });
+            diag.limit_since = match (at_limit, diag.limit_since) {
+                (Some(i), None) => Some((i, st.t)),
+                (Some(_), since) => since,
+                (None, _) => None,
+            };
+        }
+        if in_plan {
             if let Some(z) = st.zmp {
                 let d = z - reference.zmp;
                 zmp_sq += d.x * d.x + d.y * d.y;
@@ -331,17 +405,9 @@ pub fn simulate(
     let steps_completed = (0..pattern.steps())
         .filter(|&k| pattern.step_time(k) + g.tc + g.td <= t_done + 1e-9)
         .count();
-    let fall_reason = fall.as_ref().map(|(t, reason)| {
-        let mut why = reason.clone();
-        match first_zmp_exit {
-            Some(te) => why.push_str(&format!(
-                "; the measured ZMP first left the support polygon at t = {te:.3} s"
-            )),
-            None => why.push_str("; the measured ZMP never left the support polygon before"),
-        }
-        let _ = t;
-        why
-    });
+    let fall_reason = fall
+        .as_ref()
+        .map(|(_, reason)| format!("{reason}; {}", diag.describe(first_zmp_exit)));
     if let Some((pending, mut rec)) = log.take() {
         if let Some((t, reason)) = &fall {
             rec.event(

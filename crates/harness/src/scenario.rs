@@ -93,6 +93,12 @@ pub struct GaitSection {
     pub step_width: Num,
     /// `"apart"` (feet at step width) or `"together"` to start from.
     pub start_stance: Option<Spanned<String>>,
+    /// What H_ao measures: `"ankle"` (eq. 3: the ankle's apex height) or `"sole_clearance"`
+    /// (the sole's height above the ground at the apex).
+    pub apex: Option<Spanned<String>>,
+    /// Foot motion while it pivots on toe or heel: `"splined"` (the paper's independent
+    /// splines) or `"fixed"` (the ankle rotates rigidly about the fixed edge).
+    pub pivot: Option<Spanned<String>>,
 }
 
 /// `[search]`.
