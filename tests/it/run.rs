@@ -225,3 +225,41 @@ fn merged_shards_equal_an_unsharded_sweep() {
         );
     }
 }
+
+#[test]
+fn a_saturation_storm_is_flagged() {
+    let dir = out_dir("storm");
+    // Knees of 40 N m cannot hold the 0.82 m crouch: they saturate for good.
+    let urdf = model::DEFAULT_URDF.replace(
+        r#"<limit lower="0.0" upper="2.6" effort="400" velocity="12"/>"#,
+        r#"<limit lower="0.0" upper="2.6" effort="40" velocity="12"/>"#,
+    );
+    assert_ne!(urdf, model::DEFAULT_URDF);
+    std::fs::write(dir.join("weak.urdf"), urdf).unwrap();
+    std::fs::write(dir.join("s.toml"), "[robot]\nurdf = \"weak.urdf\"\n").unwrap();
+    let sc = LoadedScenario::from_file(&dir.join("s.toml")).unwrap();
+    let opts = RunOptions {
+        mcap: Some(dir.join("run.mcap")),
+        summary: Some(dir.join("summary.json")),
+        duration: Some(2.0),
+        ..RunOptions::default()
+    };
+    let out = harness::run(&sc, &opts).unwrap();
+    let knees: Vec<_> = out
+        .saturation_storms
+        .iter()
+        .filter(|(i, _)| model::JOINT_NAMES[*i].ends_with("knee"))
+        .collect();
+    assert!(!knees.is_empty(), "{:?}", out.saturation_storms);
+    assert!(out.summary.joints["l_knee"].saturations as f64 * 5e-4 >= harness::STORM_TIME);
+    if out.summary.fell {
+        assert!(
+            out.summary
+                .fall_reason
+                .as_deref()
+                .unwrap()
+                .contains("saturation storm")
+        );
+    }
+    assert!(channel_counts(&dir.join("run.mcap"))["/events"] >= 2);
+}

@@ -22,7 +22,7 @@ pub use model_report::model_summary;
 pub use output::{PendingFile, write_atomic};
 pub use plan_output::{csv_header, pattern_csv, pattern_plots, plan_to_files};
 pub use resolve::{Resolved, resolve};
-pub use run::{RunOptions, RunOutcome, SeriesRow, plan, run, sha256_hex, simulate};
+pub use run::{RunOptions, RunOutcome, STORM_TIME, SeriesRow, plan, run, sha256_hex, simulate};
 pub use scenario::{LoadedScenario, ScenarioFile};
 pub use summary::{JointStats, JointSummary, Summary};
 pub use sweep::{Case, MAX_CASES, Shard, Sweep, SweepOptions, finalize, merge, run_sweep};

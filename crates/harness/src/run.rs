@@ -66,7 +66,13 @@ pub struct RunOutcome {
     pub interrupted: bool,
     /// The time series asked for by [`RunOptions::series_hz`].
     pub series: Vec<SeriesRow>,
+    /// Saturation storms: (joint index, onset time s) of every stretch in which a joint stayed
+    /// at its effort limit for [`STORM_TIME`] or longer. Each is also a warning on `/events`.
+    pub saturation_storms: Vec<(usize, f64)>,
 }
+
+/// How long a joint must stay saturated without a break to count as a saturation storm, s.
+pub const STORM_TIME: f64 = 0.05;
 
 impl RunOutcome {
     /// One paragraph for stdout.
@@ -235,6 +241,9 @@ pub fn simulate(
     let mut last_support = None;
     let mut last_step = usize::MAX;
     let mut prev_sat = [false; NUM_JOINTS];
+    let mut sat_since: [Option<f64>; NUM_JOINTS] = [None; NUM_JOINTS];
+    let mut storm_flagged = [false; NUM_JOINTS];
+    let mut storms: Vec<(usize, f64)> = Vec::new();
     let series_every = opts
         .series_hz
         .map(|hz| (1.0 / (hz * tick_dt)).round().max(1.0) as u64);
@@ -274,6 +283,29 @@ pub fn simulate(
             // the stabiliser).
             let err: [f64; NUM_JOINTS] = std::array::from_fn(|i| st.q[i] - q_cmd[i]);
             stats.add(&st.tau, &st.qd, &err, &st.saturated);
+            for i in 0..NUM_JOINTS {
+                if st.saturated[i] {
+                    if sat_since[i].is_none() {
+                        sat_since[i] = Some(st.t);
+                    }
+                    let onset = sat_since[i].unwrap_or(st.t);
+                    if !storm_flagged[i] && st.t - onset >= STORM_TIME - 1e-12 {
+                        storm_flagged[i] = true;
+                        storms.push((i, onset));
+                        if let Some((_, rec)) = log.as_mut() {
+                            let msg = format!(
+                                "saturation storm: {} at its {} N m effort limit without a break since t = {onset:.3} s",
+                                model::JOINT_NAMES[i],
+                                model.actuated_joint(i).effort
+                            );
+                            rec.event(st.t, &LogEvent::Warning(msg)).map_err(log_err)?;
+                        }
+                    }
+                } else {
+                    sat_since[i] = None;
+                    storm_flagged[i] = false;
+                }
+            }
             if let Some((_, rec)) = log.as_mut() {
                 for (i, (&now, &before)) in st.saturated.iter().zip(&prev_sat).enumerate() {
                     if now && !before {
@@ -405,9 +437,16 @@ pub fn simulate(
     let steps_completed = (0..pattern.steps())
         .filter(|&k| pattern.step_time(k) + g.tc + g.td <= t_done + 1e-9)
         .count();
-    let fall_reason = fall
-        .as_ref()
-        .map(|(_, reason)| format!("{reason}; {}", diag.describe(first_zmp_exit)));
+    let fall_reason = fall.as_ref().map(|(_, reason)| {
+        let mut why = format!("{reason}; {}", diag.describe(first_zmp_exit));
+        if let Some((i, t)) = storms.last() {
+            why.push_str(&format!(
+                "; saturation storm of {} since t = {t:.3} s",
+                model::JOINT_NAMES[*i]
+            ));
+        }
+        why
+    });
     if let Some((pending, mut rec)) = log.take() {
         if let Some((t, reason)) = &fall {
             rec.event(
@@ -455,5 +494,6 @@ pub fn simulate(
         summary,
         interrupted,
         series,
+        saturation_storms: storms,
     })
 }
