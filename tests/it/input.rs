@@ -178,3 +178,28 @@ proptest! {
         let _ = model::RobotModel::from_urdf_str(&String::from_utf8_lossy(&u), "fuzz.urdf");
     }
 }
+
+#[test]
+fn a_swing_through_an_obstacle_is_rejected() {
+    let obstacle =
+        "[[terrain.patch]]\nx_min = 0.85\nx_max = 0.95\ny_min = -0.5\ny_max = -0.02\nz0 = 0.06\n";
+    let plan = |h_ao: f64| {
+        let sc = LoadedScenario::from_str(
+            &format!("[gait]\nh_ao = {h_ao}\n{obstacle}"),
+            "obstacle.toml",
+        )
+        .unwrap();
+        let r = harness::resolve(&sc).unwrap();
+        harness::plan(&sc, &r)
+    };
+    let e = plan(0.16).unwrap_err();
+    assert_eq!(e.exit_code(), 2);
+    let msg = e.to_string();
+    assert!(
+        msg.contains("obstacle.toml")
+            && msg.contains("gait.h_ao = 0.16")
+            && msg.contains("raise h_ao"),
+        "{msg}"
+    );
+    assert!(plan(0.23).is_ok());
+}

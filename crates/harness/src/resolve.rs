@@ -494,20 +494,42 @@ fn resolve_terrain(c: &Checker<'_>, gait: &GaitParams) -> Result<Terrain, Harnes
                 Bound::Closed(gait.ds.max(1e-6) * 2.0),
                 "m",
             )?;
-            // One sloped patch at every multiple of D_s in each foot's lane (the footholds
-            // of both start stances), tilted about the foothold's ankle x so that the
-            // ground there stays at z = 0. A foot never steps on the other lane's patches.
-            let n = gait.steps as i64 + 4;
-            for k in -2..=n {
-                let xc = k as f64 * gait.ds;
-                for (slope, y0, y1) in [(left, 0.0, half), (right, -half, 0.0)] {
+            // A sloped wedge under every foothold of each foot (Fig. 6), none elsewhere, so
+            // a swinging foot never passes over a wedge it does not step on. Each wedge rises
+            // from the floor at its low edge (it never dips below the floor, so leaving it
+            // is no step up) and is centred on the foothold's ankle x.
+            let footholds = |side_left: bool| -> Vec<f64> {
+                // Feet together: both start at 0; the right foot then steps to D_s, 3 D_s, …,
+                // the left to 2 D_s, 4 D_s, …; the last step is a half step. Feet apart: the
+                // right foot starts at 0, the left at D_s, then every foot moves 2 D_s.
+                let mut xs = Vec::new();
+                let (first_right, first_left) = match gait.start_stance {
+                    Stance::FeetTogether => (1i64, 2i64),
+                    Stance::FeetApart => (0, 1),
+                };
+                if gait.start_stance == Stance::FeetTogether {
+                    xs.push(0.0);
+                }
+                let first = if side_left { first_left } else { first_right };
+                let mut k = first;
+                while k <= gait.steps as i64 + 1 {
+                    xs.push(k as f64 * gait.ds);
+                    k += 2;
+                }
+                xs
+            };
+            for (slope, y0, y1, is_left) in [(left, 0.0, half, true), (right, -half, 0.0, false)] {
+                for xc in footholds(is_left) {
+                    let (x_min, x_max) = (xc - len / 2.0, xc + len / 2.0);
+                    // The low edge is at floor level.
+                    let x_ref = if slope >= 0.0 { x_min } else { x_max };
                     terrain.patches.push(Patch {
-                        x_min: xc - len / 2.0,
-                        x_max: xc + len / 2.0,
+                        x_min,
+                        x_max,
                         y_min: y0,
                         y_max: y1,
                         z0: 0.0,
-                        x_ref: xc,
+                        x_ref,
                         slope,
                     });
                 }

@@ -167,10 +167,52 @@ pub fn sha256_hex(bytes: &[u8]) -> String {
 
 /// Plans a resolved scenario.
 pub fn plan(sc: &LoadedScenario, r: &Resolved) -> Result<WalkingPattern, HarnessError> {
-    Planner::plan(&r.model, &r.gait, &r.terrain).map_err(|error| HarnessError::Plan {
-        source_name: sc.source_name.clone(),
-        error: Box::new(error),
-    })
+    let pattern =
+        Planner::plan(&r.model, &r.gait, &r.terrain).map_err(|error| HarnessError::Plan {
+            source_name: sc.source_name.clone(),
+            error: Box::new(error),
+        })?;
+    check_swing_clearance(sc, r, &pattern)?;
+    Ok(pattern)
+}
+
+/// How far a swinging sole sphere may dip below the ground under it before the plan is
+/// rejected, m. A few millimetres happen where a sloped foothold patch ends (the simulator's
+/// controller lifts the foot there); an obstacle that H_ao does not clear gives centimetres.
+const SWING_DIP_TOLERANCE: f64 = 0.005;
+
+/// Rejects a plan whose swing foot passes through the ground or an obstacle (H_ao too low).
+fn check_swing_clearance(
+    sc: &LoadedScenario,
+    r: &Resolved,
+    pattern: &WalkingPattern,
+) -> Result<(), HarnessError> {
+    let model = &r.model;
+    for s in pattern.iter(200.0) {
+        for side in Side::BOTH {
+            let foot = &s.feet[side.index()];
+            if foot.contact != planner::Contact::Air {
+                continue;
+            }
+            for c in &model.links[model.feet[side.index()]].contacts {
+                let p = foot.world_from_foot * nalgebra::Point3::from(c.center);
+                let ground = r.terrain.height(p.x, p.y);
+                let dip = ground - (p.z - c.radius);
+                if dip > SWING_DIP_TOLERANCE {
+                    return Err(HarnessError::input(format!(
+                        "{}: gait.h_ao = {} m is too low: the {side} swing foot's sole passes {:.1} mm below the ground at t = {:.3} s, x = {:.3} m (ground height {:.3} m): raise h_ao",
+                        sc.source_name,
+                        r.gait.h_ao,
+                        dip * 1e3,
+                        s.t,
+                        p.x,
+                        ground
+                    )));
+                }
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Runs a scenario end to end. Bad input fails before any file is created.
