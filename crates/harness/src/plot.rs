@@ -83,6 +83,18 @@ fn esc(s: &str) -> String {
         .replace('>', "&gt;")
 }
 
+/// A horizontal grid line at pixel height `y` with its tick label `value`.
+fn y_gridline(s: &mut String, y: f64, pw: f64, value: f64) {
+    let _ = writeln!(
+        s,
+        r##"<line x1="{ML}" y1="{y:.1}" x2="{:.1}" y2="{y:.1}" stroke="#ddd"/><text x="{:.1}" y="{:.1}" text-anchor="end">{}</text>"##,
+        ML + pw,
+        ML - 6.0,
+        y + 4.0,
+        fmt_tick(value)
+    );
+}
+
 fn bounds(values: impl Iterator<Item = f64>) -> (f64, f64) {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for v in values.filter(|v| v.is_finite()) {
@@ -169,15 +181,7 @@ impl Chart {
             );
         }
         for t in nice_ticks(y0, y1) {
-            let y = py(t);
-            let _ = writeln!(
-                s,
-                r##"<line x1="{ML}" y1="{y:.1}" x2="{:.1}" y2="{y:.1}" stroke="#ddd"/><text x="{:.1}" y="{:.1}" text-anchor="end">{}</text>"##,
-                ML + pw,
-                ML - 6.0,
-                y + 4.0,
-                fmt_tick(t)
-            );
+            y_gridline(&mut s, py(t), pw, t);
         }
         for (i, se) in self.series.iter().enumerate() {
             let c = COLORS[i % COLORS.len()];
@@ -257,15 +261,7 @@ impl BarChart {
             r##"<rect x="{ML}" y="{MT}" width="{pw}" height="{ph}" fill="none" stroke="#444"/>"##
         );
         for t in nice_ticks(0.0, ymax) {
-            let y = py(t);
-            let _ = writeln!(
-                s,
-                r##"<line x1="{ML}" y1="{y:.1}" x2="{:.1}" y2="{y:.1}" stroke="#ddd"/><text x="{:.1}" y="{:.1}" text-anchor="end">{}</text>"##,
-                ML + pw,
-                ML - 6.0,
-                y + 4.0,
-                fmt_tick(t)
-            );
+            y_gridline(&mut s, py(t), pw, t);
         }
         let ng = self.categories.len().max(1) as f64;
         let gw = pw / ng;
