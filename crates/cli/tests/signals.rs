@@ -42,10 +42,11 @@ fn interrupted_run_is_valid(signal: &str) {
     let stats = summary.stats.expect("statistics");
     assert!(stats.message_count > 0);
     // Every message decodes as a record of the file (CRCs and chunk indexes are consistent).
-    let n = mcap::MessageStream::new(&bytes)
-        .unwrap()
-        .map(|m| m.unwrap())
-        .count() as u64;
+    let mut n = 0u64;
+    for message in mcap::MessageStream::new(&bytes).unwrap() {
+        message.unwrap();
+        n += 1;
+    }
     assert_eq!(n, stats.message_count);
     assert!(dir.join("summary.json").exists());
 }
