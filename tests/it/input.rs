@@ -99,7 +99,8 @@ fn ranges_name_key_and_allowed_range() {
 
 #[test]
 fn bad_urdf_is_an_input_error() {
-    let dir = std::env::temp_dir().join(format!("gaitlab-it-urdf-{}", std::process::id()));
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("bad-urdf");
+    let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     std::fs::write(
         dir.join("robot.urdf"),
@@ -119,7 +120,8 @@ fn bad_urdf_is_an_input_error() {
 
 #[test]
 fn bad_input_writes_nothing_and_keeps_existing_outputs() {
-    let dir = std::env::temp_dir().join(format!("gaitlab-it-nothing-{}", std::process::id()));
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("nothing-written");
+    let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     let mcap = dir.join("run.mcap");
     std::fs::write(&mcap, b"previous").unwrap();

@@ -147,7 +147,8 @@ fn sole_needs_spheres() {
 
 #[test]
 fn missing_mesh_file_is_named() {
-    let dir = std::env::temp_dir().join(format!("gaitlab-mesh-{}", std::process::id()));
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("mesh");
+    let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     let t = default_text().replacen(
         r#"<geometry><box size="0.20 0.30 0.50"/></geometry>"#,
