@@ -106,6 +106,16 @@ fn default_walk_completes_and_logs() {
         assert!(json.get(key).is_some(), "summary.json lacks {key}");
     }
     assert_eq!(json["joints"].as_object().unwrap().len(), 12);
+    // Reproducibility records: the version and the content hashes of scenario and URDF.
+    assert_eq!(json["gaitlab_version"], env!("CARGO_PKG_VERSION"));
+    assert_eq!(
+        json["scenario_sha256"],
+        harness::sha256_hex(harness::DEFAULT_SCENARIO_TOML.as_bytes())
+    );
+    assert_eq!(
+        json["urdf_sha256"],
+        harness::sha256_hex(model::DEFAULT_URDF.as_bytes())
+    );
 }
 
 #[test]
