@@ -83,6 +83,7 @@ fn ranges_name_key_and_allowed_range() {
     check("[contact]\ncr = 1.5\n", &["contact.cr", "[0, 1]"]);
     check("[contact]\nmu = 0\n", &["contact.mu"]);
     check("[sim]\ndt = 0\n", &["sim.dt"]);
+    check("[sim]\nservo = \"fast\"\n", &["sim.servo", "\"implicit\""]);
     check(
         "[search]\nresolution = 0.00001\n",
         &["search.resolution", "200 grid points"],

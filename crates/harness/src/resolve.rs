@@ -641,6 +641,15 @@ fn resolve_sim(c: &Checker<'_>, model: &RobotModel) -> Result<sim::SimConfig, Ha
         "s",
     )?;
     cfg.gains = crate::control::walking_gains(model, cfg.dt);
+    cfg.servo = match c.choice(
+        "sim.servo",
+        &f.sim.servo,
+        "explicit",
+        &["explicit", "implicit"],
+    )? {
+        "implicit" => sim::ServoMode::Implicit,
+        _ => sim::ServoMode::Explicit,
+    };
     let k = &f.contact;
     let d = cfg.contact;
     cfg.contact.e_m = c.num(

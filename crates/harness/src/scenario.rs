@@ -230,6 +230,9 @@ pub struct SimSection {
     pub settle: Num,
     /// Total simulated time, s (default: plan duration + settle).
     pub duration: Num,
+    /// Servo integration: `"explicit"` (default) or `"implicit"` (rapier integrates Kp and Kd
+    /// backward-Euler; stiff gains stay stable at larger steps).
+    pub servo: Option<Spanned<String>>,
 }
 
 /// `[control]`: the walking controller (see `docs/control.md`).
