@@ -231,8 +231,8 @@ impl World {
         // Joints.
         let mut joint_specs = Vec::new();
         for (b, spec) in mech.bodies.iter().enumerate() {
-            match &spec.joint {
-                JointSpec::Root { .. } => {}
+            let (parent, data) = match &spec.joint {
+                JointSpec::Root { .. } => continue,
                 JointSpec::Revolute {
                     parent,
                     parent_from_joint,
@@ -250,21 +250,12 @@ impl World {
                         parent_from_joint.rotation * q_axis,
                     );
                     let f2 = Isometry3::from_parts(Translation3::identity(), q_axis);
+                    joint_specs.push((b, *parent, rot_to_g(&f1.rotation)));
                     let data = GenericJointBuilder::new(JointAxesMask::LOCKED_REVOLUTE_AXES)
                         .local_frame1(pose_to_g(&f1))
                         .local_frame2(pose_to_g(&f2))
                         .build();
-                    if pw
-                        .multibody_joints
-                        .insert(handles[*parent], handles[b], data, true)
-                        .is_none()
-                    {
-                        return Err(SimError::Mechanism {
-                            body: b,
-                            message: "rapier refused the joint".into(),
-                        });
-                    }
-                    joint_specs.push((b, *parent, rot_to_g(&f1.rotation)));
+                    (*parent, data)
                 }
                 JointSpec::Fixed {
                     parent,
@@ -274,17 +265,18 @@ impl World {
                         .local_frame1(pose_to_g(parent_from_joint))
                         .local_frame2(Pose::IDENTITY)
                         .build();
-                    if pw
-                        .multibody_joints
-                        .insert(handles[*parent], handles[b], data, true)
-                        .is_none()
-                    {
-                        return Err(SimError::Mechanism {
-                            body: b,
-                            message: "rapier refused the joint".into(),
-                        });
-                    }
+                    (*parent, data)
                 }
+            };
+            if pw
+                .multibody_joints
+                .insert(handles[parent], handles[b], data, true)
+                .is_none()
+            {
+                return Err(SimError::Mechanism {
+                    body: b,
+                    message: "rapier refused the joint".into(),
+                });
             }
         }
         let mb = pw
