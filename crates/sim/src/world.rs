@@ -94,6 +94,9 @@ struct Scratch {
     piv: Vec<usize>,
     /// Residual.
     r: Vec<f64>,
+    /// Per sphere: the damping force of the previous step's solve, if the sphere was touching
+    /// then (the Newton warm start).
+    prev_damp: Vec<Option<Vector3<f64>>>,
 }
 
 /// A simulated [`Mechanism`] standing on a [`Terrain`].
@@ -366,6 +369,7 @@ impl World {
             ft: vec![0.0; 3 * ns],
             piv: vec![0; 6 * nbs],
             r: vec![0.0; 3 * ns],
+            prev_damp: vec![None; ns],
         };
         let mut world = World {
             pw,
@@ -604,6 +608,7 @@ impl World {
                 cp.in_contact = false;
                 cp.force = Vector3::zeros();
                 self.anchors[i] = None;
+                self.scratch.prev_damp[i] = None;
                 continue;
             }
             cp.in_contact = true;
@@ -737,13 +742,18 @@ impl World {
         // explicit force g(v), with a backtracking line search on |R|² (the bracket saturates
         // at v_t, where plain Newton cycles). The Newton matrix I − dt·D·W is inverted through
         // the Woodbury identity in body space (6 per body instead of 3 per sphere).
+        // Warm start: a sphere that was touching in the previous step starts from the damping
+        // force solved then (it changes little from step to step), a new one from g(v).
         let dt = self.dt;
         let params = self.params;
         for a in 0..m {
             let i = sc.active[a];
-            let (g, _) = damping(&params, &sc.pre[i], &sc.pre[i].v);
+            let f0 = match sc.prev_damp[i] {
+                Some(f) => f,
+                None => damping(&params, &sc.pre[i], &sc.pre[i].v).0,
+            };
             for r in 0..3 {
-                sc.f[3 * a + r] = g[r];
+                sc.f[3 * a + r] = f0[r];
             }
         }
         let ws = Work {
@@ -797,7 +807,13 @@ impl World {
         }
         if sc.f[..nn].iter().all(|v| v.is_finite()) {
             for (a, &i) in sc.active.iter().enumerate() {
-                sc.pre[i].damp = Vector3::new(sc.f[3 * a], sc.f[3 * a + 1], sc.f[3 * a + 2]);
+                let f = Vector3::new(sc.f[3 * a], sc.f[3 * a + 1], sc.f[3 * a + 2]);
+                sc.pre[i].damp = f;
+                sc.prev_damp[i] = Some(f);
+            }
+        } else {
+            for &i in &sc.active {
+                sc.prev_damp[i] = None;
             }
         }
     }
@@ -950,4 +966,92 @@ fn damping(params: &ContactParams, pre: &Pre, u: &Vector3<f64>) -> (Vector3<f64>
         fnorm * n - cb * (u - un * n),
         -slope * nn - cb * (Matrix3::identity() - nn),
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use model::RobotModel;
+
+    /// The joint-space mass matrix M that rapier builds (and factorises) each step is the
+    /// kinetic-energy metric of the robot: ½·vᵀ·M·v equals Σ ½·m·|v_c|² + ½·ωᵀ·I_w·ω over the
+    /// links, with the link velocities from rapier's own velocity recursion (not from M or the
+    /// Jacobians), and M equals Σ Jᵀ·diag(m, I_w)·J assembled densely from the link Jacobians.
+    /// This pins the sparse mass-matrix assembly of `vendor/rapier3d-f64` (vendor/README.md).
+    #[test]
+    fn mass_matrix_is_the_kinetic_energy_metric() {
+        let model = RobotModel::default_biped();
+        let mech = Mechanism::from_model(&model, false);
+        let nq = mech.revolute_bodies().len();
+        let q0: Vec<f64> = (0..nq).map(|k| 0.4 * ((k as f64) * 1.7).sin()).collect();
+        // No gravity, far above the ground, a tiny step: M is the one of this configuration.
+        let dt = 1e-9;
+        let root = Isometry3::from_parts(
+            Translation3::new(0.1, -0.2, 3.0),
+            UnitQuaternion::from_euler_angles(0.3, -0.2, 0.5),
+        );
+        let mut w = World::new(
+            &mech,
+            &Terrain::flat(),
+            ContactParams::default(),
+            dt,
+            0.0,
+            &root,
+            &q0,
+        )
+        .unwrap();
+        let mbi = w.mb.unwrap();
+        let nd = w.ndofs();
+        let v: Vec<f64> = (0..nd)
+            .map(|k| 1.5 * ((k as f64) * 2.3 + 0.4).cos())
+            .collect();
+        w.pw.multibody_joints
+            .get_multibody_mut(mbi)
+            .unwrap()
+            .generalized_velocity_mut()
+            .copy_from_slice(&v);
+        w.step(&vec![0.0; nq]);
+
+        let mbody = w.multibody().unwrap();
+        let (p, l, u) = mbody.inv_augmented_mass().clone().unpack();
+        let mut m = l * u;
+        p.inv_permute_rows(&mut m);
+        assert_eq!(m.nrows(), nd);
+        let scale = m.amax();
+        assert!(
+            (&m - m.transpose()).amax() <= 1e-12 * scale,
+            "M is not symmetric"
+        );
+        assert!(m.clone().cholesky().is_some(), "M is not positive definite");
+
+        let vd = nalgebra::DVector::from_column_slice(&v);
+        let two_ke_m = vd.dot(&(&m * &vd));
+        let mut two_ke = 0.0;
+        let mut dense = DMatrix::<f64>::zeros(nd, nd);
+        for b in 0..w.num_bodies() {
+            let (vc, om) = w.body_velocity(b);
+            let mass = w.body_mass(b);
+            let iw = w.body_inertia_world(b);
+            two_ke += mass * vc.norm_squared() + om.dot(&(iw * om));
+            let j = mbody.body_jacobian(w.link_ids[b].unwrap());
+            let mut mb = DMatrix::<f64>::zeros(6, 6);
+            for r in 0..3 {
+                mb[(r, r)] = mass;
+                for c in 0..3 {
+                    mb[(3 + r, 3 + c)] = iw[(r, c)];
+                }
+            }
+            dense += j.transpose() * &mb * j;
+        }
+        let rel = (two_ke_m - two_ke).abs() / two_ke;
+        assert!(
+            rel < 1e-7,
+            "vᵀMv = {two_ke_m}, 2·KE = {two_ke}: relative {rel:e}"
+        );
+        let rel_m = (&m - &dense).amax() / scale;
+        assert!(
+            rel_m < 1e-7,
+            "M differs from Σ JᵀMJ by {rel_m:e} (relative)"
+        );
+    }
 }
