@@ -83,10 +83,12 @@ def write_stand_plan(path: str, duration: float) -> None:
 #            damping of the normal bracket and of the bristle solved semi-implicitly in
 #            contact space by Newton, world.rs); values = its ContactParams::default() when
 #            this was written. --implicit linear: one linearised solve instead of Newton.
+#            Newton is warm-started from the previous step's damping forces, as crates/sim
+#            does since issue 8 (--cold-start: from the explicit force g(v), as before).
 LAWS = {
     "tanh": dict(friction="tanh", implicit="off", E=1e7, R=0.02, Cr=0.5, vt=0.5, mu=0.8, vf=0.1, kb=5e4, cb=300.0),
     "bristle": dict(friction="bristle", implicit="newton", E=1e7, R=0.02, Cr=0.5, vt=0.1, mu=0.8, vf=0.1, kb=5e4,
-                    cb=300.0),
+                    cb=300.0, warm=True),
 }
 
 
@@ -100,6 +102,8 @@ def law_of(name: str, a) -> dict:
             law[k] = v
     if a.implicit:
         law["implicit"] = a.implicit
+    if a.cold_start:
+        law["warm"] = False
     law["name"] = name
     return law
 
@@ -109,7 +113,8 @@ def law_text(law: dict) -> str:
           else f"bristle friction k_b {law['kb']:g} N/m c_b {law['cb']:g} N s/m")
     return (f"{law['name']}: E {law['E']:g} Pa, R {law['R']:g} m, Cr {law['Cr']:g}, v_t {law['vt']:g} m/s, "
             f"mu {law['mu']:g}, {fr}, damping "
-            f"{ {'off': 'explicit', 'linear': 'semi-implicit (one linear solve)', 'newton': 'semi-implicit (Newton)'}[law['implicit']] }")
+            f"{ {'off': 'explicit', 'linear': 'semi-implicit (one linear solve)', 'newton': 'semi-implicit (Newton)'}[law['implicit']] }"
+            f"{', warm-started' if law.get('warm') and law['implicit'] == 'newton' else ''}")
 
 
 def hertz_static_check(res: dict, law: dict, mass: float) -> dict:
@@ -150,6 +155,8 @@ def run_case(exe: str, model_xml: str, contact: str, plan: str, runs: int, law: 
         "--cb", repr(law["cb"]), "--kp", ",".join(map(repr, kp)), "--kd", ",".join(map(repr, kd)),
     ]
     cmd += ["--implicit", law["implicit"], "--start", start]
+    if law.get("warm") and law["implicit"] == "newton":
+        cmd += ["--warm-start"]
     if duration:
         cmd += ["--duration", repr(duration)]
     if trace:
@@ -223,6 +230,8 @@ def main() -> None:
     ap.add_argument("--start", choices=("static", "touch"), default="static",
                     help="Hertz cases start with the lowest spheres at their static penetration (like "
                          "crates/sim) or just touching")
+    ap.add_argument("--cold-start", action="store_true",
+                    help="Newton from the explicit force g(v), not from the previous step's forces")
     ap.add_argument("--no-mjcontact", action="store_true", help="skip the MuJoCo-own-contact context rows")
     ap.add_argument("--no-callgrind", action="store_true", help="skip the instruction counts (valgrind)")
     a = ap.parse_args()

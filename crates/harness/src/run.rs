@@ -188,9 +188,14 @@ fn check_swing_clearance(
     pattern: &WalkingPattern,
 ) -> Result<(), HarnessError> {
     let model = &r.model;
-    for s in pattern.iter(200.0) {
+    // The feet only, at 200 Hz over the whole walk (a full `sample` would also solve the IK
+    // and the ZMP: 40 % of the planning time).
+    let n = (pattern.duration() * 200.0 + 1e-9).floor() as usize;
+    for k in 0..=n {
+        let t = k as f64 / 200.0;
+        let feet = pattern.feet_at(t);
         for side in Side::BOTH {
-            let foot = &s.feet[side.index()];
+            let foot = &feet[side.index()];
             if foot.contact != planner::Contact::Air {
                 continue;
             }
@@ -204,7 +209,7 @@ fn check_swing_clearance(
                         sc.source_name,
                         r.gait.h_ao,
                         dip * 1e3,
-                        s.t,
+                        t,
                         p.x,
                         ground
                     )));

@@ -322,47 +322,60 @@ fn plan_at(
             }
         }
     };
-    // Start and end phases: tune their free knot values for the largest margin.
-    let mut shape = PhaseShape::initial(&optimum);
+    // Start and end phases: tune their free knot values for the largest margin. The two are
+    // independent (each phase's knots join the steady hip at t_a or t_b and nothing else),
+    // so they run on two threads; the result is the same as one after the other.
+    let initial = PhaseShape::initial(&optimum);
     let dt = TUNE_DT;
-    if timeline.t_a > 0.0 {
+    let w2 = 0.5 * gait.step_width;
+    let tune_start = || {
+        if timeline.t_a <= 0.0 {
+            return initial.start_vec();
+        }
         let mut evs = Evaluator::new(&kin_search, &feet, spec, 0.0, timeline.t_a, dt);
-        let w2 = 0.5 * gait.step_width;
         let bounds = [(-0.1, 0.1), (-0.5 * gait.ds, 0.5 * gait.ds), (0.0, w2)];
-        let (v, _) = tune(
-            shape.start_vec(),
+        tune(
+            initial.start_vec(),
             [0.04, 0.04, 0.02],
             bounds,
             TUNE_LEVELS,
             |v, bound| {
-                let hip = timeline.hip(&optimum, h_hmax, h_hmin, &shape.with_start(v));
+                let hip = timeline.hip(&optimum, h_hmax, h_hmin, &initial.with_start(v));
                 evs.window_margin(&hip, bound)
             },
-        );
-        shape = shape.with_start(&v);
-    }
-    {
+        )
+        .0
+    };
+    let tune_end = || {
         let len = timeline.t_end - timeline.t_b;
         let mut eve = Evaluator::new(&kin_search, &feet, spec, timeline.t_b, len, dt);
-        let w2 = 0.5 * gait.step_width;
         let bounds = [
             (-0.5 * gait.ds, 0.5 * gait.ds),
             (0.0, w2),
             (0.0, w2),
             (-0.1, 0.1),
         ];
-        let (v, _) = tune(
-            shape.end_vec(),
+        tune(
+            initial.end_vec(),
             [0.04, 0.02, 0.02, 0.04],
             bounds,
             TUNE_LEVELS,
             |v, bound| {
-                let hip = timeline.hip(&optimum, h_hmax, h_hmin, &shape.with_end(v));
+                let hip = timeline.hip(&optimum, h_hmax, h_hmin, &initial.with_end(v));
                 eve.window_margin(&hip, bound)
             },
-        );
-        shape = shape.with_end(&v);
-    }
+        )
+        .0
+    };
+    let (v_start, v_end) = std::thread::scope(|sc| {
+        let start = sc.spawn(tune_start);
+        let v_end = tune_end();
+        let v_start = start
+            .join()
+            .unwrap_or_else(|e| std::panic::resume_unwind(e));
+        (v_start, v_end)
+    });
+    let shape = initial.with_start(&v_start).with_end(&v_end);
     let hip = timeline.hip(&optimum, h_hmax, h_hmin, &shape);
     let mut pattern = WalkingPattern {
         model: model.clone(),
@@ -565,6 +578,33 @@ impl WalkingPattern {
         [f.x, f.z, f.theta]
     }
 
+    /// The two feet at `t` (clamped to the pattern), without the joints, the hip or the ZMP:
+    /// what [`WalkingPattern::sample`] reports in `feet`, at a fraction of its cost.
+    pub fn feet_at(&self, t: f64) -> [FootSample; 2] {
+        let t = t.clamp(0.0, self.duration());
+        let kin = Kin::new(
+            &self.model,
+            &self.terrain,
+            self.timeline.gait.contact_tolerance,
+        );
+        let b = self.body(t);
+        let mut pts = Vec::new();
+        let (_, contacts) = kin.contact_points(&b, &mut pts);
+        Self::foot_samples(&b, contacts)
+    }
+
+    fn foot_samples(b: &BodyState, contacts: [Contact; 2]) -> [FootSample; 2] {
+        [0, 1].map(|i| {
+            let f = &b.feet[i];
+            FootSample {
+                ankle: Vector3::new(f.x[0], f.y, f.z[0]),
+                theta_a: f.theta[0],
+                world_from_foot: Kin::world_from_foot(f),
+                contact: contacts[i],
+            }
+        })
+    }
+
     /// The pattern at time `t` (clamped to `[0, duration]`). Joint angles come from the
     /// limited IK, which [`Planner::plan`] checked on the `margin_dt` grid; between grid
     /// points a limit violation falls back to the unlimited IK (and NaN if out of reach).
@@ -606,15 +646,7 @@ impl WalkingPattern {
         let zmp = zmp_from_frames(&self.model, &frames[0], &frames[1], &frames[2], H, z_ref);
         let hull = convex_hull(&pts);
         let margin = signed_margin([zmp.x, zmp.y], &hull);
-        let feet = [0, 1].map(|i| {
-            let f = &b.feet[i];
-            FootSample {
-                ankle: Vector3::new(f.x[0], f.y, f.z[0]),
-                theta_a: f.theta[0],
-                world_from_foot: Kin::world_from_foot(f),
-                contact: contacts[i],
-            }
-        });
+        let feet = Self::foot_samples(&b, contacts);
         let touching = |i: usize| feet[i].contact != Contact::Air;
         let support = match (touching(0), touching(1)) {
             (true, true) => Support::Double,
