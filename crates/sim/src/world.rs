@@ -738,12 +738,12 @@ impl World {
         }
         // Newton on R(f) = f − g(v + dt·W·f), W = T·Wb·Tᵀ with T_a = [I, −[r_a]×] (the
         // velocity of sphere a's contact point from its body's (v, ω)): the damping force
-        // evaluated at the velocity it produces by the end of the step, started from the
-        // explicit force g(v), with a backtracking line search on |R|² (the bracket saturates
-        // at v_t, where plain Newton cycles). The Newton matrix I − dt·D·W is inverted through
-        // the Woodbury identity in body space (6 per body instead of 3 per sphere).
-        // Warm start: a sphere that was touching in the previous step starts from the damping
-        // force solved then (it changes little from step to step), a new one from g(v).
+        // evaluated at the velocity it produces by the end of the step, with a backtracking
+        // line search on |R|² (the bracket saturates at v_t, where plain Newton cycles). The
+        // Newton matrix I − dt·D·W is inverted through the Woodbury identity in body space (6
+        // per body instead of 3 per sphere). Warm start: a sphere that was touching in the
+        // previous step starts from the damping force solved then (it changes little from step
+        // to step), a new one from the explicit force g(v).
         let dt = self.dt;
         let params = self.params;
         for a in 0..m {
