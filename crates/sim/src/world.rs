@@ -917,12 +917,14 @@ impl Work<'_> {
                 }
             }
         }
-        // mat = I − Wb·S.
+        // mat = I − Wb·S; S is block diagonal (one 6 × 6 block per body), so column j of S is
+        // non-zero only in the rows of j's block (the skipped terms are exact zeros).
         for i in 0..n6 {
             let wr = &self.wb[i * n6..i * n6 + n6];
             for j in 0..n6 {
+                let b0 = j - j % 6;
                 let mut acc = 0.0;
-                for (k, w) in wr.iter().enumerate() {
+                for (k, w) in wr.iter().enumerate().skip(b0).take(6) {
                     acc += w * s[k * n6 + j];
                 }
                 mat[i * n6 + j] = if i == j { 1.0 } else { 0.0 } - acc;
