@@ -300,13 +300,16 @@ pub fn simulate(
 
     let mut controller =
         WalkController::new(model, r.control, tick_dt, r.sim.gravity).with_terrain(&r.terrain);
+    // The planned reference of each tick, sampled into reused buffers.
+    let mut sample_scratch = planner::SampleScratch::default();
+    let mut reference = pattern.sample(0.0);
     'ticks: for n in 1..=n_ticks {
         if opts.stop.is_some_and(|s| s.load(Ordering::Relaxed)) {
             interrupted = true;
             break;
         }
         let t_ref = (n as f64 * tick_dt).min(plan_end);
-        let reference = pattern.sample(t_ref);
+        pattern.sample_into(t_ref, &mut sample_scratch, &mut reference);
         let (q_cmd, qd_cmd) = controller.update(model, &reference, simulation.state());
         let tau_ff = r.control.feedforward.then(|| *controller.tau_ff());
         for _ in 0..substeps {

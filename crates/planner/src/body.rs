@@ -73,7 +73,8 @@ pub(crate) struct Kin<'m> {
     pub(crate) tolerance: f64,
     /// Safety margin of the IK (rad from joint limits, m from full stretch); zero = exact.
     pub(crate) slack: (f64, f64),
-    pub(crate) spheres: [SoleSpheres; 2],
+    /// Owned by a one-off `Kin`, borrowed from a [`crate::WalkingPattern`] when sampling.
+    pub(crate) spheres: std::borrow::Cow<'m, [SoleSpheres; 2]>,
     trunk_com: Vector3<f64>,
 }
 
@@ -84,10 +85,32 @@ impl<'m> Kin<'m> {
             terrain,
             tolerance,
             slack: (0.0, 0.0),
-            spheres: [
-                SoleSpheres::new(model, Side::Left),
-                SoleSpheres::new(model, Side::Right),
-            ],
+            spheres: std::borrow::Cow::Owned(Self::sole_spheres(model)),
+            trunk_com: model.links[RobotModel::ROOT].com,
+        }
+    }
+
+    /// The two feet's sole spheres of `model`.
+    pub(crate) fn sole_spheres(model: &RobotModel) -> [SoleSpheres; 2] {
+        [
+            SoleSpheres::new(model, Side::Left),
+            SoleSpheres::new(model, Side::Right),
+        ]
+    }
+
+    /// As [`Kin::new`] with sole spheres computed once (no allocation).
+    pub(crate) fn with_spheres(
+        model: &'m RobotModel,
+        terrain: &'m Terrain,
+        tolerance: f64,
+        spheres: &'m [SoleSpheres; 2],
+    ) -> Self {
+        Kin {
+            model,
+            terrain,
+            tolerance,
+            slack: (0.0, 0.0),
+            spheres: std::borrow::Cow::Borrowed(spheres),
             trunk_com: model.links[RobotModel::ROOT].com,
         }
     }

@@ -27,7 +27,8 @@ pub use params::{
     ApexHeight, FootEnds, GaitParams, HipHeight, PivotMode, SearchMethod, SearchParams, Stance,
 };
 pub use pattern::{
-    FootPlan, FootSample, PatternSample, Planner, Support, WalkingPattern, foot_trajectories,
+    FootPlan, FootSample, PatternSample, Planner, SampleScratch, Support, WalkingPattern,
+    foot_trajectories,
 };
 pub use phases::Phase;
 pub use spline::{End, Spline, SplineError, solve_cyclic, solve_tridiagonal};

@@ -4,16 +4,32 @@
 /// Convex hull of 2-D points, counter-clockwise, without collinear points (Andrew's monotone
 /// chain). Fewer than three distinct points give the points themselves (a point or segment).
 pub fn convex_hull(points: &[[f64; 2]]) -> Vec<[f64; 2]> {
-    let mut p: Vec<[f64; 2]> = points.to_vec();
+    let mut work = Vec::new();
+    let mut hull = Vec::new();
+    convex_hull_into(points, &mut work, &mut hull);
+    hull
+}
+
+/// [`convex_hull`] into `hull`, with `work` as the sorting buffer (both reused: no allocation
+/// once they have grown).
+pub(crate) fn convex_hull_into(
+    points: &[[f64; 2]],
+    work: &mut Vec<[f64; 2]>,
+    hull: &mut Vec<[f64; 2]>,
+) {
+    let p = work;
+    p.clear();
+    p.extend_from_slice(points);
+    hull.clear();
     p.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
     p.dedup_by(|a, b| (a[0] - b[0]).abs() < 1e-12 && (a[1] - b[1]).abs() < 1e-12);
     if p.len() < 3 {
-        return p;
+        hull.extend_from_slice(p);
+        return;
     }
     let cross = |o: [f64; 2], a: [f64; 2], b: [f64; 2]| {
         (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
     };
-    let mut hull: Vec<[f64; 2]> = Vec::with_capacity(2 * p.len());
     let n = p.len();
     for pass in 0..2 {
         let start = hull.len();
@@ -30,9 +46,9 @@ pub fn convex_hull(points: &[[f64; 2]]) -> Vec<[f64; 2]> {
     }
     if hull.len() < 3 {
         // All collinear: keep the extreme points.
-        return vec![p[0], p[p.len() - 1]];
+        hull.clear();
+        hull.extend_from_slice(&[p[0], p[n - 1]]);
     }
-    hull
 }
 
 fn dist_to_segment(q: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {

@@ -4,11 +4,11 @@
 use model::{RobotModel, Side, Terrain};
 use nalgebra::{Isometry3, Vector3};
 
-use crate::body::{BodyState, Kin, body_at, contact_losses};
+use crate::body::{BodyState, Kin, SoleSpheres, body_at, contact_losses};
 use crate::error::PlanError;
 use crate::foot::{Contact, FootTrajectory};
 use crate::hip::{HipParams, HipTrajectory};
-use crate::margin::{convex_hull, signed_margin};
+use crate::margin::{convex_hull, convex_hull_into, signed_margin};
 use crate::params::{GaitParams, HipHeight, Stance};
 use crate::phases::{Phase, PhaseShape, Timeline};
 use crate::search::{Evaluator, search, tune};
@@ -91,6 +91,18 @@ pub struct WalkingPattern {
     min_margin: f64,
     min_margin_t: f64,
     evaluations: usize,
+    /// The model's sole spheres, computed once for [`WalkingPattern::sample_into`].
+    spheres: [SoleSpheres; 2],
+}
+
+/// Reusable buffers of [`WalkingPattern::sample_into`] (sampling without allocation once they
+/// have grown).
+#[derive(Debug, Default)]
+pub struct SampleScratch {
+    poses: Vec<Isometry3<f64>>,
+    frames: [Vec<LinkFrame>; 3],
+    pts: Vec<[f64; 2]>,
+    hull_work: Vec<[f64; 2]>,
 }
 
 /// Safety margin of the search's IK from the joint limits, rad.
@@ -390,6 +402,7 @@ fn plan_at(
         min_margin: f64::INFINITY,
         min_margin_t: 0.0,
         evaluations,
+        spheres: Kin::sole_spheres(model),
     };
     pattern.check_whole_walk(&kin)?;
     Ok(pattern)
@@ -582,11 +595,7 @@ impl WalkingPattern {
     /// what [`WalkingPattern::sample`] reports in `feet`, at a fraction of its cost.
     pub fn feet_at(&self, t: f64) -> [FootSample; 2] {
         let t = t.clamp(0.0, self.duration());
-        let kin = Kin::new(
-            &self.model,
-            &self.terrain,
-            self.timeline.gait.contact_tolerance,
-        );
+        let kin = self.kin();
         let b = self.body(t);
         let mut pts = Vec::new();
         let (_, contacts) = kin.contact_points(&b, &mut pts);
@@ -609,12 +618,33 @@ impl WalkingPattern {
     /// limited IK, which [`Planner::plan`] checked on the `margin_dt` grid; between grid
     /// points a limit violation falls back to the unlimited IK (and NaN if out of reach).
     pub fn sample(&self, t: f64) -> PatternSample {
-        let t = t.clamp(0.0, self.duration());
-        let kin = Kin::new(
+        self.sample_with(t, &mut SampleScratch::default(), Vec::new())
+    }
+
+    /// [`WalkingPattern::sample`] into `out`, reusing `scratch` and `out`'s support polygon:
+    /// no allocation once the buffers have grown (the harness's per-tick path).
+    pub fn sample_into(&self, t: f64, scratch: &mut SampleScratch, out: &mut PatternSample) {
+        let polygon = std::mem::take(&mut out.support_polygon);
+        *out = self.sample_with(t, scratch, polygon);
+    }
+
+    fn kin(&self) -> Kin<'_> {
+        Kin::with_spheres(
             &self.model,
             &self.terrain,
             self.timeline.gait.contact_tolerance,
-        );
+            &self.spheres,
+        )
+    }
+
+    fn sample_with(
+        &self,
+        t: f64,
+        sc: &mut SampleScratch,
+        mut polygon: Vec<[f64; 2]>,
+    ) -> PatternSample {
+        let t = t.clamp(0.0, self.duration());
+        let kin = self.kin();
         let at_rest = t <= 0.0 || t >= self.duration();
         let hs = if at_rest {
             [t, t, t]
@@ -622,17 +652,19 @@ impl WalkingPattern {
             [t - H, t, t + H]
         };
         let mut qs = [[0.0; 12]; 3];
-        let mut frames: [Vec<LinkFrame>; 3] = Default::default();
-        let mut bodies = Vec::with_capacity(3);
+        let mut bodies = [None; 3];
+        let n_links = self.model.links.len();
         for k in 0..3 {
             let b = self.body(hs[k]);
             qs[k] = kin.ik(&b).unwrap_or_else(|_| self.unlimited_ik(&kin, &b));
             let wt = kin.world_from_trunk(&b);
-            let poses = self.model.forward_kinematics(&wt, &qs[k]);
-            link_frames(&self.model, &poses, &mut frames[k]);
-            bodies.push(b);
+            sc.poses.resize(n_links, wt);
+            self.model
+                .forward_kinematics_into(&wt, &qs[k], &mut sc.poses);
+            link_frames(&self.model, &sc.poses, &mut sc.frames[k]);
+            bodies[k] = Some(b);
         }
-        let b = bodies[1];
+        let b = bodies[1].unwrap_or_else(|| unreachable!("three bodies were made"));
         let mut qd = [0.0; 12];
         let mut qdd = [0.0; 12];
         if !at_rest {
@@ -641,11 +673,17 @@ impl WalkingPattern {
                 qdd[j] = (qs[2][j] - 2.0 * qs[1][j] + qs[0][j]) / (H * H);
             }
         }
-        let mut pts = Vec::new();
-        let (z_ref, contacts) = kin.contact_points(&b, &mut pts);
-        let zmp = zmp_from_frames(&self.model, &frames[0], &frames[1], &frames[2], H, z_ref);
-        let hull = convex_hull(&pts);
-        let margin = signed_margin([zmp.x, zmp.y], &hull);
+        let (z_ref, contacts) = kin.contact_points(&b, &mut sc.pts);
+        let zmp = zmp_from_frames(
+            &self.model,
+            &sc.frames[0],
+            &sc.frames[1],
+            &sc.frames[2],
+            H,
+            z_ref,
+        );
+        convex_hull_into(&sc.pts, &mut sc.hull_work, &mut polygon);
+        let margin = signed_margin([zmp.x, zmp.y], &polygon);
         let feet = Self::foot_samples(&b, contacts);
         let touching = |i: usize| feet[i].contact != Contact::Air;
         let support = match (touching(0), touching(1)) {
@@ -667,7 +705,7 @@ impl WalkingPattern {
             qdd,
             zmp,
             margin,
-            support_polygon: hull,
+            support_polygon: polygon,
         }
     }
 
