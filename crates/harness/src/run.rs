@@ -190,9 +190,7 @@ fn check_swing_clearance(
     let model = &r.model;
     // The feet only, at 200 Hz over the whole walk (a full `sample` would also solve the IK
     // and the ZMP: 40 % of the planning time).
-    let n = (pattern.duration() * 200.0 + 1e-9).floor() as usize;
-    for k in 0..=n {
-        let t = k as f64 / 200.0;
+    for t in pattern.sample_times(200.0) {
         let feet = pattern.feet_at(t);
         for side in Side::BOTH {
             let foot = &feet[side.index()];

@@ -651,20 +651,18 @@ impl WalkingPattern {
         } else {
             [t - H, t, t + H]
         };
+        let bodies = hs.map(|h| self.body(h));
         let mut qs = [[0.0; 12]; 3];
-        let mut bodies = [None; 3];
         let n_links = self.model.links.len();
-        for k in 0..3 {
-            let b = self.body(hs[k]);
-            qs[k] = kin.ik(&b).unwrap_or_else(|_| self.unlimited_ik(&kin, &b));
-            let wt = kin.world_from_trunk(&b);
+        for (k, b) in bodies.iter().enumerate() {
+            qs[k] = kin.ik(b).unwrap_or_else(|_| self.unlimited_ik(&kin, b));
+            let wt = kin.world_from_trunk(b);
             sc.poses.resize(n_links, wt);
             self.model
                 .forward_kinematics_into(&wt, &qs[k], &mut sc.poses);
             link_frames(&self.model, &sc.poses, &mut sc.frames[k]);
-            bodies[k] = Some(b);
         }
-        let b = bodies[1].unwrap_or_else(|| unreachable!("three bodies were made"));
+        let b = bodies[1];
         let mut qd = [0.0; 12];
         let mut qdd = [0.0; 12];
         if !at_rest {
@@ -723,8 +721,15 @@ impl WalkingPattern {
 
     /// Samples at `rate_hz` from t = 0 to the end (inclusive when it falls on the grid).
     pub fn iter(&self, rate_hz: f64) -> impl Iterator<Item = PatternSample> + '_ {
+        let mut scratch = SampleScratch::default();
+        self.sample_times(rate_hz)
+            .map(move |t| self.sample_with(t, &mut scratch, Vec::new()))
+    }
+
+    /// The instants of [`WalkingPattern::iter`]: `0, 1 / rate_hz, …` up to the duration.
+    pub fn sample_times(&self, rate_hz: f64) -> impl Iterator<Item = f64> + use<> {
         let n = (self.duration() * rate_hz + 1e-9).floor() as usize;
-        (0..=n).map(move |i| self.sample(i as f64 / rate_hz))
+        (0..=n).map(move |i| i as f64 / rate_hz)
     }
 
     /// Samples at the default 1 kHz.
