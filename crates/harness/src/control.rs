@@ -151,6 +151,8 @@ pub struct WalkController {
     gravity: f64,
     dt: f64,
     poses: Vec<Isometry3<f64>>,
+    /// World mass centre of every link at `poses` (feed-forward buffer).
+    link_coms: Vec<Vector3<f64>>,
     prev_com_ref: Option<Vector3<f64>>,
     offset: Vector2<f64>,
     drift: Vector2<f64>,
@@ -159,7 +161,7 @@ pub struct WalkController {
     have_prev: bool,
     prev_cd_ref: Option<Vector3<f64>>,
     cdd_ref: Vector3<f64>,
-    /// `subtree[i][l]`: link l is distal to actuated joint i.
+    /// `subtree[l][i]`: link l is distal to actuated joint i.
     subtree: Vec<[bool; NUM_JOINTS]>,
     mass: f64,
     tau_ff: [f64; NUM_JOINTS],
@@ -178,6 +180,7 @@ impl WalkController {
             gravity,
             dt,
             poses: vec![Isometry3::identity(); model.links.len()],
+            link_coms: vec![Vector3::zeros(); model.links.len()],
             prev_com_ref: None,
             offset: Vector2::zeros(),
             drift: Vector2::zeros(),
@@ -260,8 +263,11 @@ impl WalkController {
     /// ankles by the planned ZMP's offset from the load-weighted ankle point). For joint i with
     /// axis `a` through `o`: `τ_i = −a · [Σ_distal (c_l − o) × m_l·g⃗ + (p_f − o) × F_f]`.
     /// A swinging foot has no reaction, so its leg gets pure gravity compensation.
-    fn feedforward(&mut self, model: &RobotModel, r: &PatternSample) {
-        let w = planned_load_share(r);
+    fn feedforward(&mut self, model: &RobotModel, r: &PatternSample, w: [f64; 2]) {
+        // Every link's mass centre once (the joint loop below visits each up to 12 times).
+        for (l, c) in self.link_coms.iter_mut().enumerate() {
+            *c = model.link_com_world(l, &self.poses);
+        }
         let g_vec = Vector3::new(0.0, 0.0, -self.gravity);
         let f_tot = self.mass * (self.cdd_ref - g_vec);
         let centre = w[0] * r.feet[0].ankle + w[1] * r.feet[1].ankle;
@@ -274,8 +280,7 @@ impl WalkController {
             let mut m = Vector3::zeros();
             for (l, link) in model.links.iter().enumerate() {
                 if self.subtree[l][i] {
-                    let c = (self.poses[l] * nalgebra::Point3::from(link.com)).coords;
-                    m += (c - o).cross(&(link.mass * g_vec));
+                    m += (self.link_coms[l] - o).cross(&(link.mass * g_vec));
                 }
             }
             let side = i / 6;
@@ -317,8 +322,9 @@ impl WalkController {
             self.cdd_ref += a * ((cd_ref - prev) / self.dt - self.cdd_ref);
         }
         self.prev_cd_ref = Some(cd_ref);
+        let share = planned_load_share(r);
         if self.params.feedforward {
-            self.feedforward(model, r);
+            self.feedforward(model, r, share);
         }
         if !self.params.enabled {
             return (self.q, self.qd);
@@ -328,7 +334,6 @@ impl WalkController {
         // loaded feet's ankles from their planned places, low-passed (T = 50 ms). The
         // feedback below works in the frame of the feet, so landing a few centimetres off the
         // plan does not read as a balance error.
-        let share = planned_load_share(r);
         let mut w_sum = 0.0;
         let mut d_sum = Vector2::zeros();
         for side in Side::BOTH {
@@ -377,7 +382,7 @@ impl WalkController {
         );
         trunk.rotation = tilt * trunk.rotation;
         if p.foot_placement {
-            self.place_swing_foot(model, r, st);
+            self.place_swing_foot(model, r, st, share);
         }
         self.guard_clearance(model, r);
         let trunk_inv = trunk.inverse();
@@ -420,8 +425,13 @@ impl WalkController {
     /// mean weighted by [`planned_load_share`]: the trunk, commanded without a shift, thereby
     /// keeps its planned place relative to the foot that bears the weight, and moves smoothly
     /// to the new foot's frame across double support.
-    fn place_swing_foot(&mut self, model: &RobotModel, r: &PatternSample, st: &SimState) {
-        let w = planned_load_share(r);
+    fn place_swing_foot(
+        &mut self,
+        model: &RobotModel,
+        r: &PatternSample,
+        st: &SimState,
+        w: [f64; 2],
+    ) {
         let w_sum = w[0] + w[1];
         if w_sum <= 0.0 {
             return;
