@@ -142,7 +142,7 @@ impl FallDiagnosis {
                 .push("the measured ZMP was inside the support polygon until the end".to_string()),
         }
         if let Some(t) = first_zmp_exit {
-            parts.push(format!("it first reached the edge at t = {t:.3} s"));
+            parts.push(format!("it first left the support polygon at t = {t:.3} s"));
         }
         match self.slip_since {
             Some(t) => parts.push(format!("a sole was slipping since t = {t:.3} s")),
