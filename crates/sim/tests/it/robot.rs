@@ -599,11 +599,31 @@ fn implicit_servo_falls_back_to_the_clipped_explicit_torque_near_the_limit() {
         })
         .unwrap();
     let g = &sim.config().gains;
-    let expect = g.kp[knee] * (q[knee] - s.q[knee]) - g.kd[knee] * s.qd[knee];
     assert!(!s.saturated[knee]);
-    assert_eq!(s.tau[knee], expect);
     assert!(
         s.tau[knee] < g.kp[knee] * 0.01,
         "the implicit torque already sees the motion"
     );
+    // The reported torques are the ones that acted: applied as plain torques from the same
+    // start, they give the same step.
+    let (tau, q1, qd1) = (s.tau, s.q, s.qd);
+    let mut sim3 = sim::Simulation::new(
+        &model,
+        &model::Terrain::flat(),
+        sim.config().clone(),
+        nalgebra::Isometry3::translation(0.0, 0.0, 2.0),
+        &crouch(),
+    )
+    .unwrap();
+    let s3 = sim3.step(Command::Torque(&tau)).unwrap();
+    for i in 0..NUM_JOINTS {
+        assert!(
+            (s3.qd[i] - qd1[i]).abs() < 1e-9 && (s3.q[i] - q1[i]).abs() < 1e-12,
+            "joint {i}: q̇ {} vs {}, q {} vs {}",
+            s3.qd[i],
+            qd1[i],
+            s3.q[i],
+            q1[i]
+        );
+    }
 }
