@@ -106,9 +106,9 @@ pub struct SampleScratch {
 }
 
 /// Safety margin of the search's IK from the joint limits, rad.
-const IK_SLACK_RAD: f64 = 0.02;
+pub(crate) const IK_SLACK_RAD: f64 = 0.02;
 /// Safety margin of the search's IK from the stretched leg, m.
-const IK_SLACK_M: f64 = 0.005;
+pub(crate) const IK_SLACK_M: f64 = 0.005;
 
 /// Sample step of the start / end knot tuning, s (contact losses are sampled exactly).
 const TUNE_DT: f64 = 0.03;

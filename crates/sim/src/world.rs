@@ -656,10 +656,10 @@ impl World {
         }
     }
 
-    /// Replaces the explicit damping forces f_e by the solution of (I − dt·D·W)·f = f_e, where
-    /// D = ∂f/∂v (per sphere, 3×3) and W = J·M⁻¹·Jᵀ is the contact-space inverse inertia:
-    /// the damping force evaluated at the velocity it itself produces by the end of the step
-    /// (backward Euler for the damping, explicit for the elastic part).
+    /// Replaces the explicit damping forces by the solution f of f = g(v + dt·W·f), where g is
+    /// the damping law and W = J·M⁻¹·Jᵀ the contact-space inverse inertia: the damping force
+    /// evaluated at the velocity it itself produces by the end of the step (backward Euler
+    /// for the damping, explicit for the elastic part), by warm-started Newton (see below).
     fn implicit_damping(&mut self) {
         let sc = &mut self.scratch;
         let m = sc.active.len();

@@ -59,6 +59,12 @@ fn feet_lie_flat_on_every_slope() {
         "fixed-pivot rough-terrain margin {}",
         p.min_margin()
     );
+    assert!(
+        splined.min_margin() < p.min_margin(),
+        "the splined pivot should lose margin: {} vs fixed {}",
+        splined.min_margin(),
+        p.min_margin()
+    );
     let sole = &model.links[model.feet[0]].contacts;
     let mut checked = 0;
     for side in Side::BOTH {
