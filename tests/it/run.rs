@@ -261,7 +261,9 @@ fn a_saturation_storm_is_flagged() {
         .filter(|(i, _)| model::JOINT_NAMES[*i].ends_with("knee"))
         .collect();
     assert!(!knees.is_empty(), "{:?}", out.saturation_storms);
-    assert!(out.summary.joints["l_knee"].saturations as f64 * 5e-4 >= harness::STORM_TIME);
+    assert!(
+        out.summary.joints["l_knee"].saturations as f64 * harness::WALK_DT >= harness::STORM_TIME
+    );
     if out.summary.fell {
         assert!(
             out.summary

@@ -126,6 +126,15 @@ fn list(s: &str, what: &str) -> Result<Vec<f64>, String> {
         .collect()
 }
 
+/// A comma-separated list of exactly one value per joint.
+fn joint_list(s: &str, what: &str) -> Result<Vec<f64>, String> {
+    let v = list(s, what)?;
+    if v.len() != NUM_JOINTS {
+        return Err(format!("{what}: {} values, expected {NUM_JOINTS}", v.len()));
+    }
+    Ok(v)
+}
+
 fn run() -> Result<(), String> {
     let model = RobotModel::default_biped();
     let mut base = SimConfig::default_for(&model);
@@ -146,8 +155,8 @@ fn run() -> Result<(), String> {
             "--dt" => dts = list(&v()?, "--dt")?,
             "--runs" => runs = v()?.parse().map_err(|e| format!("--runs: {e}"))?,
             "--duration" => duration = Some(v()?.parse().map_err(|e| format!("--duration: {e}"))?),
-            "--kp" => kp = Some(list(&v()?, "--kp")?),
-            "--kd" => kd = Some(list(&v()?, "--kd")?),
+            "--kp" => kp = Some(joint_list(&v()?, "--kp")?),
+            "--kd" => kd = Some(joint_list(&v()?, "--kd")?),
             "--E" => base.contact.e_m = v()?.parse().map_err(|e| format!("--E: {e}"))?,
             "--Cr" => base.contact.cr = v()?.parse().map_err(|e| format!("--Cr: {e}"))?,
             "--vt" => base.contact.v_t = v()?.parse().map_err(|e| format!("--vt: {e}"))?,
