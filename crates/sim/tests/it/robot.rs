@@ -581,14 +581,17 @@ fn implicit_servo_falls_back_to_the_clipped_explicit_torque_near_the_limit() {
     assert!(s.saturated[knee]);
     assert_eq!(s.saturation_count[knee], 1);
     // Small targets use the implicit spring: the reported torque is Kp (q_ref - q1) - Kd q1'.
-    let mut sim2 = sim::Simulation::new(
-        &model,
-        &model::Terrain::flat(),
-        sim.config().clone(),
-        nalgebra::Isometry3::translation(0.0, 0.0, 2.0),
-        &crouch(),
-    )
-    .unwrap();
+    let hanging = || {
+        sim::Simulation::new(
+            &model,
+            &model::Terrain::flat(),
+            sim.config().clone(),
+            nalgebra::Isometry3::translation(0.0, 0.0, 2.0),
+            &crouch(),
+        )
+        .unwrap()
+    };
+    let mut sim2 = hanging();
     let mut q = crouch();
     q[knee] += 0.01;
     let s = sim2
@@ -607,14 +610,7 @@ fn implicit_servo_falls_back_to_the_clipped_explicit_torque_near_the_limit() {
     // The reported torques are the ones that acted: applied as plain torques from the same
     // start, they give the same step.
     let (tau, q1, qd1) = (s.tau, s.q, s.qd);
-    let mut sim3 = sim::Simulation::new(
-        &model,
-        &model::Terrain::flat(),
-        sim.config().clone(),
-        nalgebra::Isometry3::translation(0.0, 0.0, 2.0),
-        &crouch(),
-    )
-    .unwrap();
+    let mut sim3 = hanging();
     let s3 = sim3.step(Command::Torque(&tau)).unwrap();
     for i in 0..NUM_JOINTS {
         assert!(
