@@ -39,6 +39,10 @@ enum Command {
         /// Simulated time, s (default: the plan's duration plus the scenario's settle time).
         #[arg(long)]
         duration: Option<f64>,
+        /// Log every simulator step (dt, 0.5 ms by default) instead of every control tick
+        /// (1 ms): for checking the physics step by step (docs/logging.md).
+        #[arg(long)]
+        every_step: bool,
     },
     /// Plan a scenario and write the walking pattern as CSV (and plots).
     Plan {
@@ -140,6 +144,7 @@ fn run(cli: Cli) -> Result<ExitCode, HarnessError> {
             output,
             summary,
             duration,
+            every_step,
         } => {
             let sc = load(&scenario)?;
             if let Some(d) = duration {
@@ -170,6 +175,7 @@ fn run(cli: Cli) -> Result<ExitCode, HarnessError> {
                 stop: Some(&STOP),
                 progress: if tty { Some(&bar) } else { None },
                 series_hz: None,
+                log_every_step: every_step,
             };
             let outcome = harness::run(&sc, &opts)?;
             if tty {

@@ -33,6 +33,9 @@ pub struct RunOptions<'a> {
     pub progress: Option<&'a (dyn Fn(f64, f64) + Sync)>,
     /// Keep a time series of every joint's torque and speed at this rate (for sweeps), Hz.
     pub series_hz: Option<f64>,
+    /// Log every simulator step instead of every control tick (`gaitlab run --every-step`;
+    /// for checks of the physics, such as Newton's law on every step).
+    pub log_every_step: bool,
 }
 
 impl std::fmt::Debug for RunOptions<'_> {
@@ -42,6 +45,7 @@ impl std::fmt::Debug for RunOptions<'_> {
             .field("summary", &self.summary)
             .field("duration", &self.duration)
             .field("series_hz", &self.series_hz)
+            .field("log_every_step", &self.log_every_step)
             .finish_non_exhaustive()
     }
 }
@@ -218,6 +222,43 @@ fn check_swing_clearance(
     Ok(())
 }
 
+/// Hands one simulator state and the planned reference it tracks to the recorder.
+fn record_tick<W: Write + std::io::Seek>(
+    rec: &mut Recorder<W>,
+    model: &model::RobotModel,
+    st: &sim::SimState,
+    reference: &planner::PatternSample,
+    poly_buf: &mut Vec<[f64; 2]>,
+) -> Result<(), crate::log::LogError> {
+    poly_buf.clear();
+    poly_buf.extend(st.support_polygon.iter().map(|v| [v.x, v.y]));
+    // The simulator gives foot wrenches in world axes; the log wants each foot's frame.
+    let foot_wrench = [Side::Left, Side::Right].map(|side| {
+        let (f, m) = st.foot_wrench[side.index()];
+        let r = st.world_from_link[model.feet[side.index()]].rotation;
+        (
+            r.inverse_transform_vector(&f),
+            r.inverse_transform_vector(&m),
+        )
+    });
+    rec.tick(&LogTick {
+        t: st.t,
+        world_from_link: &st.world_from_link,
+        q: &st.q,
+        qd: &st.qd,
+        tau: &st.tau,
+        q_planned: &reference.q,
+        qd_planned: &reference.qd,
+        zmp_measured: st.zmp,
+        zmp_planned: reference.zmp,
+        foot_wrench,
+        support_polygon_measured: poly_buf.as_slice(),
+        support_polygon_planned: reference.support_polygon.as_slice(),
+        margin_measured: st.margin,
+        margin_planned: reference.margin,
+    })
+}
+
 /// Runs a scenario end to end. Bad input fails before any file is created.
 pub fn run(sc: &LoadedScenario, opts: &RunOptions<'_>) -> Result<RunOutcome, HarnessError> {
     let r = resolve(sc)?;
@@ -310,7 +351,7 @@ pub fn simulate(
         pattern.sample_into(t_ref, &mut sample_scratch, &mut reference);
         let (q_cmd, qd_cmd) = controller.update(model, &reference, simulation.state());
         let tau_ff = r.control.feedforward.then(|| *controller.tau_ff());
-        for _ in 0..substeps {
+        for sub in 0..substeps {
             let result = simulation.step(Command::Servo {
                 q: &q_cmd,
                 qd: &qd_cmd,
@@ -369,6 +410,13 @@ pub fn simulate(
                 }
             }
             prev_sat = st.saturated;
+            // Every simulator step but the tick's last (logged below with the tick's events).
+            if opts.log_every_step
+                && sub + 1 < substeps
+                && let Some((_, rec)) = log.as_mut()
+            {
+                record_tick(rec, model, st, &reference, &mut poly_buf).map_err(log_err)?;
+            }
         }
         let st = simulation.state();
         let in_plan = n as f64 * tick_dt <= plan_end + 1e-12;
@@ -434,34 +482,7 @@ pub fn simulate(
                 last_step = reference.step;
                 last_support = Some(reference.support);
             }
-            poly_buf.clear();
-            poly_buf.extend(st.support_polygon.iter().map(|v| [v.x, v.y]));
-            // The simulator gives foot wrenches in world axes; the log wants each foot's frame.
-            let foot_wrench = [Side::Left, Side::Right].map(|side| {
-                let (f, m) = st.foot_wrench[side.index()];
-                let r = st.world_from_link[model.feet[side.index()]].rotation;
-                (
-                    r.inverse_transform_vector(&f),
-                    r.inverse_transform_vector(&m),
-                )
-            });
-            rec.tick(&LogTick {
-                t: st.t,
-                world_from_link: &st.world_from_link,
-                q: &st.q,
-                qd: &st.qd,
-                tau: &st.tau,
-                q_planned: &reference.q,
-                qd_planned: &reference.qd,
-                zmp_measured: st.zmp,
-                zmp_planned: reference.zmp,
-                foot_wrench,
-                support_polygon_measured: poly_buf.as_slice(),
-                support_polygon_planned: reference.support_polygon.as_slice(),
-                margin_measured: st.margin,
-                margin_planned: reference.margin,
-            })
-            .map_err(log_err)?;
+            record_tick(rec, model, st, &reference, &mut poly_buf).map_err(log_err)?;
         }
         if series_every.is_some_and(|k| n % k == 0) {
             series.push(SeriesRow {

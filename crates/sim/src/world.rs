@@ -507,6 +507,42 @@ impl World {
         }
     }
 
+    /// Sets the velocities of a multibody: the free root's mass-centre linear velocity and
+    /// angular velocity (world frame, m/s and rad/s; ignored for a fixed root) and the rate of
+    /// every revolute joint (rad/s, revolute-joint order). The bodies' velocities
+    /// ([`World::body_velocity`]) follow at the next [`World::step`]. Returns `false` (and
+    /// changes nothing) without a multibody or if `qd` is not one rate per joint.
+    pub fn set_velocities(&mut self, lin: &Vector3<f64>, ang: &Vector3<f64>, qd: &[f64]) -> bool {
+        let Some(mbi) = self.mb else {
+            return false;
+        };
+        if qd.len() != self.joints.len() {
+            return false;
+        }
+        let free_root = !self.fixed_root;
+        let Some(m) = self.pw.multibody_joints.get_multibody_mut(mbi) else {
+            return false;
+        };
+        let mut ids = Vec::with_capacity(qd.len());
+        for j in &self.joints {
+            match m.link(j.link) {
+                Some(l) => ids.push(l.assembly_id()),
+                None => return false,
+            }
+        }
+        let mut v = m.generalized_velocity_mut();
+        if free_root {
+            for r in 0..3 {
+                v[r] = lin[r];
+                v[3 + r] = ang[r];
+            }
+        }
+        for (&id, &rate) in ids.iter().zip(qd) {
+            v[id] = rate;
+        }
+        true
+    }
+
     /// Sets rapier's implicit joint spring and damper on revolute joint `k`: generalised force
     /// −kp·(q − q_ref) − kd·q̇, integrated backward-Euler inside the multibody solve (the force
     /// actually applied over a step is −kp·(q_{n+1} − q_ref) − kd·q̇_{n+1}). `kp = kd = 0`

@@ -14,10 +14,12 @@ fn run(text: &str, duration: f64) -> harness::Summary {
 
 #[test]
 fn open_loop_falls_where_the_stabiliser_walks() {
-    // Without the stabiliser the default walk tips over in the first steps (issue 5).
-    let open = run("[control]\nstabilizer = false\n", 3.5);
+    // Without the stabiliser the default walk tips over in the first steps: after 4 of its 10
+    // steps, at t = 4.87 s, on the simulator with the free root integrated about its mass
+    // centre (after 1 step, at 2.53 s, before that fix; issue 12, docs/control.md).
+    let open = run("[control]\nstabilizer = false\n", 6.0);
     assert!(open.fell, "open loop did not fall: {open:?}");
-    assert!(open.fall_time_s.unwrap() < 3.5);
+    assert!(open.fall_time_s.unwrap() < 6.0);
     // With it, the same 3.5 s hold two completed steps, no fall, no saturation.
     let closed = run("", 3.5);
     assert!(!closed.fell, "{:?}", closed.fall_reason);
@@ -49,6 +51,10 @@ fn feedforward_equals_the_standing_torques_of_the_simulator() {
     // Standing still in the planned start posture, the servo's PD part dies out and the
     // torques the simulator applies are what holds the robot up: they must equal the
     // controller's quasi-static feed-forward (computed from the model, not from rapier).
+    // The start excites the robot's fore-aft sway on its joint servos (the feet stay put),
+    // about 2.2 Hz and 4-5 % of critical damping: ±19 N of horizontal ground force at 0.5 s,
+    // ±3 N at 3 s (measured with Newton's law holding on every step), so the torques are
+    // compared after 4 s.
     use harness::{ControlParams, WalkController};
     use sim::{Command, Simulation};
     let sc = LoadedScenario::builtin_default();
@@ -70,7 +76,7 @@ fn feedforward_equals_the_standing_torques_of_the_simulator() {
     let substeps = (1e-3 / r.sim.dt).round() as usize;
     let mut ctl = WalkController::new(&r.model, params, substeps as f64 * r.sim.dt, 9.81);
     let mut ff = [0.0; 12];
-    for _ in 0..500 {
+    for _ in 0..4000 {
         let (q, qd) = ctl.update(&r.model, &s0, simulation.state());
         ff = *ctl.tau_ff();
         for _ in 0..substeps {

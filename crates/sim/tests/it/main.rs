@@ -2,4 +2,5 @@
 
 mod bodies;
 mod common;
+mod conservation;
 mod robot;

@@ -403,7 +403,9 @@ fn zmp_is_under_the_com_when_standing_on_a_slope() {
     for c in &sim.state().contacts {
         assert!(c.penetration > 0.0, "a sphere is not on the slope: {c:?}");
     }
-    for _ in 0..2000 {
+    // 4 s: the start excites the robot's lightly damped fore-aft sway on its servos (about
+    // 2 Hz, 4-5 % of critical damping), which is not static yet after 1 s.
+    for _ in 0..8000 {
         sim.step(Command::Servo {
             q: &q,
             qd: &[0.0; NUM_JOINTS],
