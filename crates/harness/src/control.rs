@@ -70,9 +70,6 @@ const LIFT_TIME: f64 = 0.05;
 /// Time constant of the swing-foot placement correction, s.
 const PLACE_TIME: f64 = 0.05;
 
-/// Fraction of the stance foot's drift from plan that each step takes back.
-const PLACE_RETURN: f64 = 0.3;
-
 /// Foot load below which a foot does not count as bearing weight, N.
 const MIN_LOAD: f64 = 20.0;
 
@@ -418,10 +415,11 @@ impl WalkController {
     /// Swing-foot placement: the commanded feet are the planned ones shifted by `place[i]`
     /// (plan frame). While a foot swings, its shift is driven (time constant
     /// [`PLACE_TIME`]) so that, with the stance foot where it really is (tilted, slipped) and
-    /// the joints at their targets, it would land at its planned place plus the stance foot's
-    /// offset from plan, less [`PLACE_RETURN`] of it: the planned step relative to the real
-    /// stance foot, pulled a little back onto the planned footholds each step (horizontally;
-    /// heights stay those of the plan frame). The shifts are re-centred every tick on their
+    /// the joints at their targets, it would land at its planned place (horizontally; heights
+    /// stay those of the plan frame). Until the physics fix of issue 12 it aimed at the
+    /// planned step from the real stance foot and took back only 30 % of that foot's offset
+    /// per step; with the fixed simulator that left the footholds up to 28 mm behind the plan
+    /// and the measured ZMP 13 mm behind the planned one on average (docs/control.md). The shifts are re-centred every tick on their
     /// mean weighted by [`planned_load_share`]: the trunk, commanded without a shift, thereby
     /// keeps its planned place relative to the foot that bears the weight, and moves smoothly
     /// to the new foot's frame across double support.
@@ -450,10 +448,7 @@ impl WalkController {
             let cmd_i = shifted(&r.feet[i].world_from_foot, &self.place[i]);
             let actual_s = &st.world_from_link[model.feet[s]];
             let predicted = actual_s * cmd_s.inverse() * cmd_i;
-            let drift_s = actual_s.translation.vector - planned_s.translation.vector;
-            let desired =
-                r.feet[i].world_from_foot.translation.vector + (1.0 - PLACE_RETURN) * drift_s;
-            let e = desired - predicted.translation.vector;
+            let e = r.feet[i].world_from_foot.translation.vector - predicted.translation.vector;
             // Horizontal only: the heights stay those of the plan frame, so the heel strikes
             // when planned.
             self.place[i] += a * Vector3::new(e.x, e.y, 0.0);

@@ -271,7 +271,7 @@ pub struct ControlSection {
 #[derive(Debug, Clone, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct OutputSection {
-    /// Rate of `/tf` and `/joint_states` in the log, Hz (default: every step).
+    /// Rate of `/tf` in the log, Hz (default: every control tick).
     pub log_rate_hz: Num,
 }
 
