@@ -39,11 +39,11 @@ pub struct Simulation {
 }
 
 impl Simulation {
-    /// The robot in joint posture `q0`, trunk at `world_from_trunk` but moved vertically so
-    /// that the lowest sole spheres (all those within 1 mm of the lowest) press into the
-    /// ground by their static Hertz penetration for an equal share of the weight: no drop,
-    /// and the settling that follows stays well below 1 mm. With `cfg.fixed_base` the trunk is
-    /// welded where given. Velocities start at zero.
+    /// The robot in joint posture `q0`, trunk at `world_from_trunk` but moved vertically and
+    /// tilted rigidly by the few milliradians that put it in static equilibrium on its sole
+    /// springs (the contact forces carry the weight, their centre of pressure under the mass
+    /// centre; see `static_placement`): no drop, no rocking start. With `cfg.fixed_base` the
+    /// trunk is welded where given. Velocities start at zero.
     pub fn new(
         model: &RobotModel,
         terrain: &Terrain,
@@ -72,10 +72,11 @@ impl Simulation {
         for i in 0..NUM_JOINTS {
             q_world[jmap[i]] = q0[i];
         }
-        let mut start = world_from_trunk;
-        if !cfg.fixed_base {
-            start.translation.vector.z += placement_shift(model, terrain, &cfg, &start, q0);
-        }
+        let start = if cfg.fixed_base {
+            world_from_trunk
+        } else {
+            static_placement(model, terrain, &cfg, &world_from_trunk, q0)
+        };
         let world = World::new(
             &mech,
             terrain,
@@ -407,7 +408,8 @@ fn check_config(cfg: &SimConfig) -> Result<(), SimError> {
     Ok(())
 }
 
-/// Vertical shift (m) that puts the lowest sole spheres at their static penetration.
+/// Vertical shift (m) that puts the lowest sole spheres at their static penetration for an
+/// equal share of the weight: the first guess of [`static_placement`].
 fn placement_shift(
     model: &RobotModel,
     terrain: &Terrain,
@@ -437,6 +439,100 @@ fn placement_shift(
     let load = model.total_mass() * cfg.gravity / touching as f64;
     let delta = cfg.contact.static_penetration(r, load * nz);
     -(h_min + delta) / nz.max(1e-6)
+}
+
+/// Newton iterations of [`static_placement`] (it converges in 3–5 on the shipped robot).
+const PLACE_ITERATIONS: usize = 30;
+
+/// The start pose in static equilibrium on the sole springs: `world_from_trunk` moved
+/// vertically and turned rigidly (roll and pitch, about the mass centre's ground projection)
+/// so that the elastic contact forces of the spheres carry the weight and their centre of
+/// pressure lies under the whole-body mass centre. With an equal share per sphere instead
+/// (the first guess) the centre of pressure sits under the middle of the soles, and a robot
+/// whose mass centre is elsewhere (the planned start posture: 16.7 mm behind the ankles) starts
+/// rocking on its soles (issue 12). Returns the first guess unchanged when no equilibrium is
+/// found (the mass centre outside the soles, a single sphere touching, or no convergence); the
+/// tilt is then zero and the robot starts as it was given.
+fn static_placement(
+    model: &RobotModel,
+    terrain: &Terrain,
+    cfg: &SimConfig,
+    world_from_trunk: &Isometry3<f64>,
+    q0: &[f64; NUM_JOINTS],
+) -> Isometry3<f64> {
+    let mut guess = *world_from_trunk;
+    guess.translation.vector.z += placement_shift(model, terrain, cfg, world_from_trunk, q0);
+    let poses = model.forward_kinematics(&guess, q0);
+    let com = model.center_of_mass(&poses);
+    let weight = model.total_mass() * cfg.gravity;
+    // The pivot: the mass centre's projection at the height of the lowest sphere centre.
+    let spheres: Vec<(usize, Point3<f64>, f64)> = model
+        .links
+        .iter()
+        .enumerate()
+        .flat_map(|(li, l)| {
+            l.contacts
+                .iter()
+                .map(move |s| (li, Point3::from(s.center), s.radius))
+        })
+        .collect();
+    let Some(z_low) = spheres
+        .iter()
+        .map(|(li, c, _)| (poses[*li] * c).z)
+        .min_by(f64::total_cmp)
+    else {
+        return guess;
+    };
+    let pivot = Vector3::new(com.x, com.y, z_low);
+    let posed = |u: &Vector3<f64>| {
+        let turn = nalgebra::UnitQuaternion::from_euler_angles(u.y, u.z, 0.0);
+        let about = Isometry3::from_parts(nalgebra::Translation3::from(pivot), turn)
+            * Isometry3::translation(-pivot.x, -pivot.y, -pivot.z);
+        Isometry3::translation(0.0, 0.0, u.x) * about * guess
+    };
+    // Residual: (Σ F_z − W, Σ F_z·(x − c_x), Σ F_z·(y − c_y)) / W, and the touching count.
+    let residual = |u: &Vector3<f64>| -> (Vector3<f64>, usize) {
+        let pose = posed(u);
+        let poses = model.forward_kinematics(&pose, q0);
+        let c = model.center_of_mass(&poses);
+        let mut r = Vector3::new(-weight, 0.0, 0.0);
+        let mut touching = 0;
+        for (li, center, radius) in &spheres {
+            let p = (poses[*li] * center).coords;
+            let surf = terrain.surface(p.x, p.y);
+            let delta = radius - (p.z - surf.z) * surf.normal.z;
+            if delta <= 0.0 {
+                continue;
+            }
+            touching += 1;
+            let fz = cfg.contact.normal_force(*radius, delta, 0.0).elastic * surf.normal.z;
+            r += Vector3::new(fz, fz * (p.x - c.x), fz * (p.y - c.y));
+        }
+        (r / weight, touching)
+    };
+    let mut u = Vector3::zeros();
+    let h = 1e-7;
+    for _ in 0..PLACE_ITERATIONS {
+        let (r, touching) = residual(&u);
+        if touching < 3 {
+            return guess;
+        }
+        if r.norm() < 1e-10 {
+            return posed(&u);
+        }
+        let mut jac = nalgebra::Matrix3::zeros();
+        for k in 0..3 {
+            let mut du = u;
+            du[k] += h;
+            jac.set_column(k, &((residual(&du).0 - r) / h));
+        }
+        let Some(step) = jac.lu().solve(&(-r)) else {
+            return guess;
+        };
+        // Small moves only: a few millimetres and a few milliradians are all it takes.
+        u += step.map(|v| v.clamp(-1e-3, 1e-3));
+    }
+    guess
 }
 
 /// Contact points of one foot (helper for users of [`SimState::contacts`]).

@@ -17,27 +17,47 @@ fn standing_robot_is_placed_at_static_penetration_and_zmp_is_under_the_com() {
     let model = RobotModel::default_biped();
     let mut sim = standing(SimConfig::default_for(&model));
     let s0 = sim.state().clone();
-    // Placed, not dropped: all 8 spheres at the static Hertz penetration for an equal share.
+    // Placed, not dropped, in static equilibrium on the sole springs: the elastic forces of
+    // the 8 spheres carry the weight and their centre of pressure is under the mass centre
+    // (an equal share per sphere, 2.0991 mm each, would put it under the middle of the soles,
+    // 18 mm from the mass centre of this crouch).
     let p = ContactParams::default();
-    let share = model.total_mass() * 9.81 / 8.0;
-    let expect = p.static_penetration(0.02, share);
-    println!(
-        "placement: static penetration {:.4} mm per sphere ({share:.1} N each)",
-        expect * 1e3
-    );
+    let weight = model.total_mass() * 9.81;
+    let mut fz = 0.0;
+    let mut moment = nalgebra::Vector2::zeros();
     for c in &s0.contacts {
-        assert!(
-            (c.penetration - expect).abs() < 1e-9,
-            "{} vs {expect}",
-            c.penetration
-        );
+        assert!(c.penetration > 0.0, "a sphere does not touch: {c:?}");
+        let f = p.normal_force(0.02, c.penetration, 0.0).elastic;
+        fz += f;
+        moment += f * c.position.xy();
     }
+    let cop = moment / fz;
+    let com0 = model.center_of_mass(&s0.world_from_link);
+    println!(
+        "placement: penetrations {:.4}-{:.4} mm, elastic forces {fz:.3} N for a weight of {weight:.3} N, CoP - CoM {:.2e} m",
+        s0.contacts
+            .iter()
+            .map(|c| c.penetration)
+            .fold(f64::INFINITY, f64::min)
+            * 1e3,
+        s0.contacts
+            .iter()
+            .map(|c| c.penetration)
+            .fold(0.0, f64::max)
+            * 1e3,
+        (cop - com0.xy()).norm()
+    );
+    assert!((fz - weight).abs() < 1e-6 * weight, "{fz} N vs {weight} N");
+    assert!((cop - com0.xy()).norm() < 1e-6, "CoP {cop} vs CoM {com0}");
     let feet0: Vec<Vector3<f64>> = model
         .feet
         .iter()
         .map(|&f| s0.world_from_link[f].translation.vector)
         .collect();
-    hold(&mut sim, 2000).unwrap();
+    // 6 s: the servo's gravity sag (PD without feed-forward, about 3 mm) excites the robot's
+    // lightly damped fore-aft sway on the default gains (about 2 Hz, 4-5 % of critical), and
+    // the ZMP is compared with the static answer (4.7 mm off after 2 s, 1.6 mm after 6 s).
+    hold(&mut sim, 6000).unwrap();
     let (solves, iters) = sim.world().implicit_stats();
     println!(
         "semi-implicit damping: {solves} solves, {:.2} Newton steps per solve",
