@@ -14,6 +14,11 @@ Conventions (docs/logging.md, crates/sim/src/state.rs; README.md of this folder)
   * contact wrench: force and torque in the foot link frame axes at t, torque about the foot
     frame origin at t (the contact points are those at t - dt).
 
+Besides the plain residual (the targets), the checker reports variants: the same with rapier's
+semi-implicit Coriolis/gyroscopic term added (A+), with the state at t instead of t - dt (B),
+with the effort and wrench of the previous message (C), and with the contact torque not moved to
+the foot origin of the state (A'). README.md explains them.
+
 Exit status: 0 = targets met, 1 = targets missed, 2 = bad input (including a log that is not
 written at every simulator step).
 """
@@ -309,10 +314,10 @@ def build_model(urdf_text: str, gravity: float):
     for j in spec.joints:
         j.limited = mujoco.mjtLimited.mjLIMITED_FALSE
         j.actfrclimited = mujoco.mjtLimited.mjLIMITED_FALSE
-        j.damping = 0.0
+        j.damping = [0.0, 0.0, 0.0]
         j.armature = 0.0
         j.frictionloss = 0.0
-        j.stiffness = 0.0
+        j.stiffness = [0.0, 0.0, 0.0]
     for g in spec.geoms:
         g.contype, g.conaffinity = 0, 0
     return spec.compile()
@@ -459,9 +464,10 @@ def run_check(a: argparse.Namespace) -> int:
     print(f"  message step h = {h * 1e3:.4f} ms; |q(t) - q(t-h) - h·qd(t)|: p99 {e_int_p99:.2e} rad, "
           f"max {e_int_max:.2e} rad (every-step logs: ~1e-15)")
     if a.sim_dt is not None and abs(h - a.sim_dt) > 1e-12:
-        raise BadInput(f"the messages are {h * 1e3:.4f} ms apart but the simulator step is {a.sim_dt * 1e3:.4f} ms: "
-                       "this log is not written at every simulator step. Re-run with "
-                       "`gaitlab run SCENARIO.toml --every-step -o LOG.mcap`.")
+        hint = (" (more than one simulator step per message): re-run with "
+                "`gaitlab run SCENARIO.toml --every-step -o LOG.mcap`") if h > a.sim_dt else " (check --sim-dt)"
+        raise BadInput(f"the messages are {h * 1e3:.4f} ms apart but the simulator step is "
+                       f"{a.sim_dt * 1e3:.4f} ms{hint}")
     if e_int_p99 > EVERY_STEP_TOL_RAD:
         raise BadInput(
             f"the log is not written at every simulator step: with h = {h * 1e3:.4f} ms between messages, "
@@ -518,8 +524,6 @@ def run_check(a: argparse.Namespace) -> int:
     w = np.full((n, 3), np.nan)
     v_com[1:] = (c_tr[1:] - c_tr[:-1]) / h
     w[1:] = rotvec_between(qt[:-1], qt[1:]) / h
-    v_org = v_com - np.cross(w, r_c)  # MuJoCo's free joint: frame-origin velocity, world axes
-    w_loc = np.einsum("nji,nj->ni", Rt, w)  # MuJoCo's free joint: angular velocity, body axes
     # ground wrench of every message: world axes, torque about the foot origin at the message's time
     f_w, m_w, o_f = {}, {}, {}
     for ft in FEET:
@@ -535,7 +539,8 @@ def run_check(a: argparse.Namespace) -> int:
     nv = m.nv
     act = np.zeros((n, nv))
     act[:, jv] = tau
-    res = {key: np.zeros((len(S), nv)) for key in ("A", "A_unshifted", "B", "C")}
+    res = {key: np.zeros((len(S), nv)) for key in ("A", "A_si", "A_unshifted", "B", "C")}
+    guard = np.zeros(len(S), dtype=bool)
     fk_pos_err = 0.0
     fk_rot_err = 0.0
     com_err = 0.0
@@ -546,19 +551,37 @@ def run_check(a: argparse.Namespace) -> int:
     qdd = (qd[1:] - qd[:-1]) / h  # qdd[s] = (qd[s+1] - qd[s]) / h
     gen = np.zeros(nv)
 
-    def set_state(s, acc_com, alpha):
-        """MuJoCo state at log index s with the physical accelerations (a_com, alpha world, qdd)."""
-        R = Rt[s]
+    def set_state(s, vel, acc):
+        """MuJoCo state at the pose of log index s from rapier's generalized velocity and
+        acceleration: vel = (trunk mass-centre velocity, trunk angular velocity (world), joint
+        rates), acc = their time derivatives."""
+        (vc, ww, vj), (ac, al_, aj) = vel, acc
+        R, rr = Rt[s], r_c[s]
         d.qpos[0:3] = p_o[s]
         d.qpos[3:7] = qt[s]
         d.qpos[jq] = q[s]
-        d.qvel[0:3] = v_org[s]
-        d.qvel[3:6] = w_loc[s]
-        d.qvel[jv] = qd[s]
-        rr, ww = r_c[s], w[s]
-        d.qacc[0:3] = acc_com - np.cross(alpha, rr) - np.cross(ww, np.cross(ww, rr))
-        d.qacc[3:6] = R.T @ alpha
-        d.qacc[jv] = acc_j
+        d.qvel[0:3] = vc - np.cross(ww, rr)
+        d.qvel[3:6] = R.T @ ww
+        d.qvel[jv] = vj
+        d.qacc[0:3] = ac - np.cross(al_, rr) - np.cross(ww, np.cross(ww, rr))
+        d.qacc[3:6] = R.T @ al_
+        d.qacc[jv] = aj
+
+    zero_acc = (np.zeros(3), np.zeros(3), np.zeros(len(names)))
+
+    def coriolis_increment(s, vel, acc):
+        """dt * d(velocity-product forces)/d(velocity) * acceleration, at the pose of index s,
+        in MuJoCo's generalized forces: the term rapier's semi-implicit mass matrix
+        M' = M + dt*(gyroscopic + Coriolis derivatives) adds. The velocity-product forces are
+        quadratic in the velocity, so the central difference is exact (step eps = dt)."""
+        plus = tuple(v + h * a for v, a in zip(vel, acc))
+        minus = tuple(v - h * a for v, a in zip(vel, acc))
+        set_state(s, plus, zero_acc)
+        mujoco.mj_inverse(m, d)
+        bp = d.qfrc_inverse.copy()
+        set_state(s, minus, zero_acc)
+        mujoco.mj_inverse(m, d)
+        return 0.5 * (bp - d.qfrc_inverse)
 
     def ext_force(k, point_mode):
         """Generalized force of message k's ground wrenches on the current MuJoCo state."""
@@ -582,24 +605,28 @@ def run_check(a: argparse.Namespace) -> int:
     t_id = time.perf_counter()
     for i, s in enumerate(S):
         k = s + 1
-        a_com = (v_com[k] - v_com[s]) / h
-        alpha = (w[k] - w[s]) / h
-        acc_j = qdd[s]
+        vel_s = (v_com[s], w[s], qd[s])
+        vel_k = (v_com[k], w[k], qd[k])
+        acc = ((v_com[k] - v_com[s]) / h, (w[k] - w[s]) / h, qdd[s])
+        guard[i] = h * max(np.abs(v_com[s]).max(), np.abs(w[s]).max(), np.abs(qd[s]).max()) >= 1e-3
         # A: state at t - dt, effort and wrench of the message at t (the documented convention)
-        set_state(s, a_com, alpha)
+        set_state(s, vel_s, acc)
         mujoco.mj_inverse(m, d)
         qi = d.qfrc_inverse.copy()
-        res["A"][i] = qi - ext_force(k, "logged") - act[k]
+        fext = ext_force(k, "logged")
+        res["A"][i] = qi - fext - act[k]
         res["A_unshifted"][i] = qi - ext_force(k, "current") - act[k]
         # C: same state and acceleration, effort and wrench of the message at t - dt
         res["C"][i] = qi - ext_force(s, "logged") - act[s]
         # consistency of MuJoCo's forward kinematics with the logged /tf and /com (state s)
         fk_pos_err = max(fk_pos_err, float(np.abs(d.xpos[link_ids] - P_all[s]).max()))
-        dq = np.abs(np.einsum("ij,ij->i", d.xquat[link_ids], Q_all[s]))
-        fk_rot_err = max(fk_rot_err, float(2 * np.arccos(np.clip(dq.min(), -1, 1))))
+        dq = qmul(qconj(Q_all[s]), d.xquat[link_ids])
+        fk_rot_err = max(fk_rot_err, float(2 * np.linalg.norm(dq[:, 1:], axis=1).max()))
         com_err = max(com_err, float(np.abs(d.subtree_com[trunk] - al["com"][s]).max()))
+        # A+: as A, plus rapier's semi-implicit Coriolis/gyroscopic term dt * D * a
+        res["A_si"][i] = res["A"][i] + coriolis_increment(s, vel_s, acc)
         # B: state at t instead, same acceleration, effort and wrench
-        set_state(k, a_com, alpha)
+        set_state(k, vel_k, acc)
         mujoco.mj_inverse(m, d)
         res["B"][i] = d.qfrc_inverse - ext_force(k, "logged") - act[k]
     t_id = time.perf_counter() - t_id
@@ -616,8 +643,9 @@ def run_check(a: argparse.Namespace) -> int:
     print(f"\nconsistency: MuJoCo FK vs /tf: max {fk_pos_err:.1e} m, {fk_rot_err:.1e} rad over all links; "
           f"MuJoCo COM vs /com: max {com_err:.1e} m; logged qd vs (q(t)-q(t-h))/h: max "
           f"{out['joint_velocity_vs_backward_difference_max']:.1e} rad/s")
-    print(f"contact: {', '.join(f'{ft}: a message at every step, {out['contact_messages_zero'][ft]} all-zero' for ft in FEET)}"
-          if not al["notes"] else f"contact: {al['notes']}")
+    zero = out["contact_messages_zero"]
+    print("contact: " + ("a message on both feet at every step; " if not al["notes"] else "")
+          + ", ".join(f"{ft}: {zero[ft]} of {n} all-zero (no contact)" for ft in FEET))
 
     def summarize(r):
         fb = np.linalg.norm(r[:, 0:3], axis=1)
@@ -643,10 +671,23 @@ def run_check(a: argparse.Namespace) -> int:
           f"{bf['worst_t']:.4f} s   (median = {bf['median_pct_weight']:.4f} % of the weight {weight:.1f} N)")
     print(f"  {'base moment N·m':<18} {bm['median']:>10.4g} {bm['p90']:>10.4g} {bm['p99']:>10.4g} {bm['max']:>10.4g}  "
           f"{bm['worst_t']:.4f} s")
-    print(f"\n  {'joint':<14} {'median N·m':>11} {'p99 N·m':>10} {'max N·m':>10} {'RMS torque':>11} {'median/RMS':>11}")
+    SI = out["variants"]["A_si"]
+    print(f"\n  {'joint':<14} {'median N·m':>11} {'p99 N·m':>10} {'max N·m':>10} {'RMS torque':>11} {'median/RMS':>11}"
+          f" {'A+ median':>10} {'A+ p99':>9}")
     for jn, js in A["joints"].items():
         print(f"  {jn:<14} {js['median']:>11.4g} {js['p99']:>10.4g} {js['max']:>10.4g} {js['rms_torque']:>11.3f} "
-              f"{js['median_pct_rms']:>10.4f}%")
+              f"{js['median_pct_rms']:>10.4f}% {SI['joints'][jn]['median']:>10.3g} {SI['joints'][jn]['p99']:>9.3g}")
+    sf, sm = SI["base_force"], SI["base_moment"]
+    print(f"  A+ (same, plus rapier's semi-implicit Coriolis/gyroscopic term dt·(∂bias/∂v)·a, see README): base force "
+          f"median {sf['median']:.3g} / p99 {sf['p99']:.3g} / max {sf['max']:.3g} N, base moment median "
+          f"{sm['median']:.3g} / p99 {sm['p99']:.3g} / max {sm['max']:.3g} N·m")
+    fa_ = np.linalg.norm(res["A"][:, :3], axis=1)
+    fs_ = np.linalg.norm(res["A_si"][:, :3], axis=1)
+    out["steps_explicit_fits_better"] = int((fa_ < fs_).sum())
+    out["steps_rapier_guard_possible"] = int(guard.sum())
+    print(f"  steps where the plain residual is the smaller (rapier's energy-guard fallback to the explicit term): "
+          f"{out['steps_explicit_fits_better']} of {len(S)} (the guard can act on {int(guard.sum())} steps, "
+          "dt·max|v| ≥ 1e-3)")
 
     # Newton on the whole body from the log alone: M a_com (second differences of /com) vs sum of
     # ground forces + M g
@@ -672,6 +713,7 @@ def run_check(a: argparse.Namespace) -> int:
     # time convention
     print("\ntime convention (medians; base force N, base moment N·m, worst joint median % of RMS):")
     labels = {"A": "A  state t-dt, effort/wrench of msg t (documented)",
+              "A_si": "A+ as A, plus rapier's semi-implicit Coriolis term dt·D·a",
               "A_unshifted": "A' as A, wrench torque not moved to the t-dt foot origin",
               "B": "B  state t, effort/wrench of msg t",
               "C": "C  state t-dt, effort/wrench of msg t-dt"}
@@ -680,9 +722,18 @@ def run_check(a: argparse.Namespace) -> int:
         worst = max(v["joints"].values(), key=lambda x: x["median_pct_rms"])
         print(f"  {lab:<58} {v['base_force']['median']:>9.4g} {v['base_moment']['median']:>9.4g} "
               f"{worst['median_pct_rms']:>9.3f}%")
-    best = min(("A", "B", "C"), key=lambda k: out["variants"][k]["base_force"]["median"])
+    V = out["variants"]
+    ratio_c = V["C"]["base_force"]["median"] / max(V["A"]["base_force"]["median"], 1e-300)
+    best = min(V, key=lambda k: V[k]["base_force"]["median"])
     out["best_convention"] = best
-    print(f"  best fit: {labels[best].split('  ')[0].strip()}")
+    print(f"  effort and wrench: those of the message at t fit the step [t-dt, t] (C, the message at t-dt, is "
+          f"{ratio_c:.0f}x worse in base force)")
+    ratio_b = V["B"]["base_force"]["median"] / max(V["A_si"]["base_force"]["median"], 1e-300)
+    print(f"  state: plain A and B differ by less than rapier's semi-implicit Coriolis term, so they alone do not "
+          f"tell the state timing apart; B's bias at v(t) carries that term to first order, and B is {ratio_b:.0f}x "
+          f"worse than A+ (state t-dt) in base force: the step started from the configuration at t-dt")
+    out["ratio_C_over_A_base_force"] = ratio_c
+    out["ratio_B_over_Aplus_base_force"] = ratio_b
 
     # targets
     missed = []
@@ -697,7 +748,11 @@ def run_check(a: argparse.Namespace) -> int:
                           met=not missed)
     out["runtime_s"] = dict(decode=t_read, inverse_dynamics=t_id, total=time.perf_counter() - t_start)
     print(f"\nruntime: decode {t_read:.1f} s, inverse dynamics {t_id:.1f} s "
-          f"({1e6 * t_id / len(S):.0f} µs per step, 2 mj_inverse each), total {out['runtime_s']['total']:.1f} s")
+          f"({1e6 * t_id / len(S):.0f} µs per step, 4 mj_inverse each), total {out['runtime_s']['total']:.1f} s")
+    if a.dump:
+        np.savez(a.dump, t=ts, S=S, names=np.array(names), jv=jv, tau=tau, q=q, qd=qd, v_com=v_com, w=w,
+                 f_l=f_w[FEET[0]], f_r=f_w[FEET[1]], m_l=m_w[FEET[0]], m_r=m_w[FEET[1]], com=al["com"],
+                 p_o=p_o, qt=qt, guard=guard, **{f"res_{k}": v for k, v in res.items()})
     if a.json:
         with open(a.json, "w") as f:
             json.dump(out, f, indent=2)
@@ -726,6 +781,7 @@ def main() -> int:
     ap.add_argument("--sim-dt", type=float, default=None,
                     help="simulator step, s; if given, the messages must be this far apart (the every-step "
                          "test from the data runs in any case)")
+    ap.add_argument("--dump", help=argparse.SUPPRESS)  # debugging: residual arrays to an .npz
     a = ap.parse_args()
     try:
         return run_check(a)
