@@ -14,8 +14,8 @@ fn run(text: &str, duration: f64) -> harness::Summary {
 
 #[test]
 fn open_loop_falls_where_the_stabiliser_walks() {
-    // Without the stabiliser the default walk tips over in the first steps: after 4 of its 10
-    // steps, at t = 4.87 s, on the simulator with the free root integrated about its mass
+    // Without the stabiliser the default walk tips over in the first steps: after 3 of its 10
+    // steps, at t = 4.42 s, on the simulator with the free root integrated about its mass
     // centre (after 1 step, at 2.53 s, before that fix; issue 12, docs/control.md).
     let open = run("[control]\nstabilizer = false\n", 6.0);
     assert!(open.fell, "open loop did not fall: {open:?}");
