@@ -275,3 +275,75 @@ fn a_saturation_storm_is_flagged() {
     }
     assert!(channel_counts(&dir.join("run.mcap"))["/events"] >= 2);
 }
+
+#[test]
+fn an_unclipped_study_reports_the_demand_above_the_limit() {
+    // Knees of 100 N m: the default walk needs about 190 N m there. A study with
+    // `[set.sim] effort_limit = "report"` applies and reports the demand, counted against the
+    // limit; the same walk with the limit clipping shows the limit itself.
+    let dir = out_dir("demand");
+    let urdf = model::DEFAULT_URDF.replace(
+        r#"<limit lower="0.0" upper="2.6" effort="400" velocity="12"/>"#,
+        r#"<limit lower="0.0" upper="2.6" effort="100" velocity="12"/>"#,
+    );
+    assert_ne!(urdf, model::DEFAULT_URDF);
+    std::fs::write(dir.join("weak.urdf"), urdf).unwrap();
+    std::fs::write(
+        dir.join("base.toml"),
+        "[robot]\nurdf = \"weak.urdf\"\n[gait]\nsteps = 3\n[sim]\nsettle = 0.2\n",
+    )
+    .unwrap();
+    std::fs::write(
+        dir.join("s.toml"),
+        "name = \"demand\"\nbase = \"base.toml\"\n[set.sim]\neffort_limit = \"report\"\n[[axis]]\nkey = \"gait.h_ao\"\nvalues = [0.16]\n",
+    )
+    .unwrap();
+    let sweep = harness::Sweep::from_file(&dir.join("s.toml")).unwrap();
+    let out = dir.join("out");
+    harness::run_sweep(
+        &sweep,
+        &out,
+        &harness::SweepOptions {
+            jobs: 1,
+            shard: None,
+            progress: None,
+        },
+    )
+    .unwrap();
+    let text = std::fs::read_to_string(out.join("cases/c0000/summary.json")).unwrap();
+    let s: harness::Summary = serde_json::from_str(&text).unwrap();
+    assert_eq!(s.effort_limit, "report");
+    let knee = &s.joints["l_knee"];
+    assert!(knee.peak_torque_nm > 150.0, "{knee:?}");
+    assert!(knee.peak_torque_window_nm > 100.0, "{knee:?}");
+    assert!(knee.time_above_effort_s > 0.1, "{knee:?}");
+    assert!(
+        (knee.worst_effort_excess_nm - (knee.peak_torque_nm - 100.0)).abs() < 1e-9,
+        "{knee:?}"
+    );
+    let sizing = std::fs::read_to_string(out.join("sizing.md")).unwrap();
+    let row = sizing
+        .lines()
+        .find(|l| l.starts_with("| l_knee |"))
+        .unwrap();
+    assert!(row.contains("| 100 / 12 |") && row.contains('*'), "{row}");
+    let csv = std::fs::read_to_string(out.join("sizing.csv")).unwrap();
+    assert!(csv.contains("l_knee,peak_torque_nm,"), "{csv}");
+
+    // Clipped: the knee shows its limit, and the steps above it are the clipped ones.
+    let sc = LoadedScenario::from_str(
+        &std::fs::read_to_string(dir.join("base.toml")).unwrap(),
+        "clip.toml",
+    )
+    .unwrap();
+    let mut sc = sc;
+    sc.base_dir = dir.clone();
+    let clipped = harness::run(&sc, &RunOptions::default()).unwrap().summary;
+    assert_eq!(clipped.effort_limit, "clip");
+    let k = &clipped.joints["l_knee"];
+    assert!((k.peak_torque_nm - 100.0).abs() < 1e-9, "{k:?}");
+    assert!(
+        k.saturations > 0 && k.worst_effort_excess_nm == 0.0,
+        "{k:?}"
+    );
+}

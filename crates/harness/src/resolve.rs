@@ -28,11 +28,19 @@ pub struct Resolved {
     pub duration: Option<f64>,
     /// Log rate of `/tf` and `/joint_states`, Hz (`None`: every control tick).
     pub log_rate_hz: Option<f64>,
+    /// Moving window of the summary's windowed peaks, s.
+    pub peak_window_s: f64,
     /// The walking controller's tunables.
     pub control: crate::control::ControlParams,
     /// Control (and log) period, s: the controller ticks every `round(period / dt)` steps.
     pub control_period: f64,
 }
+
+/// Default moving window of the windowed torque and speed peaks, s: 10 ms averages out the
+/// single-step contact spikes of a heel strike (0.5–2 ms) and keeps the gait's own content
+/// (below 10 Hz); its −3 dB bandwidth is about 44 Hz, that of a geared electric joint's torque
+/// response (docs/actuator-sizing.md).
+pub(crate) const DEFAULT_PEAK_WINDOW_S: f64 = 0.01;
 
 /// Range checks with messages that name the file, the line, the key and the allowed range.
 struct Checker<'a> {
@@ -188,6 +196,14 @@ pub fn resolve(sc: &LoadedScenario) -> Result<Resolved, HarnessError> {
             "Hz (at most 1/dt)",
         )?),
     };
+    let peak_window_s = c.num(
+        "output.peak_window_s",
+        &f.output.peak_window_s,
+        DEFAULT_PEAK_WINDOW_S,
+        Bound::Closed(sim.dt),
+        Bound::Closed(1.0),
+        "s (at least dt)",
+    )?;
     Ok(Resolved {
         name: sc.name().to_string(),
         model,
@@ -197,6 +213,7 @@ pub fn resolve(sc: &LoadedScenario) -> Result<Resolved, HarnessError> {
         settle,
         duration,
         log_rate_hz,
+        peak_window_s,
         control,
         control_period: 1.0 / rate_hz,
     })
@@ -649,6 +666,15 @@ fn resolve_sim(c: &Checker<'_>, model: &RobotModel) -> Result<sim::SimConfig, Ha
     )? {
         "implicit" => sim::ServoMode::Implicit,
         _ => sim::ServoMode::Explicit,
+    };
+    cfg.effort_limit = match c.choice(
+        "sim.effort_limit",
+        &f.sim.effort_limit,
+        "clip",
+        &["clip", "report"],
+    )? {
+        "report" => sim::EffortLimit::Report,
+        _ => sim::EffortLimit::Clip,
     };
     let k = &f.contact;
     let d = cfg.contact;

@@ -313,7 +313,12 @@ pub fn simulate(
         message: e.to_string(),
     };
 
-    let mut stats = JointStats::default();
+    let mut stats = JointStats::new(
+        dt,
+        r.peak_window_s,
+        std::array::from_fn(|i| model.actuated_joint(i).effort),
+        std::array::from_fn(|i| model.actuated_joint(i).velocity),
+    );
     let mut min_margin_measured: Option<f64> = None;
     let mut zmp_sq = 0.0;
     let mut zmp_n = 0u64;
@@ -383,8 +388,12 @@ pub fn simulate(
                         storms.push((i, onset));
                         if let Some((_, rec)) = log.as_mut() {
                             let msg = format!(
-                                "saturation storm: {} at its {} N m effort limit without a break since t = {onset:.3} s",
+                                "saturation storm: {} {} its {} N m effort limit without a break since t = {onset:.3} s",
                                 model::JOINT_NAMES[i],
+                                match r.sim.effort_limit {
+                                    sim::EffortLimit::Clip => "at",
+                                    sim::EffortLimit::Report => "above",
+                                },
                                 model.actuated_joint(i).effort
                             );
                             rec.event(st.t, &LogEvent::Warning(msg)).map_err(log_err)?;
@@ -552,6 +561,12 @@ pub fn simulate(
         min_margin_measured_m: min_margin_measured,
         zmp_rms_error_m: (zmp_n > 0).then(|| (zmp_sq / zmp_n as f64).sqrt()),
         joints: stats.finish(),
+        effort_limit: match r.sim.effort_limit {
+            sim::EffortLimit::Clip => "clip",
+            sim::EffortLimit::Report => "report",
+        }
+        .to_string(),
+        peak_window_s: r.peak_window_s,
     };
     if let Some(path) = &opts.summary {
         let mut text =

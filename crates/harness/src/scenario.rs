@@ -233,6 +233,10 @@ pub struct SimSection {
     /// Servo integration: `"explicit"` (default) or `"implicit"` (rapier integrates Kp and Kd
     /// backward-Euler; stiff gains stay stable at larger steps).
     pub servo: Option<Spanned<String>>,
+    /// What the URDF effort limit does: `"clip"` (default: the torque is clipped, an actuator
+    /// of exactly that size) or `"report"` (the demanded torque is applied and the limit only
+    /// counted: actuator sizing).
+    pub effort_limit: Option<Spanned<String>>,
 }
 
 /// `[control]`: the walking controller (see `docs/control.md`).
@@ -273,6 +277,8 @@ pub struct ControlSection {
 pub struct OutputSection {
     /// Rate of `/tf` in the log, Hz (default: every control tick).
     pub log_rate_hz: Num,
+    /// Moving window of the summary's windowed torque and speed peaks, s (default 0.01).
+    pub peak_window_s: Num,
 }
 
 /// A scenario file read from disk or the built-in default, with its text and origin.

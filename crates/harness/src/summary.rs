@@ -18,8 +18,40 @@ pub struct JointSummary {
     pub rms_torque_nm: f64,
     /// max |q − q_planned|, rad.
     pub max_tracking_error_rad: f64,
-    /// Number of steps at which the servo torque was clipped to the URDF effort limit.
+    /// Number of steps at which the commanded torque exceeded the URDF effort limit (clipped
+    /// to it with `sim.effort_limit = "clip"`, applied with `"report"`).
     pub saturations: u64,
+    /// Peak of |τ| averaged over the moving window `output.peak_window_s` (default 10 ms):
+    /// the torque an actuator of that bandwidth must deliver, N m.
+    #[serde(default)]
+    pub peak_torque_window_nm: f64,
+    /// Peak of |q̇| averaged over the same window, rad/s.
+    #[serde(default)]
+    pub peak_speed_window_rad_s: f64,
+    /// 99th percentile of |τ| over the simulator steps, N m.
+    #[serde(default)]
+    pub p99_torque_nm: f64,
+    /// 99th percentile of |q̇|, rad/s.
+    #[serde(default)]
+    pub p99_speed_rad_s: f64,
+    /// Time with |τ| above the URDF effort limit, s.
+    #[serde(default)]
+    pub time_above_effort_s: f64,
+    /// Largest |τ| − effort limit (0 if never above), N m.
+    #[serde(default)]
+    pub worst_effort_excess_nm: f64,
+    /// Time with |q̇| above the URDF velocity limit, s.
+    #[serde(default)]
+    pub time_above_velocity_s: f64,
+    /// |τ| at the step of the peak speed (a point of the torque–speed curve), N m.
+    #[serde(default)]
+    pub torque_at_peak_speed_nm: f64,
+    /// The URDF effort limit the figures are compared with, N m.
+    #[serde(default)]
+    pub effort_limit_nm: f64,
+    /// The URDF velocity limit, rad/s.
+    #[serde(default)]
+    pub velocity_limit_rad_s: f64,
 }
 
 /// The whole `summary.json`. Keys and their order are part of the interface: the keys of
@@ -57,21 +89,80 @@ pub struct Summary {
     pub zmp_rms_error_m: Option<f64>,
     /// Per joint, keyed by URDF joint name.
     pub joints: BTreeMap<String, JointSummary>,
+    /// `sim.effort_limit` of the run: `"clip"` or `"report"`.
+    #[serde(default)]
+    pub effort_limit: String,
+    /// Moving window of the `*_window_*` figures, s.
+    #[serde(default)]
+    pub peak_window_s: f64,
 }
 
 /// Accumulates the per-joint figures step by step.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone)]
 pub struct JointStats {
     peak_torque: [f64; NUM_JOINTS],
     peak_speed: [f64; NUM_JOINTS],
+    torque_at_peak_speed: [f64; NUM_JOINTS],
     peak_power: [f64; NUM_JOINTS],
     sum_sq_torque: [f64; NUM_JOINTS],
     max_err: [f64; NUM_JOINTS],
     saturations: [u64; NUM_JOINTS],
     samples: u64,
+    dt: f64,
+    effort: [f64; NUM_JOINTS],
+    velocity: [f64; NUM_JOINTS],
+    above_effort: [u64; NUM_JOINTS],
+    above_velocity: [u64; NUM_JOINTS],
+    worst_excess: [f64; NUM_JOINTS],
+    /// The last `window` samples of τ and q̇ (a ring) and their running sums.
+    ring: Vec<([f64; NUM_JOINTS], [f64; NUM_JOINTS])>,
+    ring_pos: usize,
+    sum_tau: [f64; NUM_JOINTS],
+    sum_qd: [f64; NUM_JOINTS],
+    peak_tau_window: [f64; NUM_JOINTS],
+    peak_qd_window: [f64; NUM_JOINTS],
+    /// Every |τ| and |q̇|, for the percentiles.
+    abs_tau: Vec<[f32; NUM_JOINTS]>,
+    abs_qd: Vec<[f32; NUM_JOINTS]>,
 }
 
 impl JointStats {
+    /// Statistics of steps of `dt` (s), with peaks also taken over a moving window of
+    /// `window_s` (at least one step), against the URDF `effort` (N m) and `velocity` (rad/s)
+    /// limits.
+    pub fn new(
+        dt: f64,
+        window_s: f64,
+        effort: [f64; NUM_JOINTS],
+        velocity: [f64; NUM_JOINTS],
+    ) -> JointStats {
+        let window = ((window_s / dt).round() as usize).max(1);
+        JointStats {
+            peak_torque: [0.0; NUM_JOINTS],
+            peak_speed: [0.0; NUM_JOINTS],
+            torque_at_peak_speed: [0.0; NUM_JOINTS],
+            peak_power: [0.0; NUM_JOINTS],
+            sum_sq_torque: [0.0; NUM_JOINTS],
+            max_err: [0.0; NUM_JOINTS],
+            saturations: [0; NUM_JOINTS],
+            samples: 0,
+            dt,
+            effort,
+            velocity,
+            above_effort: [0; NUM_JOINTS],
+            above_velocity: [0; NUM_JOINTS],
+            worst_excess: [0.0; NUM_JOINTS],
+            ring: vec![([0.0; NUM_JOINTS], [0.0; NUM_JOINTS]); window],
+            ring_pos: 0,
+            sum_tau: [0.0; NUM_JOINTS],
+            sum_qd: [0.0; NUM_JOINTS],
+            peak_tau_window: [0.0; NUM_JOINTS],
+            peak_qd_window: [0.0; NUM_JOINTS],
+            abs_tau: Vec::new(),
+            abs_qd: Vec::new(),
+        }
+    }
+
     /// Adds one simulation step.
     pub fn add(
         &mut self,
@@ -80,20 +171,50 @@ impl JointStats {
         err: &[f64; NUM_JOINTS],
         saturated: &[bool; NUM_JOINTS],
     ) {
+        let window = self.ring.len();
+        let (old_tau, old_qd) = self.ring[self.ring_pos];
+        // Until the window has filled, the mean is over the samples so far.
+        let n = (self.samples as usize + 1).min(window) as f64;
         for i in 0..NUM_JOINTS {
             self.peak_torque[i] = self.peak_torque[i].max(tau[i].abs());
-            self.peak_speed[i] = self.peak_speed[i].max(qd[i].abs());
+            if qd[i].abs() > self.peak_speed[i] {
+                self.peak_speed[i] = qd[i].abs();
+                self.torque_at_peak_speed[i] = tau[i].abs();
+            }
             self.peak_power[i] = self.peak_power[i].max((tau[i] * qd[i]).abs());
             self.sum_sq_torque[i] += tau[i] * tau[i];
             self.max_err[i] = self.max_err[i].max(err[i].abs());
             self.saturations[i] += u64::from(saturated[i]);
+            let excess = tau[i].abs() - self.effort[i];
+            if excess > 0.0 {
+                self.above_effort[i] += 1;
+                self.worst_excess[i] = self.worst_excess[i].max(excess);
+            }
+            self.above_velocity[i] += u64::from(qd[i].abs() > self.velocity[i]);
+            self.sum_tau[i] += tau[i] - old_tau[i];
+            self.sum_qd[i] += qd[i] - old_qd[i];
+            self.peak_tau_window[i] = self.peak_tau_window[i].max((self.sum_tau[i] / n).abs());
+            self.peak_qd_window[i] = self.peak_qd_window[i].max((self.sum_qd[i] / n).abs());
         }
+        self.ring[self.ring_pos] = (*tau, *qd);
+        self.ring_pos = (self.ring_pos + 1) % window;
+        self.abs_tau.push(tau.map(|v| v.abs() as f32));
+        self.abs_qd.push(qd.map(|v| v.abs() as f32));
         self.samples += 1;
     }
 
     /// The figures keyed by joint name.
     pub fn finish(&self) -> BTreeMap<String, JointSummary> {
         let n = self.samples.max(1) as f64;
+        let p99 = |rows: &[[f32; NUM_JOINTS]], i: usize| -> f64 {
+            let mut v: Vec<f32> = rows.iter().map(|r| r[i]).collect();
+            if v.is_empty() {
+                return 0.0;
+            }
+            let k = ((v.len() - 1) as f64 * 0.99).round() as usize;
+            let (_, x, _) = v.select_nth_unstable_by(k, f32::total_cmp);
+            f64::from(*x)
+        };
         (0..NUM_JOINTS)
             .map(|i| {
                 (
@@ -105,9 +226,53 @@ impl JointStats {
                         rms_torque_nm: (self.sum_sq_torque[i] / n).sqrt(),
                         max_tracking_error_rad: self.max_err[i],
                         saturations: self.saturations[i],
+                        peak_torque_window_nm: self.peak_tau_window[i],
+                        peak_speed_window_rad_s: self.peak_qd_window[i],
+                        p99_torque_nm: p99(&self.abs_tau, i),
+                        p99_speed_rad_s: p99(&self.abs_qd, i),
+                        time_above_effort_s: self.above_effort[i] as f64 * self.dt,
+                        worst_effort_excess_nm: self.worst_excess[i],
+                        time_above_velocity_s: self.above_velocity[i] as f64 * self.dt,
+                        torque_at_peak_speed_nm: self.torque_at_peak_speed[i],
+                        effort_limit_nm: self.effort[i],
+                        velocity_limit_rad_s: self.velocity[i],
                     },
                 )
             })
             .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A single-step spike of 100 N m among zeros: the raw peak is the spike, the 10-step
+    /// window's peak is a tenth of it; time above a 50 N m limit is one step, the worst excess
+    /// 50 N m; a ramp of |q̇| gives its 99th percentile and the torque at its peak speed.
+    #[test]
+    fn window_peak_percentile_and_limits() {
+        let dt = 1e-3;
+        let mut st = JointStats::new(dt, 0.01, [50.0; NUM_JOINTS], [0.5; NUM_JOINTS]);
+        for k in 0..1000 {
+            let mut tau = [0.0; NUM_JOINTS];
+            if k == 500 {
+                tau[3] = -100.0;
+            }
+            let qd = [k as f64 / 1000.0; NUM_JOINTS];
+            st.add(&tau, &qd, &[0.0; NUM_JOINTS], &[false; NUM_JOINTS]);
+        }
+        let j = st.finish()["l_knee"];
+        assert_eq!(j.peak_torque_nm, 100.0);
+        assert!((j.peak_torque_window_nm - 10.0).abs() < 1e-12, "{j:?}");
+        assert!((j.time_above_effort_s - dt).abs() < 1e-15);
+        assert_eq!(j.worst_effort_excess_nm, 50.0);
+        assert!((j.p99_speed_rad_s - 0.989).abs() < 1e-6, "{j:?}");
+        // 0.501 ... 0.999 rad/s: 499 steps above the 0.5 rad/s limit.
+        assert!((j.time_above_velocity_s - 0.499).abs() < 1e-9, "{j:?}");
+        assert_eq!(j.torque_at_peak_speed_nm, 0.0);
+        assert!((j.peak_speed_window_rad_s - 0.9945).abs() < 1e-9, "{j:?}");
+        // The other joints saw no torque at all.
+        assert_eq!(st.finish()["l_hip_yaw"].peak_torque_window_nm, 0.0);
     }
 }

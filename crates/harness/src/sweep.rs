@@ -15,7 +15,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use model::{JOINT_NAMES, NUM_JOINTS, RobotModel};
+use model::{JOINT_NAMES, NUM_JOINTS};
 use serde::Deserialize;
 
 use crate::error::HarnessError;
@@ -57,6 +57,9 @@ pub(crate) struct SweepFile {
     pub mcap: bool,
     /// Joints whose time series are plotted (default: left hip pitch, knee, ankle pitch).
     pub plot_joints: Option<Vec<String>>,
+    /// Scenario keys set in every case, on top of the base (a table like a scenario's, e.g.
+    /// `[set.sim] effort_limit = "report"`).
+    pub set: Option<toml::Table>,
     /// The grid axes (cross product; the first axis varies slowest).
     pub axis: Vec<Axis>,
 }
@@ -119,6 +122,18 @@ fn set_dotted(table: &mut toml::Table, key: &str, value: toml::Value) -> Result<
     Ok(())
 }
 
+/// `over` merged into `base`, table by table (its values win).
+fn merge_table(base: &mut toml::Table, over: &toml::Table) {
+    for (k, v) in over {
+        match (base.get_mut(k), v) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(o)) => merge_table(b, o),
+            _ => {
+                base.insert(k.clone(), v.clone());
+            }
+        }
+    }
+}
+
 impl Sweep {
     /// Reads a sweep file and expands its grid; every case's scenario is parsed and checked
     /// here, so a bad key or value fails before anything runs.
@@ -153,9 +168,12 @@ impl Sweep {
             }
             None => (crate::DEFAULT_SCENARIO_TOML.to_string(), PathBuf::from(".")),
         };
-        let base: toml::Table = toml::from_str(&base_text).map_err(|e| {
+        let mut base: toml::Table = toml::from_str(&base_text).map_err(|e| {
             HarnessError::input(format!("{src}: base scenario: {}", e.message().trim_end()))
         })?;
+        if let Some(set) = &file.set {
+            merge_table(&mut base, set);
+        }
         if file.axis.is_empty() {
             return Err(HarnessError::input(format!(
                 "{src}: a sweep needs at least one [[axis]]"
@@ -581,12 +599,26 @@ fn read_case(
     })
 }
 
-/// `summary.md`: peak torque / speed / power per joint, one column per case, and the cases
-/// that did not run or fell with their reasons.
+/// `summary.md`: per joint and case, the peak torque (every step and over the moving window),
+/// peak speed and peak power, a `*` where the torque went above the URDF effort limit; then
+/// the cases with their outcome and time above the limits, and the cases that did not run.
 fn markdown_table(name: &str, cases: &[CaseData], label: &dyn Fn(&CaseData) -> String) -> String {
     let ran: Vec<&CaseData> = cases.iter().filter(|c| c.summary.is_some()).collect();
+    let window_ms = ran
+        .first()
+        .and_then(|c| c.summary.as_ref())
+        .map_or(0.0, |s| s.peak_window_s * 1e3);
+    let mode = ran
+        .first()
+        .and_then(|c| c.summary.as_ref())
+        .map_or("", |s| s.effort_limit.as_str());
     let mut s = format!(
-        "# {name}\n\nPeak torque N m / peak speed rad/s / peak power W per joint.\n\n| joint |"
+        "# {name}\n\nPeak torque N m (every step / over {window_ms:.0} ms) / peak speed rad/s / peak power W per joint; `*`: above the URDF effort limit (`sim.effort_limit = \"{mode}\"`: {}).\n\n| joint |",
+        if mode == "report" {
+            "the demanded torque is applied and shown"
+        } else {
+            "the torque is clipped at the limit, so a clipped joint shows the limit, not its demand"
+        }
     );
     for c in &ran {
         let _ = write!(s, " {} |", label(c));
@@ -602,8 +634,12 @@ fn markdown_table(name: &str, cases: &[CaseData], label: &dyn Fn(&CaseData) -> S
             let j = c.summary.as_ref().map(|x| x.joints[n]).unwrap_or_default();
             let _ = write!(
                 s,
-                " {:.1} / {:.2} / {:.0} |",
-                j.peak_torque_nm, j.peak_speed_rad_s, j.peak_power_w
+                " {:.1}{} / {:.1} / {:.2} / {:.0} |",
+                j.peak_torque_nm,
+                if j.time_above_effort_s > 0.0 { "*" } else { "" },
+                j.peak_torque_window_nm,
+                j.peak_speed_rad_s,
+                j.peak_power_w
             );
         }
         s.push('\n');
@@ -611,7 +647,7 @@ fn markdown_table(name: &str, cases: &[CaseData], label: &dyn Fn(&CaseData) -> S
     s.push('\n');
     for c in &ran {
         if let Some(sm) = &c.summary {
-            let _ = writeln!(
+            let _ = write!(
                 s,
                 "- {} ({}): {}, {}/{} steps, {:.3} m, ZMP rms error {}, margin min planned {:.4} m.",
                 c.id,
@@ -624,6 +660,23 @@ fn markdown_table(name: &str, cases: &[CaseData], label: &dyn Fn(&CaseData) -> S
                     .map_or_else(|| "n/a".to_string(), |v| format!("{v:.4} m")),
                 sm.min_margin_planned_m
             );
+            let above: Vec<String> = JOINT_NAMES
+                .iter()
+                .filter_map(|n| {
+                    let j = &sm.joints[*n];
+                    (j.time_above_effort_s > 0.0).then(|| {
+                        format!(
+                            "{n} {:.1} ms (worst +{:.1} N m)",
+                            j.time_above_effort_s * 1e3,
+                            j.worst_effort_excess_nm
+                        )
+                    })
+                })
+                .collect();
+            if !above.is_empty() {
+                let _ = write!(s, " Above the effort limit: {}.", above.join(", "));
+            }
+            s.push('\n');
         }
     }
     for c in cases.iter().filter(|c| c.summary.is_none()) {
@@ -635,6 +688,118 @@ fn markdown_table(name: &str, cases: &[CaseData], label: &dyn Fn(&CaseData) -> S
         );
     }
     s
+}
+
+/// One line of the sizing report: a figure, its largest value over the cases and the case.
+struct Largest {
+    value: f64,
+    case: String,
+}
+
+/// `sizing.md` and `sizing.csv`: for every joint, the largest demand over all cases that ran
+/// (raw and windowed peak torque, peak speed, RMS torque, peak power, torque at the peak
+/// speed), which case sets it, and the URDF limits it is compared with.
+fn sizing_report(
+    name: &str,
+    cases: &[&CaseData],
+    label: &dyn Fn(&CaseData) -> String,
+) -> (String, String) {
+    type Pick = fn(&crate::summary::JointSummary) -> f64;
+    let figures: [(&str, &str, Pick); 6] = [
+        ("peak_torque_nm", "peak torque N m", |j| j.peak_torque_nm),
+        (
+            "peak_torque_window_nm",
+            "peak torque over the window N m",
+            |j| j.peak_torque_window_nm,
+        ),
+        ("peak_speed_rad_s", "peak speed rad/s", |j| {
+            j.peak_speed_rad_s
+        }),
+        ("rms_torque_nm", "RMS torque N m", |j| j.rms_torque_nm),
+        ("peak_power_w", "peak power W", |j| j.peak_power_w),
+        ("torque_at_peak_speed_nm", "torque at peak speed N m", |j| {
+            j.torque_at_peak_speed_nm
+        }),
+    ];
+    let mut csv =
+        String::from("joint,figure,value,case,case_label,urdf_effort_nm,urdf_velocity_rad_s\n");
+    let mut md = format!(
+        "# {name}: sizing\n\nFor each joint, the largest value of each figure over the {} simulated cases, and the case that sets it (in brackets); the torque at peak speed is that of the case with the largest peak speed. URDF limits for comparison; `*`: above the limit.\n\n| joint | URDF effort / velocity |",
+        cases.len()
+    );
+    for (_, title, _) in &figures {
+        let _ = write!(md, " {title} |");
+    }
+    md.push_str("\n|---|---|");
+    for _ in &figures {
+        md.push_str("---|");
+    }
+    md.push('\n');
+    for n in JOINT_NAMES {
+        // The limits of the robot the cases ran (the same URDF for every case of a study).
+        let (effort, velocity) =
+            cases
+                .first()
+                .and_then(|c| c.summary.as_ref())
+                .map_or((0.0, 0.0), |s| {
+                    (
+                        s.joints[n].effort_limit_nm,
+                        s.joints[n].velocity_limit_rad_s,
+                    )
+                });
+        let _ = write!(md, "| {n} | {effort} / {velocity} |");
+        for (key, _, pick) in &figures {
+            // The torque at the peak speed belongs to the case with the largest peak speed.
+            let rank: Pick = if *key == "torque_at_peak_speed_nm" {
+                |j| j.peak_speed_rad_s
+            } else {
+                *pick
+            };
+            let best = cases
+                .iter()
+                .fold(None::<(f64, &CaseData)>, |acc, c| {
+                    let v = c.summary.as_ref().map_or(0.0, |s| rank(&s.joints[n]));
+                    match acc {
+                        Some(a) if a.0 >= v => Some(a),
+                        _ => Some((v, *c)),
+                    }
+                })
+                .map(|(_, c)| Largest {
+                    value: c.summary.as_ref().map_or(0.0, |s| pick(&s.joints[n])),
+                    case: c.id.clone(),
+                });
+            let Some(best) = best else { continue };
+            let case_label = cases
+                .iter()
+                .find(|c| c.id == best.case)
+                .map(|c| label(c))
+                .unwrap_or_default();
+            let limit = match *key {
+                "peak_torque_nm" | "peak_torque_window_nm" | "torque_at_peak_speed_nm" => {
+                    Some(effort)
+                }
+                "peak_speed_rad_s" => Some(velocity),
+                _ => None,
+            };
+            let star = if limit.is_some_and(|l| best.value > l) {
+                "*"
+            } else {
+                ""
+            };
+            let _ = write!(md, " {:.1}{star} ({}) |", best.value, case_label);
+            let _ = writeln!(
+                csv,
+                "{n},{key},{},{},{},{},{}",
+                best.value,
+                best.case,
+                csv_field(&case_label),
+                effort,
+                velocity
+            );
+        }
+        md.push('\n');
+    }
+    (md, csv)
 }
 
 fn csv_field(s: &str) -> String {
@@ -661,7 +826,7 @@ pub fn finalize(out: &Path) -> Result<String, HarnessError> {
     for k in &m.keys {
         let _ = write!(csv, ",{k}");
     }
-    csv.push_str(",joint,peak_torque_nm,peak_speed_rad_s,peak_power_w,rms_torque_nm,max_tracking_error_rad,saturations,fell,reason\n");
+    csv.push_str(",joint,peak_torque_nm,peak_speed_rad_s,peak_power_w,rms_torque_nm,max_tracking_error_rad,saturations,peak_torque_window_nm,peak_speed_window_rad_s,p99_torque_nm,p99_speed_rad_s,time_above_effort_s,worst_effort_excess_nm,time_above_velocity_s,torque_at_peak_speed_nm,effort_limit,fell,reason\n");
     for c in &cases {
         let prefix = std::iter::once(c.id.clone())
             .chain(c.values.iter().map(|v| csv_field(v)))
@@ -671,7 +836,7 @@ pub fn finalize(out: &Path) -> Result<String, HarnessError> {
             None => {
                 let _ = writeln!(
                     csv,
-                    "{prefix},,,,,,,,,{}",
+                    "{prefix},,,,,,,,,,,,,,,,,,{}",
                     csv_field(c.error.as_deref().unwrap_or(""))
                 );
             }
@@ -680,13 +845,22 @@ pub fn finalize(out: &Path) -> Result<String, HarnessError> {
                     let j = &s.joints[n];
                     let _ = writeln!(
                         csv,
-                        "{prefix},{n},{},{},{},{},{},{},{},{}",
+                        "{prefix},{n},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
                         j.peak_torque_nm,
                         j.peak_speed_rad_s,
                         j.peak_power_w,
                         j.rms_torque_nm,
                         j.max_tracking_error_rad,
                         j.saturations,
+                        j.peak_torque_window_nm,
+                        j.peak_speed_window_rad_s,
+                        j.p99_torque_nm,
+                        j.p99_speed_rad_s,
+                        j.time_above_effort_s,
+                        j.worst_effort_excess_nm,
+                        j.time_above_velocity_s,
+                        j.torque_at_peak_speed_nm,
+                        s.effort_limit,
                         s.fell,
                         csv_field(s.fall_reason.as_deref().unwrap_or(""))
                     );
@@ -754,7 +928,6 @@ pub fn finalize(out: &Path) -> Result<String, HarnessError> {
         };
         write_atomic(&out.join(file), chart.to_svg().as_bytes())?;
     }
-    let limits = RobotModel::default_biped();
     for jn in &m.plot_joints {
         let Some(ji) = JOINT_NAMES.iter().position(|n| n == jn) else {
             continue;
@@ -787,8 +960,15 @@ pub fn finalize(out: &Path) -> Result<String, HarnessError> {
                 chart.to_svg().as_bytes(),
             )?;
         }
-        // Torque–speed operating points against the URDF limits (the actuator's box).
-        let j = limits.actuated_joint(ji);
+        // Torque–speed operating points against the URDF limits (the actuator's box) of the
+        // robot the cases ran.
+        let (e, v) = ran
+            .first()
+            .and_then(|c| c.summary.as_ref())
+            .map_or((0.0, 0.0), |s| {
+                let j = &s.joints[jn.as_str()];
+                (j.effort_limit_nm, j.velocity_limit_rad_s)
+            });
         let mut series: Vec<Series> = ran
             .iter()
             .map(|c| Series {
@@ -803,7 +983,6 @@ pub fn finalize(out: &Path) -> Result<String, HarnessError> {
                 dashed: false,
             })
             .collect();
-        let (e, v) = (j.effort, j.velocity);
         series.push(Series {
             label: format!("URDF limit {e} N m, {v} rad/s"),
             points: vec![(-v, -e), (v, -e), (v, e), (-v, e), (-v, -e)],
@@ -826,12 +1005,15 @@ pub fn finalize(out: &Path) -> Result<String, HarnessError> {
         &out.join("summary.md"),
         markdown_table(&m.name, &cases, &label).as_bytes(),
     )?;
+    let (sizing_md, sizing_csv) = sizing_report(&m.name, &ran, &label);
+    write_atomic(&out.join("sizing.md"), sizing_md.as_bytes())?;
+    write_atomic(&out.join("sizing.csv"), sizing_csv.as_bytes())?;
     let fell = ran
         .iter()
         .filter(|c| c.summary.as_ref().is_some_and(|s| s.fell))
         .count();
     Ok(format!(
-        "{}: {} cases, {} simulated ({} fell), {} without a feasible plan. Wrote {}/summary.csv and plots.",
+        "{}: {} cases, {} simulated ({} fell), {} without a feasible plan. Wrote {}/summary.csv, sizing.md and plots.",
         m.name,
         cases.len(),
         ran.len(),

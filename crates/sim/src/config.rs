@@ -52,6 +52,19 @@ pub enum ServoMode {
     Implicit,
 }
 
+/// What the URDF effort limit does to the servo's torque.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum EffortLimit {
+    /// The torque is clipped to ±effort (an actuator of exactly that size): "does this
+    /// actuator suffice?" runs.
+    #[default]
+    Clip,
+    /// The torque is applied as demanded; the effort limit only marks the steps above it
+    /// ([`crate::SimState::saturated`]): actuator-sizing runs that must show the demand, not
+    /// the clamp.
+    Report,
+}
+
 /// Everything [`crate::Simulation::new`] needs besides the robot, the ground and the start.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SimConfig {
@@ -69,6 +82,9 @@ pub struct SimConfig {
     pub fixed_base: bool,
     /// Servo integration (default [`ServoMode::Explicit`]).
     pub servo: ServoMode,
+    /// Clip the torque at the URDF effort limit or only report it (default
+    /// [`EffortLimit::Clip`]).
+    pub effort_limit: EffortLimit,
 }
 
 impl SimConfig {
@@ -83,6 +99,7 @@ impl SimConfig {
             fall: FallLimits::default(),
             fixed_base: false,
             servo: ServoMode::Explicit,
+            effort_limit: EffortLimit::Clip,
         }
     }
 }

@@ -17,7 +17,7 @@ mod simulation;
 mod state;
 mod world;
 
-pub use config::{DEFAULT_DT, FallLimits, STANDARD_GRAVITY, ServoMode, SimConfig};
+pub use config::{DEFAULT_DT, EffortLimit, FallLimits, STANDARD_GRAVITY, ServoMode, SimConfig};
 pub use servo::{Command, ServoGains, joint_inertia};
 pub use simulation::{Simulation, foot_contacts};
 pub use state::SimState;

@@ -3,7 +3,7 @@
 use model::{NUM_JOINTS, RobotModel, Terrain};
 use nalgebra::{Isometry3, Point3, Vector2, Vector3};
 
-use crate::config::{ServoMode, SimConfig};
+use crate::config::{EffortLimit, ServoMode, SimConfig};
 use crate::contact::ContactPoint;
 use crate::error::SimError;
 use crate::mechanism::Mechanism;
@@ -152,6 +152,7 @@ impl Simulation {
         let s = &mut self.state;
         let mut tau = [0.0; NUM_JOINTS];
         let implicit_mode = self.cfg.servo == ServoMode::Implicit;
+        let clip = self.cfg.effort_limit == EffortLimit::Clip;
         for i in 0..NUM_JOINTS {
             let k = self.jmap[i];
             let lim = self.effort[i];
@@ -161,7 +162,7 @@ impl Simulation {
                     let (kp, kd) = (self.cfg.gains.kp[i], self.cfg.gains.kd[i]);
                     let ff = tau_ff.map_or(0.0, |f| f[i]);
                     let raw = kp * (q[i] - s.q[i]) + kd * (qd[i] - s.qd[i]) + ff;
-                    let spring = (implicit_mode && raw.abs() <= IMPLICIT_HEADROOM * lim)
+                    let spring = (implicit_mode && (!clip || raw.abs() <= IMPLICIT_HEADROOM * lim))
                         .then_some((kp, q[i], kd, kd * qd[i] + ff));
                     (raw, spring)
                 }
@@ -185,8 +186,10 @@ impl Simulation {
                     }
                     let applied = if raw.is_nan() {
                         0.0
-                    } else {
+                    } else if clip {
                         raw.clamp(-lim, lim)
+                    } else {
+                        raw
                     };
                     s.tau[i] = applied;
                     tau[k] = applied;

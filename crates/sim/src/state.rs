@@ -20,13 +20,15 @@ pub struct SimState {
     pub q: [f64; NUM_JOINTS],
     /// Joint velocities, rad/s.
     pub qd: [f64; NUM_JOINTS],
-    /// Applied joint torques after saturation, N·m.
+    /// Applied joint torques (after clipping at the effort limit with
+    /// [`crate::EffortLimit::Clip`]), N·m.
     pub tau: [f64; NUM_JOINTS],
     /// Mechanical power τ·q̇ per joint, W (q̇ at `t`).
     pub power: [f64; NUM_JOINTS],
-    /// Whether the commanded torque exceeded the URDF effort limit in the last step.
+    /// Whether the commanded torque exceeded the URDF effort limit in the last step (clipped
+    /// with [`crate::EffortLimit::Clip`], applied anyway with [`crate::EffortLimit::Report`]).
     pub saturated: [bool; NUM_JOINTS],
-    /// Number of saturated steps per joint since the start.
+    /// Number of steps per joint since the start with the commanded torque above the limit.
     pub saturation_count: [u64; NUM_JOINTS],
     /// `world_from_link` for every link, [`model::RobotModel::links`] order.
     pub world_from_link: Vec<Isometry3<f64>>,
