@@ -106,6 +106,27 @@ fn default_walk_completes_and_logs() {
         assert!(json.get(key).is_some(), "summary.json lacks {key}");
     }
     assert_eq!(json["joints"].as_object().unwrap().len(), 12);
+    // One touchdown per step (the last half step included), alternating feet, each before the
+    // planned heel strike of its step (the plan lands at T_c after the step's heel-off) and
+    // within 0.15 s of it, at a speed into the ground between 0 and 1 m/s.
+    let pattern = harness::plan(&sc, &harness::resolve(&sc).unwrap()).unwrap();
+    let g = pattern.gait();
+    assert_eq!(s.touchdowns.len(), 10, "{:?}", s.touchdowns);
+    for (k, td) in s.touchdowns.iter().enumerate() {
+        let strike = pattern.step_time(k) + g.tc;
+        assert!(
+            td.t_s <= strike + 1e-9 && td.t_s > strike - 0.15,
+            "touchdown {k} at {} s, planned heel strike {strike} s",
+            td.t_s
+        );
+        assert!(
+            td.normal_speed_m_s > 0.0 && td.normal_speed_m_s < 1.0,
+            "{td:?}"
+        );
+        if k > 0 {
+            assert_ne!(td.foot, s.touchdowns[k - 1].foot);
+        }
+    }
     // Reproducibility records: the version and the content hashes of scenario and URDF.
     assert_eq!(json["gaitlab_version"], env!("CARGO_PKG_VERSION"));
     assert_eq!(

@@ -14,6 +14,7 @@ mod run;
 mod scenario;
 mod summary;
 mod sweep;
+mod touchdown;
 
 pub use bench::bench;
 pub use control::{ControlParams, ControlTerms, WALK_DT, WalkController, walking_gains};
@@ -26,6 +27,7 @@ pub use run::{RunOptions, RunOutcome, STORM_TIME, SeriesRow, plan, run, sha256_h
 pub use scenario::{LoadedScenario, ScenarioFile};
 pub use summary::{JointStats, JointSummary, Summary};
 pub use sweep::{Case, MAX_CASES, Shard, Sweep, SweepOptions, finalize, merge, run_sweep};
+pub use touchdown::{AIRBORNE_TIME, Touchdown, TouchdownMeter};
 
 /// The built-in default scenario (the paper's Fig. 5), as commented TOML: the text of
 /// `scenarios/level_ground.toml`, which `gaitlab run` uses when given no scenario.

@@ -101,6 +101,16 @@ impl RunOutcome {
         if self.interrupted {
             p.push_str(" Interrupted: the log holds what ran.");
         }
+        if let Some(td) = s
+            .touchdowns
+            .iter()
+            .max_by(|a, b| a.normal_speed_m_s.total_cmp(&b.normal_speed_m_s))
+        {
+            p.push_str(&format!(
+                " Hardest touchdown: {} foot at {:.3} m/s, t = {:.3} s.",
+                td.foot, td.normal_speed_m_s, td.t_s
+            ));
+        }
         p.push_str(&format!(
             " Margin planned min {:.4} m, measured min {}; ZMP rms error {}. Left knee peak torque {:.1} N m, peak speed {:.2} rad/s.",
             s.min_margin_planned_m,
@@ -313,6 +323,7 @@ pub fn simulate(
         message: e.to_string(),
     };
 
+    let mut touchdowns = crate::TouchdownMeter::new(model);
     let mut stats = JointStats::new(
         dt,
         r.peak_window_s,
@@ -377,6 +388,7 @@ pub fn simulate(
             // the stabiliser).
             let err: [f64; NUM_JOINTS] = std::array::from_fn(|i| st.q[i] - q_cmd[i]);
             stats.add(&st.tau, &st.qd, &err, &st.saturated);
+            touchdowns.observe(st);
             for i in 0..NUM_JOINTS {
                 if st.saturated[i] {
                     if sat_since[i].is_none() {
@@ -567,6 +579,7 @@ pub fn simulate(
         }
         .to_string(),
         peak_window_s: r.peak_window_s,
+        touchdowns: touchdowns.touchdowns().to_vec(),
     };
     if let Some(path) = &opts.summary {
         let mut text =

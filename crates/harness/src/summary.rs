@@ -95,6 +95,10 @@ pub struct Summary {
     /// Moving window of the `*_window_*` figures, s.
     #[serde(default)]
     pub peak_window_s: f64,
+    /// Every touchdown of a foot after at least [`crate::AIRBORNE_TIME`] in the air, with the
+    /// speed at which it met the ground (the plan lands at zero speed).
+    #[serde(default)]
+    pub touchdowns: Vec<crate::Touchdown>,
 }
 
 /// Accumulates the per-joint figures step by step.

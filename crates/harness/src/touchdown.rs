@@ -1,0 +1,100 @@
+//! Foot touchdowns: the speed at which each foot meets the ground. The plan lands every foot
+//! at zero speed, so a touchdown speed is a tracking error of the swing foot, and it is what
+//! makes the single-step torque spikes of a heel strike (docs/actuator-sizing.md).
+
+use model::{RobotModel, Side};
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+use sim::SimState;
+
+/// How long a foot must have been off the ground for its next contact to count as a
+/// touchdown, s (a bounce or a sphere chattering at the edge of contact is not one).
+pub const AIRBORNE_TIME: f64 = 0.02;
+
+/// One touchdown.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct Touchdown {
+    /// Sim time of the first step with contact, s.
+    pub t_s: f64,
+    /// `"left"` or `"right"`.
+    pub foot: String,
+    /// Speed into the ground (along the ground normal) of the first touching sole sphere's
+    /// contact point, at the start of the step in which it touched, m/s.
+    pub normal_speed_m_s: f64,
+    /// Speed of the same point along the ground, m/s.
+    pub tangential_speed_m_s: f64,
+}
+
+/// Watches the feet step by step and records each touchdown.
+#[derive(Debug, Clone)]
+pub struct TouchdownMeter {
+    feet: [usize; 2],
+    com_local: [Vector3<f64>; 2],
+    /// Per foot: time since the foot last touched, s (None: touching now).
+    air_since: [Option<f64>; 2],
+    /// Per foot: (mass-centre position, mass-centre velocity, angular velocity) at the end of
+    /// the previous step.
+    prev: [Option<(Vector3<f64>, Vector3<f64>, Vector3<f64>)>; 2],
+    touchdowns: Vec<Touchdown>,
+}
+
+impl TouchdownMeter {
+    /// A meter for `model`'s two feet.
+    pub fn new(model: &RobotModel) -> TouchdownMeter {
+        TouchdownMeter {
+            feet: model.feet,
+            com_local: model.feet.map(|f| model.links[f].com),
+            air_since: [None; 2],
+            prev: [None; 2],
+            touchdowns: Vec::new(),
+        }
+    }
+
+    /// Takes the state after one simulator step.
+    pub fn observe(&mut self, st: &SimState) {
+        for side in Side::BOTH {
+            let k = side.index();
+            let touching = st
+                .contacts
+                .iter()
+                .filter(|c| c.side == side && c.in_contact);
+            let first = touching
+                .clone()
+                .max_by(|a, b| a.penetration.total_cmp(&b.penetration));
+            match (first, self.air_since[k]) {
+                (Some(c), Some(since)) => {
+                    if st.t - since >= AIRBORNE_TIME - 1e-12
+                        && let Some((com, v, w)) = self.prev[k]
+                    {
+                        // The contact point's velocity at the start of the step, from the foot's
+                        // motion then (the force of this step has already slowed it at t).
+                        let u = v + w.cross(&(c.position - com));
+                        let un = u.dot(&c.normal);
+                        self.touchdowns.push(Touchdown {
+                            t_s: st.t,
+                            foot: side.to_string(),
+                            normal_speed_m_s: (-un).max(0.0),
+                            tangential_speed_m_s: (u - un * c.normal).norm(),
+                        });
+                    }
+                    self.air_since[k] = None;
+                }
+                (Some(_), None) => {}
+                (None, Some(_)) => {}
+                (None, None) => self.air_since[k] = Some(st.t),
+            }
+            let f = self.feet[k];
+            let com = st.world_from_link[f] * nalgebra::Point3::from(self.com_local[k]);
+            self.prev[k] = Some((
+                com.coords,
+                st.link_linear_velocity[f],
+                st.link_angular_velocity[f],
+            ));
+        }
+    }
+
+    /// The touchdowns so far, in time order.
+    pub fn touchdowns(&self) -> &[Touchdown] {
+        &self.touchdowns
+    }
+}
