@@ -25,6 +25,9 @@ pub struct Touchdown {
     pub tangential_speed_m_s: f64,
 }
 
+/// A foot's mass-centre position, mass-centre velocity and angular velocity, world frame.
+type FootMotion = (Vector3<f64>, Vector3<f64>, Vector3<f64>);
+
 /// Watches the feet step by step and records each touchdown.
 #[derive(Debug, Clone)]
 pub struct TouchdownMeter {
@@ -34,7 +37,7 @@ pub struct TouchdownMeter {
     air_since: [Option<f64>; 2],
     /// Per foot: (mass-centre position, mass-centre velocity, angular velocity) at the end of
     /// the previous step.
-    prev: [Option<(Vector3<f64>, Vector3<f64>, Vector3<f64>)>; 2],
+    prev: [Option<FootMotion>; 2],
     touchdowns: Vec<Touchdown>,
 }
 
