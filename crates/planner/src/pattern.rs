@@ -116,6 +116,15 @@ const TUNE_DT: f64 = 0.03;
 /// Step halvings of the start / end knot tuning.
 const TUNE_LEVELS: usize = 4;
 
+/// How much larger than the end phase's smallest margin in motion its rest margin must be
+/// before the tuner trades motion margin for it, m. The end phase's tuning maximises
+/// min(margin in motion, rest margin − `REST_LEAD`): without the rest term the last single
+/// support alone set the objective and the walk ended with the ZMP 0.11 m ahead of the ankles,
+/// 20 mm from the toes (issue 13); with it the robot comes to rest with its mass centre near
+/// the middle of the feet (a rest margin of at least the motion margin plus 80 mm where the
+/// feet allow it).
+const REST_LEAD: f64 = 0.08;
+
 /// Finite-difference step of joint velocities / accelerations and of the sampled ZMP, s.
 const H: f64 = 1e-3;
 
@@ -361,6 +370,8 @@ fn plan_at(
     let tune_end = || {
         let len = timeline.t_end - timeline.t_b;
         let mut eve = Evaluator::new(&kin_search, &feet, spec, timeline.t_b, len, dt);
+        // The rest after the end: the pattern holds its last pose from t_end on.
+        let mut rest = Evaluator::new(&kin_search, &feet, spec, timeline.t_end, 4.0 * dt, dt);
         let bounds = [
             (-0.5 * gait.ds, 0.5 * gait.ds),
             (0.0, w2),
@@ -374,7 +385,9 @@ fn plan_at(
             TUNE_LEVELS,
             |v, bound| {
                 let hip = timeline.hip(&optimum, h_hmax, h_hmin, &initial.with_end(v));
-                eve.window_margin(&hip, bound)
+                let at_rest = rest.window_margin(&hip, bound + REST_LEAD)? - REST_LEAD;
+                let moving = eve.window_margin(&hip, bound)?;
+                Some(moving.min(at_rest))
             },
         )
         .0

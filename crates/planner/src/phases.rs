@@ -281,7 +281,6 @@ impl Timeline {
             (lo, hi)
         };
         let pa = steady.eval(t_a)[0];
-        let pb = steady.eval(t_b)[0];
         // Feet apart: both legs must reach the rest posture, so it starts between the ankles.
         let apart = g.start_stance == Stance::FeetApart;
         let mid = |h: &[Foothold; 2]| 0.5 * (h[0].x + h[1].x);
@@ -293,11 +292,11 @@ impl Timeline {
         };
         let x_rest0 = (x0 + shape.start_rest_dx).clamp(lo, hi);
         let (lo, hi) = x_range(&self.end_hold);
-        let x1 = if apart {
-            mid(&self.end_hold)
-        } else {
-            pb[0] + pb[1] * (t_end - t_b) / 3.0
-        };
+        // The walk comes to rest with the hip over the middle of the final feet (the tuner
+        // moves it by `end_rest_dx`). Extrapolating the steady speed instead, as at the start,
+        // put it at the polygon's front clamp (0.1 m ahead of the ankles on level ground),
+        // beyond the tuner's reach (issue 13).
+        let x1 = mid(&self.end_hold);
         let x_rest1 = (x1 + shape.end_rest_dx).clamp(lo, hi);
         let y_mid = |h: &[Foothold; 2]| 0.5 * (h[0].y + h[1].y);
         let inside = |side: Side, d: f64| match side {

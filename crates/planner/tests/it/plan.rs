@@ -253,6 +253,27 @@ fn default_margin_positive_everywhere() {
 }
 
 #[test]
+fn the_walk_starts_and_ends_at_rest_over_the_middle_of_the_feet() {
+    // At rest the ZMP is the mass centre's projection; both rest postures keep it well inside
+    // the feet (level ground: at least 80 mm from every edge of the two soles' polygon). The end
+    // once stopped 20 mm from the toes: its tuning saw only the last single support (issue 13).
+    let p = default_plan();
+    for t in [0.0, p.duration(), p.duration() + 1.0] {
+        let s = p.sample(t);
+        assert!(s.margin >= 0.08, "rest margin {} at t = {t}", s.margin);
+    }
+    let end = p.sample(p.duration());
+    let feet_x = 0.5
+        * (end.feet[0].world_from_foot.translation.x + end.feet[1].world_from_foot.translation.x);
+    println!(
+        "rest margins: start {:.4} m, end {:.4} m; end ZMP {:.4} m ahead of the ankles",
+        p.sample(0.0).margin,
+        end.margin,
+        end.zmp.x - feet_x
+    );
+}
+
+#[test]
 fn standing_start_is_static_and_zmp_is_com_projection() {
     let p = default_plan();
     let s = p.sample(0.0);
