@@ -181,6 +181,9 @@ fn run(cli: Cli) -> Result<ExitCode, HarnessError> {
             if tty {
                 eprintln!();
             }
+            for w in &outcome.warnings {
+                eprintln!("warning: {w}");
+            }
             println!("{}", outcome.paragraph());
             println!("Wrote {} and {}.", output.display(), summary.display());
             Ok(if outcome.summary.fell || outcome.interrupted {

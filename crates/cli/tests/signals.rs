@@ -20,7 +20,8 @@ fn interrupted_run_is_valid(signal: &str) {
         .spawn()
         .unwrap();
     // Wait until the log has started (the plan takes a few tens of milliseconds).
-    let partial = dir.join(".run.mcap.partial");
+    // The log's temporary file: `.run.mcap.<pid>.<n>.partial`, the process's first one.
+    let partial = dir.join(format!(".run.mcap.{}.0.partial", child.id()));
     for _ in 0..600 {
         if partial.exists() {
             break;
@@ -59,4 +60,121 @@ fn sigint_leaves_a_valid_log() {
 #[test]
 fn sigterm_leaves_a_valid_log() {
     interrupted_run_is_valid("-TERM");
+}
+
+fn fresh_dir(name: &str) -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// Every message of a complete MCAP file reads back, as many as its statistics say.
+fn assert_complete_log(bytes: &[u8]) {
+    let summary = mcap::Summary::read(bytes)
+        .unwrap()
+        .expect("a finalised log has a summary section");
+    let stats = summary.stats.expect("statistics");
+    let mut n = 0u64;
+    for message in mcap::MessageStream::new(bytes).unwrap() {
+        message.unwrap();
+        n += 1;
+    }
+    assert_eq!(n, stats.message_count);
+    assert!(n > 0);
+}
+
+#[test]
+fn concurrent_runs_to_one_path_leave_one_complete_log() {
+    let dir = fresh_dir("concurrent");
+    let mcap = dir.join("run.mcap");
+    let spawn = |summary: &str| {
+        Command::new(env!("CARGO_BIN_EXE_gaitlab"))
+            .args(["run", "--duration", "2", "-o"])
+            .arg(&mcap)
+            .arg("--summary")
+            .arg(dir.join(summary))
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap()
+    };
+    let (a, b) = (spawn("a.json"), spawn("b.json"));
+    for child in [a, b] {
+        let out = child.wait_with_output().unwrap();
+        assert_eq!(
+            out.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    assert_complete_log(&std::fs::read(&mcap).unwrap());
+    let left: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .flatten()
+        .filter(|e| e.file_name().to_string_lossy().ends_with(".partial"))
+        .collect();
+    assert!(left.is_empty(), "temporary files left: {left:?}");
+}
+
+#[test]
+fn the_log_and_the_summary_must_be_different_files() {
+    let dir = fresh_dir("same-output");
+    let out = Command::new(env!("CARGO_BIN_EXE_gaitlab"))
+        .args(["run", "-o"])
+        .arg(dir.join("x"))
+        .arg("--summary")
+        .arg(dir.join("x"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("give them different files"), "{err}");
+    assert_eq!(
+        std::fs::read_dir(&dir).unwrap().count(),
+        0,
+        "nothing is written"
+    );
+}
+
+#[test]
+fn a_killed_run_leaves_a_temporary_file_that_the_next_run_names() {
+    let dir = fresh_dir("killed");
+    let mcap = dir.join("run.mcap");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_gaitlab"))
+        .args(["run", "--duration", "600", "-o"])
+        .arg(&mcap)
+        .arg("--summary")
+        .arg(dir.join("summary.json"))
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let partial = dir.join(format!(".run.mcap.{}.0.partial", child.id()));
+    for _ in 0..600 {
+        if partial.exists() {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    std::thread::sleep(Duration::from_millis(300));
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert!(partial.exists(), "SIGKILL leaves the temporary file");
+    assert!(!mcap.exists(), "and no log under the final name");
+    let out = Command::new(env!("CARGO_BIN_EXE_gaitlab"))
+        .args(["run", "--duration", "0.1", "-o"])
+        .arg(&mcap)
+        .arg("--summary")
+        .arg(dir.join("summary.json"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains(&partial.file_name().unwrap().to_string_lossy().into_owned()),
+        "{err}"
+    );
+    assert_complete_log(&std::fs::read(&mcap).unwrap());
 }

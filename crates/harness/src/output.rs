@@ -2,9 +2,10 @@
 //! complete, so a failed or interrupted command never leaves a half-written file under the
 //! final name and never truncates an existing output.
 
-use std::fs::File;
+use std::fs::{File, OpenOptions};
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
 
 use crate::error::HarnessError;
 
@@ -16,18 +17,57 @@ pub struct PendingFile {
     committed: bool,
 }
 
+/// Temporary files created by this process so far (part of their names).
+static CREATED: AtomicU64 = AtomicU64::new(0);
+
+/// The name of `target`'s file (or `output`).
+fn file_name(target: &Path) -> String {
+    target
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "output".into())
+}
+
+/// Temporary files of `target` that other writers left beside it: `.<name>.<pid>.<n>.partial`
+/// of a run still going on, or of one that was killed before it could finish (SIGKILL, power
+/// loss). The caller says so; `docs/logging.md` tells how to recover an MCAP from one.
+pub(crate) fn leftovers(target: &Path) -> Vec<PathBuf> {
+    let dir = match target.parent().filter(|d| !d.as_os_str().is_empty()) {
+        Some(d) => d.to_path_buf(),
+        None => PathBuf::from("."),
+    };
+    let prefix = format!(".{}.", file_name(target));
+    let mut found: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .into_iter()
+        .flatten()
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| {
+            p.file_name()
+                .map(|n| n.to_string_lossy())
+                .is_some_and(|n| n.starts_with(&prefix) && n.ends_with(".partial"))
+        })
+        .collect();
+    found.sort();
+    found
+}
+
 impl PendingFile {
-    /// Creates `.<name>.partial` beside `target` (and the target's folder if missing).
+    /// Creates `.<name>.<pid>.<n>.partial` beside `target` (and the target's folder if
+    /// missing), exclusively: two writers, in one process or in two, never share a temporary
+    /// file, so the last one to finish wins with a complete file and none is ever mixed.
     pub fn create(target: &Path) -> Result<(PendingFile, BufWriter<File>), HarnessError> {
         if let Some(dir) = target.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir).map_err(|e| HarnessError::io(dir, e))?;
         }
-        let name = target
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_else(|| "output".into());
-        let temp = target.with_file_name(format!(".{name}.partial"));
-        let f = File::create(&temp).map_err(|e| HarnessError::io(&temp, e))?;
+        let name = file_name(target);
+        let n = CREATED.fetch_add(1, Ordering::Relaxed);
+        let temp = target.with_file_name(format!(".{name}.{}.{n}.partial", std::process::id()));
+        let f = OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&temp)
+            .map_err(|e| HarnessError::io(&temp, e))?;
         Ok((
             PendingFile {
                 target: target.to_path_buf(),

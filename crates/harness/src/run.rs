@@ -73,6 +73,9 @@ pub struct RunOutcome {
     /// Saturation storms: (joint index, onset time s) of every stretch in which a joint stayed
     /// at its effort limit for [`STORM_TIME`] or longer. Each is also a warning on `/events`.
     pub saturation_storms: Vec<(usize, f64)>,
+    /// Things the user should know that did not stop the run (for stderr), such as temporary
+    /// files of an earlier run that was killed.
+    pub warnings: Vec<String>,
 }
 
 /// How long a joint must stay saturated without a break to count as a saturation storm, s.
@@ -269,8 +272,23 @@ fn record_tick<W: Write + std::io::Seek>(
     })
 }
 
+/// Refuses a log and a summary that name the same file (the summary would replace the log).
+fn check_outputs(opts: &RunOptions<'_>) -> Result<(), HarnessError> {
+    if let (Some(a), Some(b)) = (&opts.mcap, &opts.summary) {
+        let abs = |p: &PathBuf| std::path::absolute(p).unwrap_or_else(|_| p.clone());
+        if abs(a) == abs(b) {
+            return Err(HarnessError::input(format!(
+                "the MCAP log and the summary are both {}: give them different files",
+                a.display()
+            )));
+        }
+    }
+    Ok(())
+}
+
 /// Runs a scenario end to end. Bad input fails before any file is created.
 pub fn run(sc: &LoadedScenario, opts: &RunOptions<'_>) -> Result<RunOutcome, HarnessError> {
+    check_outputs(opts)?;
     let r = resolve(sc)?;
     let pattern = plan(sc, &r)?;
     simulate(sc, &r, &pattern, opts)
@@ -302,8 +320,17 @@ pub fn simulate(
             },
         )?;
 
+    check_outputs(opts)?;
+    let mut warnings = Vec::new();
     let mut log = match &opts.mcap {
         Some(path) => {
+            for left in crate::output::leftovers(path) {
+                warnings.push(format!(
+                    "{} is the temporary file of another run writing {} (still running, or killed before it could finish: then it holds that run's log without its index; docs/logging.md says how to recover it)",
+                    left.display(),
+                    path.display()
+                ));
+            }
             let (pending, w) = PendingFile::create(path)?;
             let mut ro = RecorderOptions::default();
             if let Some(rate) = r.log_rate_hz {
@@ -592,5 +619,6 @@ pub fn simulate(
         interrupted,
         series,
         saturation_storms: storms,
+        warnings,
     })
 }
