@@ -74,7 +74,8 @@ fn default_walk_completes_and_logs() {
     assert!(s.min_margin_planned_m > 0.0);
     let counts = channel_counts(&dir.join("run.mcap"));
     let ticks = counts["/joint_states"];
-    assert_eq!(ticks, (s.duration_s / 1e-3).round() as u64);
+    // One tick per millisecond and the start at t = 0.
+    assert_eq!(ticks, (s.duration_s / 1e-3).round() as u64 + 1);
     for topic in [
         "/tf",
         "/joint_states/planned",
@@ -170,9 +171,9 @@ fn a_fall_is_reported_and_the_log_stays_valid() {
     }
     let counts = channel_counts(&dir.join("run.mcap"));
     assert!(counts["/events"] >= 1);
-    // One message per completed 1 ms control tick; the tick in which the fall is detected
-    // (the simulator may run several steps per tick) is not logged.
-    assert_eq!(counts["/joint_states"], (t / 1e-3 - 1e-6).ceil() as u64 - 1);
+    // The start at t = 0 and one message per completed 1 ms control tick; the tick in which
+    // the fall is detected (the simulator may run several steps per tick) is not logged.
+    assert_eq!(counts["/joint_states"], (t / 1e-3 - 1e-6).ceil() as u64);
 }
 
 #[test]

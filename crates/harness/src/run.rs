@@ -385,6 +385,10 @@ pub fn simulate(
     // The planned reference of each tick, sampled into reused buffers.
     let mut sample_scratch = planner::SampleScratch::default();
     let mut reference = pattern.sample(0.0);
+    // The start as a tick at t = 0, so that a viewer opened at the start shows the robot.
+    if let Some((_, rec)) = log.as_mut() {
+        record_tick(rec, model, simulation.state(), &reference, &mut poly_buf).map_err(log_err)?;
+    }
     'ticks: for n in 1..=n_ticks {
         if opts.stop.is_some_and(|s| s.load(Ordering::Relaxed)) {
             interrupted = true;
