@@ -258,16 +258,21 @@ fn merged_shards_equal_an_unsharded_sweep() {
     }
 }
 
+/// `dir/weak.urdf`: the shipped robot with knees of `effort` N m.
+fn write_weak_knees(dir: &Path, effort: u32) {
+    let urdf = model::DEFAULT_URDF.replace(
+        r#"<limit lower="0.0" upper="2.6" effort="400" velocity="12"/>"#,
+        &format!(r#"<limit lower="0.0" upper="2.6" effort="{effort}" velocity="12"/>"#),
+    );
+    assert_ne!(urdf, model::DEFAULT_URDF);
+    std::fs::write(dir.join("weak.urdf"), urdf).unwrap();
+}
+
 #[test]
 fn a_saturation_storm_is_flagged() {
     let dir = out_dir("storm");
     // Knees of 40 N m cannot hold the 0.82 m crouch: they saturate for good.
-    let urdf = model::DEFAULT_URDF.replace(
-        r#"<limit lower="0.0" upper="2.6" effort="400" velocity="12"/>"#,
-        r#"<limit lower="0.0" upper="2.6" effort="40" velocity="12"/>"#,
-    );
-    assert_ne!(urdf, model::DEFAULT_URDF);
-    std::fs::write(dir.join("weak.urdf"), urdf).unwrap();
+    write_weak_knees(&dir, 40);
     std::fs::write(dir.join("s.toml"), "[robot]\nurdf = \"weak.urdf\"\n").unwrap();
     let sc = LoadedScenario::from_file(&dir.join("s.toml")).unwrap();
     let opts = RunOptions {
@@ -304,12 +309,7 @@ fn an_unclipped_study_reports_the_demand_above_the_limit() {
     // `[set.sim] effort_limit = "report"` applies and reports the demand, counted against the
     // limit; the same walk with the limit clipping shows the limit itself.
     let dir = out_dir("demand");
-    let urdf = model::DEFAULT_URDF.replace(
-        r#"<limit lower="0.0" upper="2.6" effort="400" velocity="12"/>"#,
-        r#"<limit lower="0.0" upper="2.6" effort="100" velocity="12"/>"#,
-    );
-    assert_ne!(urdf, model::DEFAULT_URDF);
-    std::fs::write(dir.join("weak.urdf"), urdf).unwrap();
+    write_weak_knees(&dir, 100);
     std::fs::write(
         dir.join("base.toml"),
         "[robot]\nurdf = \"weak.urdf\"\n[gait]\nsteps = 3\n[sim]\nsettle = 0.2\n",

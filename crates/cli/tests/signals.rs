@@ -5,14 +5,13 @@ use std::path::PathBuf;
 use std::process::{Command, Stdio};
 use std::time::Duration;
 
-fn interrupted_run_is_valid(signal: &str) {
-    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("signal-{signal}"));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    let mcap = dir.join("run.mcap");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_gaitlab"))
+/// Starts a 600 s run logging to `dir/run.mcap` and returns once its log has been written
+/// for a while, with the child and the log's temporary file
+/// (`.run.mcap.<pid>.<n>.partial`, the process's first one).
+fn start_long_run(dir: &std::path::Path) -> (std::process::Child, PathBuf) {
+    let child = Command::new(env!("CARGO_BIN_EXE_gaitlab"))
         .args(["run", "--duration", "600", "-o"])
-        .arg(&mcap)
+        .arg(dir.join("run.mcap"))
         .arg("--summary")
         .arg(dir.join("summary.json"))
         .stdout(Stdio::null())
@@ -20,7 +19,6 @@ fn interrupted_run_is_valid(signal: &str) {
         .spawn()
         .unwrap();
     // Wait until the log has started (the plan takes a few tens of milliseconds).
-    // The log's temporary file: `.run.mcap.<pid>.<n>.partial`, the process's first one.
     let partial = dir.join(format!(".run.mcap.{}.0.partial", child.id()));
     for _ in 0..600 {
         if partial.exists() {
@@ -29,6 +27,13 @@ fn interrupted_run_is_valid(signal: &str) {
         std::thread::sleep(Duration::from_millis(50));
     }
     std::thread::sleep(Duration::from_millis(300));
+    (child, partial)
+}
+
+fn interrupted_run_is_valid(signal: &str) {
+    let dir = fresh_dir(&format!("signal-{signal}"));
+    let mcap = dir.join("run.mcap");
+    let (mut child, _) = start_long_run(&dir);
     let status = Command::new("kill")
         .args([signal, &child.id().to_string()])
         .status()
@@ -37,18 +42,7 @@ fn interrupted_run_is_valid(signal: &str) {
     let out = child.wait().unwrap();
     assert_eq!(out.code(), Some(1), "exit status {out:?}");
     let bytes = std::fs::read(&mcap).expect("the log is renamed into place");
-    let summary = mcap::Summary::read(&bytes)
-        .unwrap()
-        .expect("a finalised log has a summary section");
-    let stats = summary.stats.expect("statistics");
-    assert!(stats.message_count > 0);
-    // Every message decodes as a record of the file (CRCs and chunk indexes are consistent).
-    let mut n = 0u64;
-    for message in mcap::MessageStream::new(&bytes).unwrap() {
-        message.unwrap();
-        n += 1;
-    }
-    assert_eq!(n, stats.message_count);
+    assert_complete_log(&bytes);
     assert!(dir.join("summary.json").exists());
 }
 
@@ -69,7 +63,8 @@ fn fresh_dir(name: &str) -> PathBuf {
     dir
 }
 
-/// Every message of a complete MCAP file reads back, as many as its statistics say.
+/// Every message of a complete MCAP file reads back (CRCs and chunk indexes consistent), as
+/// many as its statistics say.
 fn assert_complete_log(bytes: &[u8]) {
     let summary = mcap::Summary::read(bytes)
         .unwrap()
@@ -142,23 +137,7 @@ fn the_log_and_the_summary_must_be_different_files() {
 fn a_killed_run_leaves_a_temporary_file_that_the_next_run_names() {
     let dir = fresh_dir("killed");
     let mcap = dir.join("run.mcap");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_gaitlab"))
-        .args(["run", "--duration", "600", "-o"])
-        .arg(&mcap)
-        .arg("--summary")
-        .arg(dir.join("summary.json"))
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let partial = dir.join(format!(".run.mcap.{}.0.partial", child.id()));
-    for _ in 0..600 {
-        if partial.exists() {
-            break;
-        }
-        std::thread::sleep(Duration::from_millis(50));
-    }
-    std::thread::sleep(Duration::from_millis(300));
+    let (mut child, partial) = start_long_run(&dir);
     child.kill().unwrap();
     child.wait().unwrap();
     assert!(partial.exists(), "SIGKILL leaves the temporary file");

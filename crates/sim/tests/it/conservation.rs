@@ -16,6 +16,8 @@ use model::{LegJoint, NUM_JOINTS, RobotModel, Side, Terrain};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use sim::{ContactParams, JointSpec, Mechanism, World};
 
+use crate::common::crouch;
+
 /// The simulator's default step, s.
 const DT: f64 = 5e-4;
 /// Simulated time of each run, s.
@@ -96,16 +98,6 @@ fn torques(t: f64) -> [f64; NUM_JOINTS] {
         tau[LegJoint::AnkleRoll.index(s)] = 0.1 * (1.7 * w * t + ph).sin();
     }
     tau
-}
-
-fn crouch() -> [f64; NUM_JOINTS] {
-    let mut q = [0.0; NUM_JOINTS];
-    for s in Side::BOTH {
-        q[LegJoint::HipPitch.index(s)] = -0.3;
-        q[LegJoint::Knee.index(s)] = 0.6;
-        q[LegJoint::AnklePitch.index(s)] = -0.3;
-    }
-    q
 }
 
 fn world(mech: &Mechanism, dt: f64, gravity: f64, root: &Isometry3<f64>) -> World {
