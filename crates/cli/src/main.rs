@@ -9,6 +9,23 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
 
+/// `print!` to stdout that does not panic when the reader has gone (`gaitlab plan | head`):
+/// a closed pipe ends the output, the command's own outcome and exit code stand.
+macro_rules! out {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = write!(std::io::stdout(), $($t)*);
+    }};
+}
+
+/// `println!` that does not panic on a closed pipe (see [`out!`]).
+macro_rules! outln {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout(), $($t)*);
+    }};
+}
+
 use clap::{Args, Parser, Subcommand};
 use harness::{HarnessError, LoadedScenario, RunOptions};
 
@@ -184,8 +201,8 @@ fn run(cli: Cli) -> Result<ExitCode, HarnessError> {
             for w in &outcome.warnings {
                 eprintln!("warning: {w}");
             }
-            println!("{}", outcome.paragraph());
-            println!("Wrote {} and {}.", output.display(), summary.display());
+            outln!("{}", outcome.paragraph());
+            outln!("Wrote {} and {}.", output.display(), summary.display());
             Ok(if outcome.summary.fell || outcome.interrupted {
                 ExitCode::from(1)
             } else {
@@ -200,12 +217,12 @@ fn run(cli: Cli) -> Result<ExitCode, HarnessError> {
         } => {
             let sc = load(&scenario)?;
             let report = harness::plan_to_files(&sc, &output, plot.as_deref(), rate)?;
-            println!("{report}");
+            outln!("{report}");
             Ok(ExitCode::SUCCESS)
         }
         Command::Sweep(args) => {
             if let Some(SweepCommand::Merge { dirs, output }) = args.command {
-                println!("{}", harness::merge(&dirs, &output)?);
+                outln!("{}", harness::merge(&dirs, &output)?);
                 return Ok(ExitCode::SUCCESS);
             }
             let Some(file) = args.file else {
@@ -235,7 +252,7 @@ fn run(cli: Cli) -> Result<ExitCode, HarnessError> {
             if tty {
                 eprintln!();
             }
-            println!("{report}");
+            outln!("{report}");
             Ok(ExitCode::SUCCESS)
         }
         Command::Bench {
@@ -247,12 +264,12 @@ fn run(cli: Cli) -> Result<ExitCode, HarnessError> {
             let jobs = jobs
                 .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
                 .max(1);
-            print!("{}", harness::bench(&studies, &scratch, jobs, repeats)?);
+            out!("{}", harness::bench(&studies, &scratch, jobs, repeats)?);
             Ok(ExitCode::SUCCESS)
         }
         Command::Scenario { print_default } => {
             if print_default {
-                print!("{}", harness::DEFAULT_SCENARIO_TOML);
+                out!("{}", harness::DEFAULT_SCENARIO_TOML);
                 Ok(ExitCode::SUCCESS)
             } else {
                 Err(HarnessError::input(
@@ -265,7 +282,7 @@ fn run(cli: Cli) -> Result<ExitCode, HarnessError> {
                 Some(p) => model::RobotModel::from_urdf_file(p)?,
                 None => model::RobotModel::default_biped(),
             };
-            print!("{}", harness::model_summary(&m));
+            out!("{}", harness::model_summary(&m));
             Ok(ExitCode::SUCCESS)
         }
     }
