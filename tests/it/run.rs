@@ -301,6 +301,22 @@ fn a_saturation_storm_is_flagged() {
         );
     }
     assert!(channel_counts(&dir.join("run.mcap"))["/events"] >= 2);
+    // The saturation events carry the torque the servo commanded, above the 40 N m limit (the
+    // applied, clipped one is exactly 40).
+    let bytes = std::fs::read(dir.join("run.mcap")).unwrap();
+    let mut commanded = Vec::new();
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        let m = m.unwrap();
+        let text = String::from_utf8_lossy(&m.data);
+        if m.channel.topic == "/events"
+            && let Some(rest) = text.split("knee torque saturated: commanded ").nth(1)
+        {
+            let v: f64 = rest.split(' ').next().unwrap().parse().unwrap();
+            commanded.push(v);
+        }
+    }
+    assert!(!commanded.is_empty());
+    assert!(commanded.iter().all(|v| v.abs() > 40.0), "{commanded:?}");
 }
 
 #[test]

@@ -16,6 +16,9 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
+/// The paper's three actuator studies, as files of `scenarios/sweeps`.
+const STUDIES: [&str; 3] = ["fig7_foot_clearance", "fig8_hip_height", "fig9_foot_angle"];
+
 /// Runs the timings and returns a Markdown table.
 ///
 /// `studies_dir` holds the sweep files (`scenarios/sweeps`); `scratch` receives their outputs.
@@ -26,6 +29,20 @@ pub fn bench(
     repeats: usize,
 ) -> Result<String, HarnessError> {
     let repeats = repeats.max(1);
+    // The studies are read first: a missing or bad file fails before any timing runs.
+    let sweeps = STUDIES
+        .iter()
+        .map(|name| {
+            let file = studies_dir.join(format!("{name}.toml"));
+            if !file.is_file() {
+                return Err(HarnessError::input(format!(
+                    "{}: no such study file: gaitlab bench runs the paper's three studies from the repository's scenarios/sweeps; run it from the repository root or give --studies DIR",
+                    file.display()
+                )));
+            }
+            Sweep::from_file(&file)
+        })
+        .collect::<Result<Vec<_>, _>>()?;
     let sc = LoadedScenario::builtin_default();
     let r = resolve(&sc)?;
     let mut out = String::from("| what | median of runs | figure |\n|---|---|---|\n");
@@ -87,8 +104,7 @@ pub fn bench(
     );
 
     let mut total = 0.0;
-    for name in ["fig7_foot_clearance", "fig8_hip_height", "fig9_foot_angle"] {
-        let sweep = Sweep::from_file(&studies_dir.join(format!("{name}.toml")))?;
+    for (name, sweep) in STUDIES.iter().zip(sweeps) {
         let mut ts = Vec::new();
         for _ in 0..repeats {
             let t0 = Instant::now();

@@ -368,7 +368,6 @@ pub fn simulate(
         .translation
         .x;
     let mut last_support = None;
-    let mut last_step = usize::MAX;
     let mut prev_sat = [false; NUM_JOINTS];
     let mut sat_since: [Option<f64>; NUM_JOINTS] = [None; NUM_JOINTS];
     let mut storm_flagged = [false; NUM_JOINTS];
@@ -454,7 +453,7 @@ pub fn simulate(
                             st.t,
                             &LogEvent::Saturation {
                                 joint: i,
-                                torque: st.tau[i],
+                                torque: st.commanded[i],
                             },
                         )
                         .map_err(log_err)?;
@@ -513,7 +512,10 @@ pub fn simulate(
             }
         }
         if let Some((_, rec)) = log.as_mut() {
-            if reference.step != last_step || Some(reference.support) != last_support {
+            // One event per change of the supporting feet, with the step it belongs to (the
+            // step index and the support change on different ticks at some step boundaries,
+            // which gave 1 ms phases when either one triggered an event).
+            if Some(reference.support) != last_support {
                 let phase = match reference.support {
                     planner::Support::Double | planner::Support::Flight => SupportPhase::Double,
                     planner::Support::Left => SupportPhase::Single {
@@ -531,7 +533,6 @@ pub fn simulate(
                     },
                 )
                 .map_err(log_err)?;
-                last_step = reference.step;
                 last_support = Some(reference.support);
             }
             record_tick(rec, model, st, &reference, &mut poly_buf).map_err(log_err)?;

@@ -93,6 +93,7 @@ impl Simulation {
             q: *q0,
             qd: [0.0; NUM_JOINTS],
             tau: [0.0; NUM_JOINTS],
+            commanded: [0.0; NUM_JOINTS],
             power: [0.0; NUM_JOINTS],
             saturated: [false; NUM_JOINTS],
             saturation_count: [0; NUM_JOINTS],
@@ -192,6 +193,7 @@ impl Simulation {
                         raw
                     };
                     s.tau[i] = applied;
+                    s.commanded[i] = raw;
                     tau[k] = applied;
                 }
             }
@@ -206,6 +208,7 @@ impl Simulation {
                     + self.cfg.gains.kd[i] * (qd[i] - s.qd[i])
                     + tau_ff.map_or(0.0, |f| f[i]);
                 s.tau[i] = t;
+                s.commanded[i] = t;
                 s.power[i] = t * s.qd[i];
                 if t.abs() > self.effort[i] {
                     s.saturated[i] = true;

@@ -23,6 +23,9 @@ pub struct SimState {
     /// Applied joint torques (after clipping at the effort limit with
     /// [`crate::EffortLimit::Clip`]), N·m.
     pub tau: [f64; NUM_JOINTS],
+    /// The servo's commanded torque before any clipping at the effort limit, N·m (equal to
+    /// `tau` unless the joint saturated with [`crate::EffortLimit::Clip`]).
+    pub commanded: [f64; NUM_JOINTS],
     /// Mechanical power τ·q̇ per joint, W (q̇ at `t`).
     pub power: [f64; NUM_JOINTS],
     /// Whether the commanded torque exceeded the URDF effort limit in the last step (clipped
