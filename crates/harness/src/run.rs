@@ -357,6 +357,7 @@ pub fn simulate(
         std::array::from_fn(|i| model.actuated_joint(i).effort),
         std::array::from_fn(|i| model.actuated_joint(i).velocity),
     );
+    stats.reserve((n_ticks * substeps) as usize);
     let mut min_margin_measured: Option<f64> = None;
     let mut zmp_sq = 0.0;
     let mut zmp_n = 0u64;

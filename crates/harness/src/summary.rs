@@ -167,6 +167,13 @@ impl JointStats {
         }
     }
 
+    /// Reserves room for `steps` more steps (the percentiles keep every sample), so that
+    /// [`JointStats::add`] does not allocate in a run loop of known length.
+    pub fn reserve(&mut self, steps: usize) {
+        self.abs_tau.reserve(steps);
+        self.abs_qd.reserve(steps);
+    }
+
     /// Adds one simulation step.
     pub fn add(
         &mut self,
