@@ -206,3 +206,47 @@ fn a_swing_through_an_obstacle_is_rejected() {
     );
     assert!(plan(0.23).is_ok());
 }
+
+/// Every numeric key of the built-in default scenario (`gaitlab scenario --print-default`),
+/// given a string, NaN or infinity, is refused with a message that names the file and the
+/// dotted key (type errors as well as range errors).
+#[test]
+fn every_numeric_key_named_when_given_a_string_nan_or_inf() {
+    let text = harness::DEFAULT_SCENARIO_TOML;
+    let mut section = String::new();
+    let mut tried = 0;
+    for (i, line) in text.lines().enumerate() {
+        let t = line.trim();
+        if t.starts_with('[') {
+            section = t.trim_matches(|c| c == '[' || c == ']').to_string();
+            continue;
+        }
+        if t.starts_with('#') || !t.contains('=') {
+            continue;
+        }
+        let (key, rest) = t.split_once('=').unwrap();
+        let value = rest.split('#').next().unwrap().trim();
+        if value.parse::<f64>().is_err() {
+            continue;
+        }
+        let dotted = if section.is_empty() {
+            key.trim().to_string()
+        } else {
+            format!("{section}.{}", key.trim())
+        };
+        for bad in ["\"abc\"", "nan", "inf", "-inf"] {
+            let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+            lines[i] = format!("{} = {bad}", key.trim());
+            let e = err_of(&lines.join("\n"));
+            assert_eq!(e.exit_code(), 2, "{e}");
+            let msg = e.to_string();
+            assert!(
+                msg.starts_with("bad.toml") && msg.contains(&dotted),
+                "{dotted} = {bad}: {msg}"
+            );
+            tried += 1;
+        }
+    }
+    println!("{tried} bad values tried");
+    assert!(tried >= 4 * 20, "only {tried} cases");
+}

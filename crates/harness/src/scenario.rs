@@ -356,10 +356,66 @@ fn line_of(text: &str, offset: usize) -> usize {
         + 1
 }
 
-fn toml_error(text: &str, e: &toml::de::Error) -> String {
-    let msg = e.message().trim_end().to_string();
+/// A TOML parse or type error as `line N: key: message`.
+pub(crate) fn toml_error(text: &str, e: &toml::de::Error) -> String {
+    let msg = plain_types(e.message().trim_end());
     match e.span() {
-        Some(span) => format!("line {}: {msg}", line_of(text, span.start)),
+        Some(span) => match key_at(text, span.start) {
+            Some(key) => format!("line {}: {key}: {msg}", line_of(text, span.start)),
+            None => format!("line {}: {msg}", line_of(text, span.start)),
+        },
         None => msg,
     }
+}
+
+/// serde's type names in words a scenario's author uses.
+fn plain_types(msg: &str) -> String {
+    msg.replace("expected f64", "expected a number")
+        .replace("expected i64", "expected a whole number")
+        .replace("expected u64", "expected a whole number")
+        .replace("expected usize", "expected a whole number")
+        .replace("expected u32", "expected a whole number")
+}
+
+/// The dotted key whose value sits at byte `offset` of a TOML text: the last table header
+/// above it, the key that starts its line, and, inside an inline table on that line, the key
+/// just before the offset (`servo.kp.knee`). `None` where the offset is not in a `key = value`
+/// line.
+fn key_at(text: &str, offset: usize) -> Option<String> {
+    let offset = offset.min(text.len());
+    let start = text[..offset].rfind('\n').map_or(0, |i| i + 1);
+    let line = &text[start..];
+    let line = &line[..line.find('\n').unwrap_or(line.len())];
+    let bare = |s: &str| {
+        let s = s.trim().trim_matches('"');
+        (!s.is_empty()
+            && s.chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-' || c == '.'))
+        .then(|| s.to_string())
+    };
+    let eq = line.find('=')?;
+    let first = bare(&line[..eq])?;
+    // Inside an inline table: the last `key =` before the offset.
+    let upto = &line[..(offset - start).min(line.len())];
+    let inner = upto.rfind('=').filter(|&i| i > eq).and_then(|i| {
+        let before = &upto[..i];
+        let from = before.rfind(['{', ',']).map_or(0, |j| j + 1);
+        bare(&before[from..])
+    });
+    let mut section = None;
+    for l in text[..start].lines().rev() {
+        let t = l.trim();
+        if t.starts_with('[') {
+            section = Some(t.trim_matches(|c| c == '[' || c == ']').trim().to_string());
+            break;
+        }
+    }
+    let mut key = match section {
+        Some(s) if !s.is_empty() => format!("{s}.{first}"),
+        _ => first,
+    };
+    if let Some(i) = inner {
+        key = format!("{key}.{i}");
+    }
+    Some(key)
 }

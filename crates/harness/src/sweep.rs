@@ -142,12 +142,7 @@ impl Sweep {
         let text = std::fs::read_to_string(path)
             .map_err(|e| HarnessError::input(format!("{src}: cannot read sweep file: {e}")))?;
         let file: SweepFile = toml::from_str(&text).map_err(|e| {
-            let line = e.span().map(|s| text[..s.start].matches('\n').count() + 1);
-            HarnessError::input(format!(
-                "{src}: {}{}",
-                line.map(|l| format!("line {l}: ")).unwrap_or_default(),
-                e.message().trim_end()
-            ))
+            HarnessError::input(format!("{src}: {}", crate::scenario::toml_error(&text, &e)))
         })?;
         let dir = path
             .parent()
