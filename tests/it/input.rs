@@ -250,3 +250,43 @@ fn every_numeric_key_named_when_given_a_string_nan_or_inf() {
     println!("{tried} bad values tried");
     assert!(tried >= 4 * 20, "only {tried} cases");
 }
+
+/// `--set KEY=VALUE` (`LoadedScenario::with_overrides`): applied like a line of the file, in an
+/// existing or a new section, checked like the file (the key named in the message), and
+/// recorded.
+#[test]
+fn overrides_are_applied_and_checked_like_the_file() {
+    let base = LoadedScenario::builtin_default();
+    let sets = [
+        "gait.h_ao=0.2".to_string(),
+        "sim.servo=implicit".to_string(),
+        "name=override-test".to_string(),
+    ];
+    let sc = base.with_overrides(&sets).unwrap();
+    let r = harness::resolve(&sc).unwrap();
+    assert_eq!(r.gait.h_ao, 0.2);
+    assert_eq!(r.sim.servo, sim::ServoMode::Implicit);
+    assert_eq!(sc.name(), "override-test");
+    assert_eq!(sc.overrides, sets);
+    // A section the file does not have is added.
+    let text = "[gait]\nsteps = 4\n";
+    let small = LoadedScenario::from_str(text, "small.toml").unwrap();
+    let sc = small.with_overrides(&["contact.mu=0.6".into()]).unwrap();
+    assert_eq!(harness::resolve(&sc).unwrap().sim.contact.mu, 0.6);
+    // Bad values and keys are refused with the key named.
+    for (set, needle) in [
+        ("gait.h_ao=abc", "gait.h_ao"),
+        ("gait.td=0.95", "gait.td"),
+        ("gait.steps=nan", "gait.steps"),
+        ("control.k_zz=1", "k_zz"),
+        ("gait.h_ao", "KEY=VALUE"),
+        ("servo.kp.knee=1.0", "inline table"),
+    ] {
+        let e = match base.with_overrides(&[set.to_string()]) {
+            Err(e) => e,
+            Ok(sc) => harness::resolve(&sc).expect_err(set),
+        };
+        assert_eq!(e.exit_code(), 2);
+        assert!(e.to_string().contains(needle), "{set}: {e}");
+    }
+}

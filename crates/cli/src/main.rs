@@ -60,6 +60,9 @@ enum Command {
         /// (1 ms): for checking the physics step by step (docs/logging.md).
         #[arg(long)]
         every_step: bool,
+        /// Override a scenario key, checked like the file: `--set gait.h_ao=0.2` (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
     },
     /// Plan a scenario and write the walking pattern as CSV (and plots).
     Plan {
@@ -74,6 +77,9 @@ enum Command {
         /// Rate of the CSV rows, Hz.
         #[arg(long, default_value_t = 1000.0)]
         rate: f64,
+        /// Override a scenario key, checked like the file: `--set gait.h_ao=0.2` (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
     },
     /// Run a parameter study (actuator sizing): a base scenario and a grid over its keys.
     Sweep(SweepArgs),
@@ -162,8 +168,9 @@ fn run(cli: Cli) -> Result<ExitCode, HarnessError> {
             summary,
             duration,
             every_step,
+            set,
         } => {
-            let sc = load(&scenario)?;
+            let sc = load(&scenario)?.with_overrides(&set)?;
             if let Some(d) = duration {
                 if !(d.is_finite() && d > 0.0) {
                     return Err(HarnessError::input(format!(
@@ -214,8 +221,9 @@ fn run(cli: Cli) -> Result<ExitCode, HarnessError> {
             output,
             plot,
             rate,
+            set,
         } => {
-            let sc = load(&scenario)?;
+            let sc = load(&scenario)?.with_overrides(&set)?;
             let report = harness::plan_to_files(&sc, &output, plot.as_deref(), rate)?;
             outln!("{report}");
             Ok(ExitCode::SUCCESS)

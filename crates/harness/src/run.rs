@@ -613,6 +613,7 @@ pub fn simulate(
         .to_string(),
         peak_window_s: r.peak_window_s,
         touchdowns: touchdowns.touchdowns().to_vec(),
+        overrides: sc.overrides.clone(),
     };
     if let Some(path) = &opts.summary {
         let mut text =

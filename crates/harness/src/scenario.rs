@@ -292,6 +292,8 @@ pub struct LoadedScenario {
     pub text: String,
     /// Parsed content.
     pub file: ScenarioFile,
+    /// The `--set KEY=VALUE` overrides applied to the file's text (already in `text`).
+    pub overrides: Vec<String>,
 }
 
 impl LoadedScenario {
@@ -334,7 +336,45 @@ impl LoadedScenario {
             base_dir: PathBuf::from("."),
             text: text.into(),
             file,
+            overrides: Vec::new(),
         })
+    }
+
+    /// The scenario with `key=value` overrides (`gaitlab run --set gait.h_ao=0.2`): each value
+    /// is TOML (a bare word that is not TOML is taken as a string: `sim.servo=implicit`) and
+    /// replaces the key's line in its section, or is added to the section (which is added to
+    /// the file if missing). The result is parsed and, by [`crate::resolve`], range-checked
+    /// exactly like a file: a bad value's message names its key. Keys nested in an inline table
+    /// (`servo.kp.knee`) are refused: set the whole table (`servo.kp={ knee = 9000.0 }`).
+    pub fn with_overrides(&self, sets: &[String]) -> Result<LoadedScenario, HarnessError> {
+        if sets.is_empty() {
+            return Ok(self.clone());
+        }
+        let mut text = self.text.clone();
+        for set in sets {
+            let bad = |why: &str| HarnessError::input(format!("--set {set}: {why}"));
+            let (key, value) = set
+                .split_once('=')
+                .ok_or_else(|| bad("expected KEY=VALUE, e.g. --set gait.h_ao=0.2"))?;
+            let (key, value) = (key.trim(), value.trim());
+            let parts: Vec<&str> = key.split('.').collect();
+            if parts.iter().any(|p| p.is_empty()) || parts.len() > 2 {
+                return Err(bad(
+                    "the key must be a scenario key such as gait.h_ao or name (a key inside an inline table: set the whole table)",
+                ));
+            }
+            let value = if toml::from_str::<toml::Table>(&format!("v = {value}")).is_ok() {
+                value.to_string()
+            } else {
+                toml::Value::String(value.to_string()).to_string()
+            };
+            text = set_key(&text, &parts, &value);
+        }
+        let name = format!("{} (with --set {})", self.source_name, sets.join(" --set "));
+        let mut out = LoadedScenario::from_str(&text, &name)?;
+        out.base_dir = self.base_dir.clone();
+        out.overrides = self.overrides.iter().chain(sets).cloned().collect();
+        Ok(out)
     }
 
     /// The scenario's name.
@@ -346,6 +386,61 @@ impl LoadedScenario {
     pub fn line_of(&self, offset: usize) -> usize {
         line_of(&self.text, offset)
     }
+}
+
+/// `text` with `parts` (`[key]` at the top or `[section, key]`) set to the TOML `value`.
+fn set_key(text: &str, parts: &[&str], value: &str) -> String {
+    let (section, key) = match parts {
+        [k] => ("", *k),
+        [s, k] => (*s, *k),
+        _ => unreachable!("checked by the caller"),
+    };
+    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+    let header = |l: &str| {
+        let t = l.trim();
+        (t.starts_with('[') && !t.starts_with("[["))
+            .then(|| t.trim_matches(|c| c == '[' || c == ']').trim().to_string())
+    };
+    let mut current = String::new();
+    let mut section_end = if section.is_empty() {
+        Some(
+            lines
+                .iter()
+                .position(|l| header(l).is_some())
+                .unwrap_or(lines.len()),
+        )
+    } else {
+        None
+    };
+    for i in 0..lines.len() {
+        if let Some(h) = header(&lines[i]) {
+            if current == section && section_end.is_none() && !section.is_empty() {
+                section_end = Some(i);
+            }
+            current = h;
+            continue;
+        }
+        let t = lines[i].trim_start();
+        if current == section
+            && !t.starts_with('#')
+            && let Some((k, _)) = t.split_once('=')
+            && k.trim() == key
+        {
+            lines[i] = format!("{key} = {value}");
+            return lines.join("\n") + "\n";
+        }
+    }
+    if !section.is_empty() && current == section && section_end.is_none() {
+        section_end = Some(lines.len());
+    }
+    match section_end {
+        Some(at) => lines.insert(at, format!("{key} = {value}")),
+        None => {
+            lines.push(format!("[{section}]"));
+            lines.push(format!("{key} = {value}"));
+        }
+    }
+    lines.join("\n") + "\n"
 }
 
 fn line_of(text: &str, offset: usize) -> usize {

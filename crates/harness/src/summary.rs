@@ -99,6 +99,10 @@ pub struct Summary {
     /// speed at which it met the ground (the plan lands at zero speed).
     #[serde(default)]
     pub touchdowns: Vec<crate::Touchdown>,
+    /// The `--set KEY=VALUE` overrides the run was given (`scenario_sha256` is of the text
+    /// with them applied).
+    #[serde(default)]
+    pub overrides: Vec<String>,
 }
 
 /// Accumulates the per-joint figures step by step.
