@@ -273,6 +273,21 @@ fn overrides_are_applied_and_checked_like_the_file() {
     let small = LoadedScenario::from_str(text, "small.toml").unwrap();
     let sc = small.with_overrides(&["contact.mu=0.6".into()]).unwrap();
     assert_eq!(harness::resolve(&sc).unwrap().sim.contact.mu, 0.6);
+    // Keys of an array of tables below a section are not the section's: in `obstacle.toml`
+    // the `[[terrain.patch]]` after `[gait]` keeps its x_min, and a new gait key goes to
+    // `[gait]`.
+    let obstacle = LoadedScenario::from_file(std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../scenarios/obstacle.toml"
+    )))
+    .unwrap();
+    let before = harness::resolve(&obstacle).unwrap();
+    let sc = obstacle.with_overrides(&["gait.x_min=0.3".into()]);
+    assert!(sc.is_err(), "x_min is not a gait key: {sc:?}");
+    let sc = obstacle.with_overrides(&["gait.ds=0.45".into()]).unwrap();
+    let after = harness::resolve(&sc).unwrap();
+    assert_eq!(after.gait.ds, 0.45);
+    assert_eq!(after.terrain, before.terrain);
     // Bad values and keys are refused with the key named.
     for (set, needle) in [
         ("gait.h_ao=abc", "gait.h_ao"),

@@ -396,9 +396,11 @@ fn set_key(text: &str, parts: &[&str], value: &str) -> String {
         _ => unreachable!("checked by the caller"),
     };
     let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+    // Table headers, arrays of tables (`[[terrain.patch]]`) included: their keys belong to
+    // them, not to the table above.
     let header = |l: &str| {
         let t = l.trim();
-        (t.starts_with('[') && !t.starts_with("[["))
+        t.starts_with('[')
             .then(|| t.trim_matches(|c| c == '[' || c == ']').trim().to_string())
     };
     let mut current = String::new();
