@@ -1,5 +1,7 @@
 //! Bad input: clear errors naming file, line, key and range; exit code 2; no panic; nothing written.
 
+use std::path::Path;
+
 use harness::{HarnessError, LoadedScenario, RunOptions};
 use proptest::prelude::*;
 
@@ -304,4 +306,24 @@ fn overrides_are_applied_and_checked_like_the_file() {
         assert_eq!(e.exit_code(), 2);
         assert!(e.to_string().contains(needle), "{set}: {e}");
     }
+}
+
+/// `gaitlab bench` runs the studies built into the binary: they are the files of
+/// `scenarios/sweeps`, case for case.
+#[test]
+fn the_built_in_studies_are_the_shipped_files() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    for (name, _) in harness::BUILTIN_STUDIES {
+        let file = harness::Sweep::from_file(&root.join(format!("scenarios/sweeps/{name}.toml")))
+            .unwrap();
+        let built_in = harness::Sweep::builtin(name).unwrap();
+        assert_eq!(file.name, built_in.name);
+        assert_eq!(file.keys, built_in.keys);
+        assert_eq!(file.cases.len(), built_in.cases.len(), "{name}");
+        for (a, b) in file.cases.iter().zip(&built_in.cases) {
+            assert_eq!(a.scenario_text, b.scenario_text, "{name} {}", a.id);
+        }
+    }
+    let e = harness::Sweep::builtin("fig10").unwrap_err().to_string();
+    assert!(e.contains("fig7_foot_clearance"), "{e}");
 }

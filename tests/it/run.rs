@@ -242,6 +242,35 @@ fn merged_shards_equal_an_unsharded_sweep() {
     harness::merge(&shards, &merged).unwrap();
     let csv = std::fs::read_to_string(all.join("summary.csv")).unwrap();
     assert_eq!(csv.lines().count(), 1 + 3 * 12, "{csv}");
+    // A shard alone has no tables (its folder lacks the other cases), and says so.
+    assert!(!shards[0].join("summary.csv").exists());
+    // Two shards sharing one folder, run at the same time (a job array on one volume): the
+    // one that completes the study writes the tables, the same bytes as an unsharded run.
+    let shared = dir.join("shared");
+    let reports: Vec<String> = std::thread::scope(|scope| {
+        let handles: Vec<_> = (0..2)
+            .map(|i| {
+                let (sweep, shared) = (&sweep, &shared);
+                scope.spawn(move || {
+                    harness::run_sweep(
+                        sweep,
+                        shared,
+                        &harness::SweepOptions {
+                            jobs: 1,
+                            shard: Some(harness::Shard { index: i, count: 2 }),
+                            progress: None,
+                        },
+                    )
+                    .unwrap()
+                })
+            })
+            .collect();
+        handles.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    assert!(
+        reports.iter().any(|r| r.contains("tables written")),
+        "{reports:?}"
+    );
     for f in [
         "summary.csv",
         "peak_torque.svg",
@@ -250,12 +279,18 @@ fn merged_shards_equal_an_unsharded_sweep() {
         "timeseries_l_knee_torque.svg",
         "cases/c0002/summary.json",
     ] {
-        assert_eq!(
-            std::fs::read(all.join(f)).unwrap(),
-            std::fs::read(merged.join(f)).unwrap(),
-            "{f} differs"
-        );
+        for other in [&merged, &shared] {
+            assert_eq!(
+                std::fs::read(all.join(f)).unwrap(),
+                std::fs::read(other.join(f)).unwrap(),
+                "{f} differs in {}",
+                other.display()
+            );
+        }
     }
+    // Merging an incomplete set of shards is refused, naming the missing cases.
+    let e = harness::merge(&shards[..1], &dir.join("half")).unwrap_err();
+    assert!(e.to_string().contains("c0001"), "{e}");
 }
 
 /// `dir/weak.urdf`: the shipped robot with knees of `effort` N m.

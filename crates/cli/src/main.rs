@@ -85,9 +85,10 @@ enum Command {
     Sweep(SweepArgs),
     /// Time the planner, the default walk and the paper's three studies on this machine.
     Bench {
-        /// Folder of the study sweep files.
-        #[arg(long, default_value = "scenarios/sweeps")]
-        studies: PathBuf,
+        /// Folder of the three study sweep files (default: the studies built into the binary,
+        /// the same as `scenarios/sweeps`).
+        #[arg(long)]
+        studies: Option<PathBuf>,
         /// Scratch folder for the outputs.
         #[arg(long, default_value = "target/bench-out")]
         scratch: PathBuf,
@@ -272,7 +273,7 @@ fn run(cli: Cli) -> Result<ExitCode, HarnessError> {
             let jobs = jobs
                 .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
                 .max(1);
-            out!("{}", harness::bench(&studies, &scratch, jobs, repeats)?);
+            out!("{}", harness::bench(studies.as_deref(), &scratch, jobs, repeats)?);
             Ok(ExitCode::SUCCESS)
         }
         Command::Scenario { print_default } => {

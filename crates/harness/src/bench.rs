@@ -9,38 +9,30 @@ use crate::error::HarnessError;
 use crate::resolve::resolve;
 use crate::run::{RunOptions, plan, simulate};
 use crate::scenario::LoadedScenario;
-use crate::sweep::{Sweep, SweepOptions, run_sweep};
+use crate::sweep::{BUILTIN_STUDIES, Sweep, SweepOptions, run_sweep};
 
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
     v[v.len() / 2]
 }
 
-/// The paper's three actuator studies, as files of `scenarios/sweeps`.
-const STUDIES: [&str; 3] = ["fig7_foot_clearance", "fig8_hip_height", "fig9_foot_angle"];
-
 /// Runs the timings and returns a Markdown table.
 ///
-/// `studies_dir` holds the sweep files (`scenarios/sweeps`); `scratch` receives their outputs.
+/// `studies_dir` holds the three study files (`fig7_foot_clearance.toml`, …); without it the
+/// studies embedded in the binary are run. `scratch` receives their outputs.
 pub fn bench(
-    studies_dir: &Path,
+    studies_dir: Option<&Path>,
     scratch: &Path,
     jobs: usize,
     repeats: usize,
 ) -> Result<String, HarnessError> {
     let repeats = repeats.max(1);
     // The studies are read first: a missing or bad file fails before any timing runs.
-    let sweeps = STUDIES
+    let sweeps = BUILTIN_STUDIES
         .iter()
-        .map(|name| {
-            let file = studies_dir.join(format!("{name}.toml"));
-            if !file.is_file() {
-                return Err(HarnessError::input(format!(
-                    "{}: no such study file: gaitlab bench runs the paper's three studies from the repository's scenarios/sweeps; run it from the repository root or give --studies DIR",
-                    file.display()
-                )));
-            }
-            Sweep::from_file(&file)
+        .map(|(name, _)| match studies_dir {
+            Some(dir) => Sweep::from_file(&dir.join(format!("{name}.toml"))),
+            None => Sweep::builtin(name),
         })
         .collect::<Result<Vec<_>, _>>()?;
     let sc = LoadedScenario::builtin_default();
@@ -104,7 +96,7 @@ pub fn bench(
     );
 
     let mut total = 0.0;
-    for (name, sweep) in STUDIES.iter().zip(sweeps) {
+    for ((name, _), sweep) in BUILTIN_STUDIES.iter().zip(sweeps) {
         let mut ts = Vec::new();
         for _ in 0..repeats {
             let t0 = Instant::now();

@@ -26,7 +26,9 @@ pub use resolve::{Resolved, resolve};
 pub use run::{RunOptions, RunOutcome, STORM_TIME, SeriesRow, plan, run, sha256_hex, simulate};
 pub use scenario::{LoadedScenario, ScenarioFile};
 pub use summary::{JointStats, JointSummary, Summary};
-pub use sweep::{Case, MAX_CASES, Shard, Sweep, SweepOptions, finalize, merge, run_sweep};
+pub use sweep::{
+    BUILTIN_STUDIES, Case, MAX_CASES, Shard, Sweep, SweepOptions, finalize, merge, run_sweep,
+};
 pub use touchdown::{AIRBORNE_TIME, Touchdown, TouchdownMeter};
 
 /// The built-in default scenario (the paper's Fig. 5), as commented TOML: the text of

@@ -134,6 +134,22 @@ fn merge_table(base: &mut toml::Table, over: &toml::Table) {
     }
 }
 
+/// The paper's three actuator studies (Figs. 7–9), embedded at build time.
+pub const BUILTIN_STUDIES: [(&str, &str); 3] = [
+    (
+        "fig7_foot_clearance",
+        include_str!("../../../scenarios/sweeps/fig7_foot_clearance.toml"),
+    ),
+    (
+        "fig8_hip_height",
+        include_str!("../../../scenarios/sweeps/fig8_hip_height.toml"),
+    ),
+    (
+        "fig9_foot_angle",
+        include_str!("../../../scenarios/sweeps/fig9_foot_angle.toml"),
+    ),
+];
+
 impl Sweep {
     /// Reads a sweep file and expands its grid; every case's scenario is parsed and checked
     /// here, so a bad key or value fails before anything runs.
@@ -141,26 +157,63 @@ impl Sweep {
         let src = path.display().to_string();
         let text = std::fs::read_to_string(path)
             .map_err(|e| HarnessError::input(format!("{src}: cannot read sweep file: {e}")))?;
-        let file: SweepFile = toml::from_str(&text).map_err(|e| {
-            HarnessError::input(format!("{src}: {}", crate::scenario::toml_error(&text, &e)))
-        })?;
         let dir = path
             .parent()
             .map(Path::to_path_buf)
             .unwrap_or_else(|| PathBuf::from("."));
-        let (base_text, base_dir) = match &file.base {
-            Some(b) => {
-                let p = dir.join(b);
-                let t = std::fs::read_to_string(&p).map_err(|e| {
-                    HarnessError::input(format!("{src}: base = {}: cannot read: {e}", b.display()))
-                })?;
-                (
-                    t,
-                    p.parent()
-                        .map(Path::to_path_buf)
-                        .unwrap_or_else(|| PathBuf::from(".")),
-                )
+        let stem = path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        Self::parse(&text, src, &stem, &|b: &Path| {
+            let p = dir.join(b);
+            let t = std::fs::read_to_string(&p).map_err(|e| format!("cannot read: {e}"))?;
+            let d = p
+                .parent()
+                .map(Path::to_path_buf)
+                .unwrap_or_else(|| PathBuf::from("."));
+            Ok((t, d))
+        })
+    }
+
+    /// One of the paper's three studies as embedded in the binary (`scenarios/sweeps/NAME.toml`,
+    /// whose base is the built-in default scenario), so that `gaitlab bench` runs anywhere.
+    pub fn builtin(name: &str) -> Result<Sweep, HarnessError> {
+        let text = BUILTIN_STUDIES
+            .iter()
+            .find(|(n, _)| *n == name)
+            .map(|(_, t)| *t)
+            .ok_or_else(|| {
+                HarnessError::input(format!(
+                    "no built-in study \"{name}\" (one of {})",
+                    BUILTIN_STUDIES.map(|(n, _)| n).join(", ")
+                ))
+            })?;
+        let src = format!("<built-in study: scenarios/sweeps/{name}.toml>");
+        Self::parse(text, src, name, &|b: &Path| {
+            if b == Path::new("../level_ground.toml") {
+                Ok((crate::DEFAULT_SCENARIO_TOML.to_string(), PathBuf::from(".")))
+            } else {
+                Err("a built-in study can only build on ../level_ground.toml".into())
             }
+        })
+    }
+
+    /// Parses sweep text; `load_base` reads the file named by `base` (relative to the sweep
+    /// file) and returns its text and folder.
+    fn parse(
+        text: &str,
+        src: String,
+        stem: &str,
+        load_base: &dyn Fn(&Path) -> Result<(String, PathBuf), String>,
+    ) -> Result<Sweep, HarnessError> {
+        let file: SweepFile = toml::from_str(text).map_err(|e| {
+            HarnessError::input(format!("{src}: {}", crate::scenario::toml_error(text, &e)))
+        })?;
+        let (base_text, base_dir) = match &file.base {
+            Some(b) => load_base(b).map_err(|e| {
+                HarnessError::input(format!("{src}: base = {}: {e}", b.display()))
+            })?,
             None => (crate::DEFAULT_SCENARIO_TOML.to_string(), PathBuf::from(".")),
         };
         let mut base: toml::Table = toml::from_str(&base_text).map_err(|e| {
@@ -284,11 +337,7 @@ impl Sweep {
             }
         }
         Ok(Sweep {
-            name: file.name.clone().unwrap_or_else(|| {
-                path.file_stem()
-                    .map(|s| s.to_string_lossy().into_owned())
-                    .unwrap_or_default()
-            }),
+            name: file.name.clone().unwrap_or_else(|| stem.to_string()),
             source_name: src,
             base_dir,
             mcap: file.mcap,
@@ -406,7 +455,50 @@ pub fn run_sweep(
         return Err(e);
     }
     write_manifest(sweep, out)?;
-    finalize(out)
+    let Some(shard) = opts.shard else {
+        return finalize(out);
+    };
+    // Shards of one study may share a folder (job arrays often do): each writes only its own
+    // cases, and the shard that finds every case of the study complete writes the tables. At
+    // least one does: each shard looks after its own cases are complete, so the last to look
+    // sees all of them. Two that both see them write the same bytes.
+    let missing = missing_cases(out)?;
+    if missing.is_empty() {
+        let report = finalize(out)?;
+        return Ok(format!(
+            "shard {}/{}: {} cases run; every case of the study is in {}, tables written\n{report}",
+            shard.index,
+            shard.count,
+            todo.len(),
+            out.display()
+        ));
+    }
+    Ok(format!(
+        "shard {}/{}: {} cases run into {}; {} of {} cases of the study are not there yet (first: {}). The tables are written by the shard that completes the study in this folder, or by `gaitlab sweep merge` over the shards' folders.",
+        shard.index,
+        shard.count,
+        todo.len(),
+        out.display(),
+        missing.len(),
+        sweep.cases.len(),
+        missing[0]
+    ))
+}
+
+/// A case folder is complete when its last file is there: `series.csv` after a simulation,
+/// `error.txt` for a case that could not be planned.
+fn case_complete(dir: &Path) -> bool {
+    dir.join("series.csv").is_file() || dir.join("error.txt").is_file()
+}
+
+/// The ids of the manifest's cases whose folder in `out` is not complete.
+fn missing_cases(out: &Path) -> Result<Vec<String>, HarnessError> {
+    let m = read_manifest(out)?;
+    Ok(m.cases
+        .iter()
+        .map(|row| row.get("id").cloned().unwrap_or_default())
+        .filter(|id| !case_complete(&out.join("cases").join(id)))
+        .collect())
 }
 
 fn run_case(sweep: &Sweep, case: &Case, out: &Path) -> Result<(), HarnessError> {
@@ -805,16 +897,24 @@ fn csv_field(s: &str) -> String {
     }
 }
 
-/// Writes `summary.csv` and the plots of every case found under `out/cases`, in grid order.
+/// Writes `summary.csv` and the plots of every case under `out/cases`, in grid order; fails,
+/// naming them, if a case of the manifest is missing or incomplete.
 pub fn finalize(out: &Path) -> Result<String, HarnessError> {
     let m = read_manifest(out)?;
+    let missing = missing_cases(out)?;
+    if !missing.is_empty() {
+        return Err(HarnessError::input(format!(
+            "{}: {} of {} cases are missing or incomplete ({}): run every shard, then merge their folders",
+            out.display(),
+            missing.len(),
+            m.cases.len(),
+            missing.join(", ")
+        )));
+    }
     let mut cases = Vec::new();
     for row in &m.cases {
         let id = row.get("id").cloned().unwrap_or_default();
-        // A shard's folder holds only its own cases.
-        if out.join("cases").join(&id).is_dir() {
-            cases.push(read_case(out, &id, &m.keys, row)?);
-        }
+        cases.push(read_case(out, &id, &m.keys, row)?);
     }
     // summary.csv: one row per case and joint; a case without a plan is one row with its reason.
     let mut csv = String::from("case");
