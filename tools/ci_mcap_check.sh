@@ -10,3 +10,6 @@ mkdir -p "$out"
 # a valid log, but the default walk must not fall, so any non-zero exit fails CI.
 cargo run --release -q -p gaitlab -- run --duration 2 -o "$out/run.mcap" --summary "$out/summary.json"
 bash tools/mcap_check_venv.sh "$out/run.mcap"
+# The shipped Foxglove / Lichtblick layouts: series enabled, panels titled, every message path
+# resolving to numbers in this log (same venv).
+target/mcap-venv/bin/python tools/check_layouts.py "$out/run.mcap"

@@ -23,7 +23,9 @@ PLOTTED = ["l_hip_pitch", "l_knee", "l_ankle_pitch", "r_hip_pitch", "r_knee", "r
 
 
 def series(value, label, **kw):
-    return fl.PlotSeries(value=value, label=label, timestamp_method="receiveTime", **kw)
+    # `enabled` must be set: Lichtblick and Foxglove Studio 1.x draw only enabled series.
+    return fl.PlotSeries(value=value, label=label, enabled=True, timestamp_method="receiveTime",
+                         **kw)
 
 
 def plot(title, paths, y_label):
@@ -128,6 +130,8 @@ def to_classic(new):
                              if v.get("layerId") != "foxglove.Urdf"}
             cfg.setdefault("topics", {})["/robot_description"] = {"visible": True}
         if "title" in p:
+            # Lichtblick >= 1.15 reads its own key; older Lichtblick and Foxglove 1.x the other.
+            cfg["lichtblickPanelTitle"] = p["title"]
             cfg["foxglovePanelTitle"] = p["title"]
         config_by_id[pid] = cfg
         return pid
