@@ -30,16 +30,7 @@ if [ ! -f "$checker" ]; then
     exit 2
 fi
 
-venv="$root/target/mcap-venv"
-py="$venv/bin/python"
-stamp="$venv/.gaitlab-packages"
-packages="rerun-sdk==0.41.0 mcap==1.6.0 mcap-ros2-support==0.6.0 mcap-protobuf-support==0.6.0"
-if [ ! -x "$py" ] || [ "$(cat "$stamp" 2>/dev/null)" != "$packages" ]; then
-    echo "mcap_check_venv: installing $packages into $venv" >&2
-    python3 -m venv "$venv"
-    # shellcheck disable=SC2086 # the package list is meant to split into words
-    "$py" -m pip install --quiet --disable-pip-version-check $packages
-    echo "$packages" >"$stamp"
-fi
+# shellcheck source=lib/mcap_venv.sh
+source "$root/tools/lib/mcap_venv.sh"
 
 exec "$py" "$checker" "$file"

@@ -48,7 +48,7 @@ TYPES = {
     "/contact/r_foot": "geometry_msgs/msg/WrenchStamped",
     "/com": "geometry_msgs/msg/PointStamped",
 }
-EPOCH_OFFSET_NS = 10**18
+EPOCH_OFFSET_NS = 0  # harness::log::DEFAULT_EPOCH_OFFSET_NS: log_time is sim time in ns
 # Every-step test: in an every-step log q(t) - q(t - h) = h qd(t) up to rounding (about 1e-15 rad).
 # With two or more simulator steps per message the mismatch is about h^2 |qdd| (1e-5 rad here).
 EVERY_STEP_TOL_RAD = 1e-9

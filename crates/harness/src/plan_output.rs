@@ -5,7 +5,8 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use model::{JOINT_NAMES, Side};
-use planner::{PatternSample, WalkingPattern};
+use nalgebra::Point3;
+use planner::{Contact, PatternSample, WalkingPattern};
 
 use crate::error::HarnessError;
 use crate::output::write_atomic;
@@ -105,48 +106,83 @@ pub fn pattern_plots(pattern: &WalkingPattern) -> Vec<(&'static str, String)> {
         equal_axes: false,
     };
     let zmp = Chart {
-        title: "ZMP and stability margin (Fig. 5e)".into(),
+        title: "ZMP and hip, forward (Fig. 5e)".into(),
         x_label: "t (s)".into(),
-        y_label: "m".into(),
-        series: vec![
-            series("zmp x", &|s| s.zmp.x),
-            series("hip x", &|s| s.hip.x),
-            series("margin", &|s| s.margin),
-        ],
+        y_label: "x (m)".into(),
+        series: vec![series("zmp x", &|s| s.zmp.x), series("hip x", &|s| s.hip.x)],
         equal_axes: false,
     };
-    // Ground view: ZMP path over the support polygons (stable region), like Fig. 12.
-    let mut ground = vec![Series {
-        label: "zmp".into(),
-        points: samples.iter().map(|s| (s.zmp.x, s.zmp.y)).collect(),
-        dots: false,
-        dashed: false,
-    }];
-    let mut poly_pts = Vec::new();
-    for s in samples.iter().step_by(10) {
-        for v in s.support_polygon.iter() {
-            poly_pts.push((v[0], v[1]));
-        }
-    }
-    ground.push(Series {
-        label: "support polygon vertices".into(),
-        points: poly_pts,
-        dots: true,
-        dashed: false,
-    });
+    let margin = Chart {
+        title: "Stability margin d_zmp (Fig. 5e)".into(),
+        x_label: "t (s)".into(),
+        y_label: "d_zmp (mm)".into(),
+        series: vec![series("planned margin", &|s| s.margin * 1e3)],
+        equal_axes: false,
+    };
     let ground = Chart {
-        title: "ZMP in the stable region (top view)".into(),
+        title: format!("Footprints and ZMP, top view, first {TOP_VIEW_STEPS} steps (Fig. 5e)"),
         x_label: "x (m)".into(),
         y_label: "y (m)".into(),
-        series: ground,
+        series: top_view(pattern, &samples, TOP_VIEW_STEPS),
         equal_axes: true,
     };
     vec![
         ("foot_angle.svg", foot_angle.to_svg()),
         ("foot_x.svg", foot_x.to_svg()),
         ("foot_hip_z.svg", foot_z.to_svg()),
-        ("zmp_margin.svg", zmp.to_svg()),
+        ("zmp_x.svg", zmp.to_svg()),
+        ("zmp_margin.svg", margin.to_svg()),
         ("zmp_top_view.svg", ground.to_svg()),
+    ]
+}
+
+/// Steps drawn in the top view: enough to see the start and the steady gait, few enough that a
+/// foot is a readable outline (about 90 px for a 0.23 m sole).
+const TOP_VIEW_STEPS: usize = 4;
+
+/// The top view's series: every footprint (the sole outline each time a foot is flat on the
+/// ground, from the model's sole geometry) and the planned ZMP, up to the end of step `steps`.
+fn top_view(pattern: &WalkingPattern, samples: &[PatternSample], steps: usize) -> Vec<Series> {
+    let model = pattern.model();
+    // The rear heel lifts while the front foot still rolls onto its sole, so the foot of step
+    // k is flat just after the heel-off of step k + 1: the view of steps 0..steps ends at the
+    // heel-off of step `steps + 1`.
+    let t_end = if steps + 1 < pattern.steps() {
+        pattern.step_time(steps + 1)
+    } else {
+        pattern.duration()
+    };
+    let shown = || samples.iter().take_while(|s| s.t <= t_end);
+    let mut outlines = Vec::new();
+    for side in [Side::Left, Side::Right] {
+        let sole = &model.soles[side.index()];
+        let mut was_flat = false;
+        for s in shown() {
+            let foot = &s.feet[side.index()];
+            let flat = foot.contact == Contact::Flat;
+            if flat && !was_flat {
+                let (x0, x1) = (-sole.l_ab, sole.l_af);
+                let (y0, y1) = (
+                    sole.y_center - sole.half_width,
+                    sole.y_center + sole.half_width,
+                );
+                for (x, y) in [(x0, y0), (x1, y0), (x1, y1), (x0, y1), (x0, y0)] {
+                    let p = foot.world_from_foot * Point3::new(x, y, -sole.l_an);
+                    outlines.push((p.x, p.y));
+                }
+                outlines.push((f64::NAN, f64::NAN));
+            }
+            was_flat = flat;
+        }
+    }
+    vec![
+        Series {
+            label: "footprints (sole outlines)".into(),
+            points: outlines,
+            dots: false,
+            dashed: false,
+        },
+        Series::line("planned ZMP", shown().map(|s| (s.zmp.x, s.zmp.y)).collect()),
     ]
 }
 
@@ -187,4 +223,28 @@ pub fn plan_to_files(
             .map(|d| format!(" and plots in {}", d.display()))
             .unwrap_or_default()
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_top_view_draws_each_footprint_once_and_the_margin_in_mm() {
+        let sc = LoadedScenario::builtin_default();
+        let pattern = plan(&sc, &resolve(&sc).unwrap()).unwrap();
+        let samples: Vec<PatternSample> = pattern.iter(100.0).collect();
+        let series = top_view(&pattern, &samples, TOP_VIEW_STEPS);
+        let outlines = &series[0].points;
+        // Both feet at rest, then one new footprint per step: 2 + 4 outlines of 5 points each,
+        // every one closed by a pen-up.
+        assert_eq!(outlines.iter().filter(|p| p.0.is_nan()).count(), 2 + TOP_VIEW_STEPS);
+        assert_eq!(outlines.len(), (2 + TOP_VIEW_STEPS) * 6);
+        // The view ends with step 4: the last ZMP lies before the 5th footprint's x.
+        let zmp_x_max = series[1].points.iter().map(|p| p.0).fold(f64::MIN, f64::max);
+        assert!(zmp_x_max < 2.5, "{zmp_x_max}");
+        let plots = pattern_plots(&pattern);
+        let margin = &plots.iter().find(|p| p.0 == "zmp_margin.svg").unwrap().1;
+        assert!(margin.contains("d_zmp (mm)"));
+    }
 }

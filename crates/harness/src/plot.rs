@@ -46,10 +46,10 @@ pub struct Chart {
 const COLORS: [&str; 8] = [
     "#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f",
 ];
-const W: f64 = 720.0;
+/// Width of the plot area, px; the chart is as wide as this plus its margins.
+const PW: f64 = 520.0;
 const H: f64 = 420.0;
 const ML: f64 = 70.0;
-const MR: f64 = 170.0;
 const MT: f64 = 36.0;
 const MB: f64 = 50.0;
 
@@ -111,22 +111,29 @@ fn bounds(values: impl Iterator<Item = f64>) -> (f64, f64) {
     (lo - pad, hi + pad)
 }
 
-fn frame(s: &mut String, title: &str, x_label: &str, y_label: &str) {
+/// Right margin that holds the legend: its longest label (about 7 px per character at the
+/// 12 px font) after a 34 px colour key, at least 120 px.
+fn legend_margin<'a>(labels: impl Iterator<Item = &'a str>) -> f64 {
+    let chars = labels.map(|l| l.chars().count()).max().unwrap_or(0);
+    (34.0 + 7.0 * chars as f64 + 12.0).max(120.0)
+}
+
+fn frame(s: &mut String, w: f64, title: &str, x_label: &str, y_label: &str) {
     let _ = writeln!(
         s,
-        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{W}" height="{H}" viewBox="0 0 {W} {H}" font-family="sans-serif" font-size="12">"#
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{H}" viewBox="0 0 {w} {H}" font-family="sans-serif" font-size="12">"#
     );
-    let _ = writeln!(s, r#"<rect width="{W}" height="{H}" fill="white"/>"#);
+    let _ = writeln!(s, r#"<rect width="{w}" height="{H}" fill="white"/>"#);
     let _ = writeln!(
         s,
         r#"<text x="{}" y="22" text-anchor="middle" font-size="14">{}</text>"#,
-        (ML + W - MR) / 2.0,
+        ML + PW / 2.0,
         esc(title)
     );
     let _ = writeln!(
         s,
         r#"<text x="{}" y="{}" text-anchor="middle">{}</text>"#,
-        (ML + W - MR) / 2.0,
+        ML + PW / 2.0,
         H - 10.0,
         esc(x_label)
     );
@@ -152,8 +159,9 @@ impl Chart {
                 .iter()
                 .flat_map(|s| s.points.iter().map(|p| p.1)),
         );
-        let pw = W - ML - MR;
+        let pw = PW;
         let ph = H - MT - MB;
+        let w = ML + PW + legend_margin(self.series.iter().map(|s| s.label.as_str()));
         if self.equal_axes {
             let scale = ((x1 - x0) / pw).max((y1 - y0) / ph);
             let (cx, cy) = ((x0 + x1) / 2.0, (y0 + y1) / 2.0);
@@ -165,7 +173,7 @@ impl Chart {
         let px = |x: f64| ML + (x - x0) / (x1 - x0) * pw;
         let py = |y: f64| MT + ph - (y - y0) / (y1 - y0) * ph;
         let mut s = String::new();
-        frame(&mut s, &self.title, &self.x_label, &self.y_label);
+        frame(&mut s, w, &self.title, &self.x_label, &self.y_label);
         let _ = writeln!(
             s,
             r##"<rect x="{ML}" y="{MT}" width="{pw}" height="{ph}" fill="none" stroke="#444"/>"##
@@ -194,22 +202,27 @@ impl Chart {
                         py(y)
                     );
                 }
-            } else if !se.points.is_empty() {
-                let pts: Vec<String> = se
-                    .points
-                    .iter()
-                    .map(|&(x, y)| format!("{:.2},{:.2}", px(x), py(y)))
-                    .collect();
+            } else {
                 let dash = if se.dashed {
                     r#" stroke-dasharray="6 4""#
                 } else {
                     ""
                 };
-                let _ = writeln!(
-                    s,
-                    r#"<polyline fill="none" stroke="{c}" stroke-width="1.5"{dash} points="{}"/>"#,
-                    pts.join(" ")
-                );
+                // A non-finite point lifts the pen: one series can hold several outlines.
+                for run in se.points.split(|p| !(p.0.is_finite() && p.1.is_finite())) {
+                    if run.is_empty() {
+                        continue;
+                    }
+                    let pts: Vec<String> = run
+                        .iter()
+                        .map(|&(x, y)| format!("{:.2},{:.2}", px(x), py(y)))
+                        .collect();
+                    let _ = writeln!(
+                        s,
+                        r#"<polyline fill="none" stroke="{c}" stroke-width="1.5"{dash} points="{}"/>"#,
+                        pts.join(" ")
+                    );
+                }
             }
             let ly = MT + 14.0 + 18.0 * i as f64;
             let lx = ML + pw + 12.0;
@@ -243,8 +256,9 @@ pub struct BarChart {
 impl BarChart {
     /// Renders the chart as an SVG document.
     pub fn to_svg(&self) -> String {
-        let pw = W - ML - MR;
+        let pw = PW;
         let ph = H - MT - MB - 30.0;
+        let w = ML + PW + legend_margin(self.cases.iter().map(|c| c.0.as_str()));
         let ymax = self
             .cases
             .iter()
@@ -255,7 +269,7 @@ impl BarChart {
             * 1.08;
         let py = |y: f64| MT + ph - y / ymax * ph;
         let mut s = String::new();
-        frame(&mut s, &self.title, "", &self.y_label);
+        frame(&mut s, w, &self.title, "", &self.y_label);
         let _ = writeln!(
             s,
             r##"<rect x="{ML}" y="{MT}" width="{pw}" height="{ph}" fill="none" stroke="#444"/>"##
@@ -307,5 +321,33 @@ impl BarChart {
         }
         s.push_str("</svg>\n");
         s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_non_finite_point_lifts_the_pen_and_the_legend_fits() {
+        let label = "a rather long legend label that used to be cut off";
+        let chart = Chart {
+            title: "t".into(),
+            series: vec![Series::line(
+                label,
+                vec![(0.0, 0.0), (1.0, 1.0), (f64::NAN, f64::NAN), (2.0, 0.0), (3.0, 1.0)],
+            )],
+            ..Chart::default()
+        };
+        let svg = chart.to_svg();
+        assert_eq!(svg.matches("<polyline").count(), 2, "{svg}");
+        let width: f64 = svg
+            .split("width=\"")
+            .nth(1)
+            .and_then(|w| w.split('"').next())
+            .and_then(|w| w.parse().ok())
+            .unwrap();
+        // Legend text starts 32 px right of the plot; about 7 px per character.
+        assert!(width >= ML + PW + 32.0 + 7.0 * label.len() as f64, "{width}");
     }
 }

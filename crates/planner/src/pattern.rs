@@ -506,6 +506,11 @@ impl WalkingPattern {
         Ok(())
     }
 
+    /// The robot the pattern was planned for.
+    pub fn model(&self) -> &RobotModel {
+        &self.model
+    }
+
     /// Total duration, s (`2 stand_time + K T_c`).
     pub fn duration(&self) -> f64 {
         self.timeline.t_end

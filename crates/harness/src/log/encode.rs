@@ -66,7 +66,8 @@ pub(crate) fn joint_state(
     }
     c.f64_seq(position);
     c.f64_seq(velocity);
-    c.f64_seq(effort.unwrap_or(&[f64::NAN; NUM_JOINTS]));
+    // No effort: an empty array, the ROS convention for "not available".
+    c.f64_seq(effort.map_or(&[][..], |e| &e[..]));
 }
 
 /// `geometry_msgs/msg/PointStamped`.
@@ -95,19 +96,21 @@ pub(crate) fn wrench_stamped(
     }
 }
 
-/// `sensor_msgs/msg/PointCloud2` of the ZMPs in `world`: fields x, y, z, intensity (f32),
-/// intensity 0 for the measured point (when there is one), 1 for the planned one.
+/// `sensor_msgs/msg/PointCloud2` of the ZMPs in `world`: fields x, y, z, intensity (f32); two
+/// points, always in this order: the measured ZMP (intensity 0; NaN coordinates while no foot
+/// touches the ground, so not drawn) and the planned one (intensity 1). A fixed order lets a
+/// viewer style each point by its index (the Rerun blueprint colours and sizes them).
 pub(crate) fn zmp_cloud(
     c: &mut CdrWriter,
     stamp: Stamp,
     measured: Option<&Vector3<f64>>,
     planned: &Vector3<f64>,
 ) {
-    let width = 1 + u32::from(measured.is_some());
+    const WIDTH: u32 = 2;
     c.begin();
     c.header(stamp, WORLD_FRAME);
     c.u32(1); // height
-    c.u32(width);
+    c.u32(WIDTH);
     c.seq_len(4);
     for (i, name) in ["x", "y", "z", "intensity"].into_iter().enumerate() {
         c.string(name);
@@ -117,18 +120,17 @@ pub(crate) fn zmp_cloud(
     }
     c.bool(false); // is_bigendian
     c.u32(CLOUD_POINT_STEP);
-    c.u32(CLOUD_POINT_STEP * width); // row_step
-    c.u32(CLOUD_POINT_STEP * width); // data length
-    let points = measured
-        .map(|m| (m, 0.0))
-        .into_iter()
-        .chain([(planned, 1.0)]);
-    for (p, intensity) in points {
-        for x in [p.x as f32, p.y as f32, p.z as f32, intensity] {
+    c.u32(CLOUD_POINT_STEP * WIDTH); // row_step
+    c.u32(CLOUD_POINT_STEP * WIDTH); // data length
+    let m = measured.map_or([f32::NAN; 3], |m| [m.x as f32, m.y as f32, m.z as f32]);
+    let p = [planned.x as f32, planned.y as f32, planned.z as f32];
+    for (xyz, intensity) in [(m, 0.0), (p, 1.0)] {
+        for x in xyz.into_iter().chain([intensity]) {
             c.blob_f32(x);
         }
     }
-    c.bool(true); // is_dense
+    // is_dense is false when a point is invalid (NaN), as PointCloud2 defines it.
+    c.bool(measured.is_some());
 }
 
 /// `geometry_msgs/msg/PolygonStamped` in `world`, every vertex at height `z`.

@@ -29,10 +29,12 @@ pub struct RecorderOptions {
     pub epoch_offset_ns: u64,
 }
 
-/// Default epoch of sim time 0: 10⁹ s after the Unix epoch (2001-09-09T01:46:40Z), in ns.
-/// Viewers that read `log_time` as a date show this date; it is fixed so that logs are
-/// reproducible byte for byte.
-pub const DEFAULT_EPOCH_OFFSET_NS: u64 = 1_000_000_000 * 1_000_000_000;
+/// Default epoch of sim time 0: the Unix epoch itself, so every timestamp *is* sim time in ns,
+/// as in a simulator's `/clock` (ROS `use_sim_time` logs start near 0 too). Viewers that read
+/// `log_time` as a date then show elapsed time: Rerun's time axis reads 00:00:01, 00:00:02 …
+/// (its date part is 1970-01-01), Foxglove's seconds display reads sim seconds. Fixed, so that
+/// logs are reproducible byte for byte.
+pub const DEFAULT_EPOCH_OFFSET_NS: u64 = 0;
 
 /// Default rate of the 3-D-only channels, Hz.
 pub const DEFAULT_VIZ_RATE_HZ: f64 = 100.0;

@@ -14,7 +14,7 @@ pub enum Topic {
     /// applied torque (N·m) of the 12 joints.
     JointStates,
     /// `/joint_states/planned`, `sensor_msgs/msg/JointState`: planned angle and speed; `effort`
-    /// is NaN (the plan has no torques).
+    /// is empty (the plan has no torques; ROS's convention for "not available").
     JointStatesPlanned,
     /// `/zmp/measured`, `geometry_msgs/msg/PointStamped` in `world`, m; absent while no foot
     /// touches the ground.
@@ -28,8 +28,9 @@ pub enum Topic {
     ContactLeft,
     /// `/contact/r_foot`, `geometry_msgs/msg/WrenchStamped` in the right foot link frame.
     ContactRight,
-    /// `/viz/zmp`, `sensor_msgs/msg/PointCloud2` in `world`: fields `x y z intensity` (f32);
-    /// intensity 0 = measured ZMP, 1 = planned ZMP. At the viz rate.
+    /// `/viz/zmp`, `sensor_msgs/msg/PointCloud2` in `world`: fields `x y z intensity` (f32); two
+    /// points, the measured ZMP first (intensity 0; NaN while no foot touches the ground), then
+    /// the planned ZMP (intensity 1). At the viz rate.
     VizZmp,
     /// `/support_polygon/measured`, `geometry_msgs/msg/PolygonStamped` in `world`. At the viz rate.
     SupportPolygonMeasured,

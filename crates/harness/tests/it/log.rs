@@ -462,7 +462,7 @@ fn one_message_of_each_channel_decodes_to_the_logged_values() {
             Topic::JointStatesPlanned,
             &s.q_planned,
             &s.qd_planned,
-            vec![f64::NAN; NUM_JOINTS],
+            Vec::new(),
         ),
     ] {
         let mut c = Cdr::new(at(&all, topic, PROBE));
@@ -644,11 +644,19 @@ fn absent_measurements_are_not_logged_and_empty_polygons_are() {
     }
     let mut c = Cdr::new(at(&all, Topic::VizZmp, k));
     c.header();
-    assert_eq!(
-        (c.u32(), c.u32()),
-        (1, 1),
-        "only the planned ZMP in the cloud"
-    );
+    assert_eq!((c.u32(), c.u32()), (1, 2), "two points, measured first");
+    for _ in 0..c.u32() {
+        (c.string(), c.u32(), c.u8(), c.u32());
+    }
+    assert!(!c.boolean(), "little-endian");
+    (c.u32(), c.u32());
+    let n = c.u32() as usize;
+    let data = c.take(n, 1);
+    let f = |i: usize| f32::from_le_bytes(data[4 * i..4 * i + 4].try_into().unwrap());
+    assert!((0..3).all(|i| f(i).is_nan()), "the absent measured ZMP is NaN");
+    assert_eq!(f(3), 0.0);
+    assert!((4..7).all(|i| f(i).is_finite()) && f(7) == 1.0);
+    assert!(!c.boolean(), "is_dense is false with a NaN point");
     let mut c = Cdr::new(at(&all, Topic::SupportPolygonMeasured, k));
     c.header();
     assert_eq!(c.u32(), 0, "empty measured polygon");
