@@ -26,7 +26,8 @@ pub struct Resolved {
     pub settle: f64,
     /// Total simulated time, s (`None`: plan duration + settle).
     pub duration: Option<f64>,
-    /// Log rate of `/tf` and `/joint_states`, Hz (`None`: every control tick).
+    /// Log rate of `/tf`, Hz (`None`: every control tick; the other channels are written every
+    /// tick).
     pub log_rate_hz: Option<f64>,
     /// Moving window of the summary's windowed peaks, s.
     pub peak_window_s: f64,

@@ -5,7 +5,8 @@
 //! Layout of the output folder:
 //! - `cases/<id>/summary.json`, `cases/<id>/series.csv` (100 Hz torque and speed of every
 //!   joint), `cases/<id>/case.toml` (the scenario the case ran), optional `run.mcap`;
-//! - `summary.csv`, `peak_torque.svg`, `peak_speed.svg`, `timeseries_<joint>.svg`,
+//! - `summary.csv`, `peak_torque.svg`, `peak_speed.svg` (every step) and
+//!   `peak_torque_window.svg`, `peak_speed_window.svg` (over `output.peak_window_s`), `timeseries_<joint>.svg`,
 //!   `torque_speed_<joint>.svg`, written by [`finalize`] from the case files alone, so that a
 //!   merge of shards gives the same bytes as one unsharded run.
 
@@ -995,9 +996,21 @@ pub fn finalize(out: &Path) -> Result<String, HarnessError> {
             (|j: &crate::summary::JointSummary| j.peak_torque_nm)
                 as fn(&crate::summary::JointSummary) -> f64,
         ),
+        (
+            "peak_torque_window.svg",
+            "Peak joint torque over the moving window (the sizing figure)",
+            "N m",
+            |j| j.peak_torque_window_nm,
+        ),
         ("peak_speed.svg", "Peak joint speed", "rad/s", |j| {
             j.peak_speed_rad_s
         }),
+        (
+            "peak_speed_window.svg",
+            "Peak joint speed over the moving window",
+            "rad/s",
+            |j| j.peak_speed_window_rad_s,
+        ),
         ("peak_power.svg", "Peak joint power", "W", |j| {
             j.peak_power_w
         }),

@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# Regenerates the pictures of README.md and docs/ from the current build:
+#   docs/images/rerun_walk.png           the default walk at t = 6 s in Rerun (headless)
+#   docs/images/fig7_peak_torque_window.svg  the Fig. 7 study's windowed peak torques
+#   docs/images/zmp_top_view.svg, zmp_margin.svg  the default plan (gaitlab plan --plot)
+#
+# usage: bash tools/make_pictures.sh     (needs what tools/rerun_screenshot.sh needs)
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$root"
+cargo build --release -q -p gaitlab
+bin=target/release/gaitlab
+work=target/pictures
+rm -rf "$work"
+mkdir -p "$work" docs/images
+"$bin" run --duration 6 -o "$work/walk.mcap" --summary "$work/walk.json" >/dev/null
+bash tools/rerun_screenshot.sh "$work/walk.mcap" "$work/walk_2x.png" --at-end
+# The viewer renders at twice the window size (HiDPI); halve it for the docs.
+"$root/target/mcap-venv/bin/python" - "$work/walk_2x.png" docs/images/rerun_walk.png <<'PY'
+import sys
+from PIL import Image
+im = Image.open(sys.argv[1]).convert("RGB")
+small = im.resize((im.width // 2, im.height // 2), Image.LANCZOS)
+# 256 colours keep the dark UI, the plots and the text readable at a third of the bytes.
+small.quantize(colors=256, method=Image.Quantize.MEDIANCUT).save(sys.argv[2], optimize=True)
+PY
+"$bin" sweep scenarios/sweeps/fig7_foot_clearance.toml -o "$work/fig7" >/dev/null
+cp "$work/fig7/peak_torque_window.svg" docs/images/fig7_peak_torque_window.svg
+"$bin" plan -o "$work/plan.csv" --plot "$work/plan" >/dev/null
+cp "$work/plan/zmp_top_view.svg" "$work/plan/zmp_margin.svg" docs/images/
+ls -l docs/images
