@@ -314,8 +314,8 @@ fn overrides_are_applied_and_checked_like_the_file() {
 fn the_built_in_studies_are_the_shipped_files() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     for (name, _) in harness::BUILTIN_STUDIES {
-        let file = harness::Sweep::from_file(&root.join(format!("scenarios/sweeps/{name}.toml")))
-            .unwrap();
+        let file =
+            harness::Sweep::from_file(&root.join(format!("scenarios/sweeps/{name}.toml"))).unwrap();
         let built_in = harness::Sweep::builtin(name).unwrap();
         assert_eq!(file.name, built_in.name);
         assert_eq!(file.keys, built_in.keys);

@@ -273,7 +273,10 @@ fn run(cli: Cli) -> Result<ExitCode, HarnessError> {
             let jobs = jobs
                 .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
                 .max(1);
-            out!("{}", harness::bench(studies.as_deref(), &scratch, jobs, repeats)?);
+            out!(
+                "{}",
+                harness::bench(studies.as_deref(), &scratch, jobs, repeats)?
+            );
             Ok(ExitCode::SUCCESS)
         }
         Command::Scenario { print_default } => {

@@ -238,10 +238,17 @@ mod tests {
         let outlines = &series[0].points;
         // Both feet at rest, then one new footprint per step: 2 + 4 outlines of 5 points each,
         // every one closed by a pen-up.
-        assert_eq!(outlines.iter().filter(|p| p.0.is_nan()).count(), 2 + TOP_VIEW_STEPS);
+        assert_eq!(
+            outlines.iter().filter(|p| p.0.is_nan()).count(),
+            2 + TOP_VIEW_STEPS
+        );
         assert_eq!(outlines.len(), (2 + TOP_VIEW_STEPS) * 6);
         // The view ends with step 4: the last ZMP lies before the 5th footprint's x.
-        let zmp_x_max = series[1].points.iter().map(|p| p.0).fold(f64::MIN, f64::max);
+        let zmp_x_max = series[1]
+            .points
+            .iter()
+            .map(|p| p.0)
+            .fold(f64::MIN, f64::max);
         assert!(zmp_x_max < 2.5, "{zmp_x_max}");
         let plots = pattern_plots(&pattern);
         let margin = &plots.iter().find(|p| p.0 == "zmp_margin.svg").unwrap().1;

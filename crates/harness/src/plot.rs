@@ -335,7 +335,13 @@ mod tests {
             title: "t".into(),
             series: vec![Series::line(
                 label,
-                vec![(0.0, 0.0), (1.0, 1.0), (f64::NAN, f64::NAN), (2.0, 0.0), (3.0, 1.0)],
+                vec![
+                    (0.0, 0.0),
+                    (1.0, 1.0),
+                    (f64::NAN, f64::NAN),
+                    (2.0, 0.0),
+                    (3.0, 1.0),
+                ],
             )],
             ..Chart::default()
         };
@@ -348,6 +354,9 @@ mod tests {
             .and_then(|w| w.parse().ok())
             .unwrap();
         // Legend text starts 32 px right of the plot; about 7 px per character.
-        assert!(width >= ML + PW + 32.0 + 7.0 * label.len() as f64, "{width}");
+        assert!(
+            width >= ML + PW + 32.0 + 7.0 * label.len() as f64,
+            "{width}"
+        );
     }
 }

@@ -212,9 +212,8 @@ impl Sweep {
             HarnessError::input(format!("{src}: {}", crate::scenario::toml_error(text, &e)))
         })?;
         let (base_text, base_dir) = match &file.base {
-            Some(b) => load_base(b).map_err(|e| {
-                HarnessError::input(format!("{src}: base = {}: {e}", b.display()))
-            })?,
+            Some(b) => load_base(b)
+                .map_err(|e| HarnessError::input(format!("{src}: base = {}: {e}", b.display())))?,
             None => (crate::DEFAULT_SCENARIO_TOML.to_string(), PathBuf::from(".")),
         };
         let mut base: toml::Table = toml::from_str(&base_text).map_err(|e| {

@@ -172,6 +172,9 @@ pub struct SoleGeometry {
     pub half_width: f64,
     /// Lateral offset of the sole centre from the ankle along y, m.
     pub y_center: f64,
+    /// Radius of the contact spheres that round the toe and heel edges, m: the planner turns
+    /// the foot about their centres at toe-off and heel strike.
+    pub edge_radius: f64,
 }
 
 /// The robot: kinematic tree, inertias, limits and sole contacts. Immutable after loading.

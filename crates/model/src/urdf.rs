@@ -361,6 +361,7 @@ fn build(robot: urdf_rs::Robot, text: &str, src: &str) -> Result<RobotModel, Mod
         l_ab: 0.0,
         l_af: 0.0,
         half_width: 0.0,
+        edge_radius: 0.0,
         y_center: 0.0,
     }; 2];
     for side in Side::BOTH {
@@ -489,5 +490,11 @@ fn sole_geometry(foot: &Link) -> SoleGeometry {
         l_af: xmax,
         half_width: 0.5 * (ymax - ymin),
         y_center: 0.5 * (ymax + ymin),
+        // The spheres at the lowest level are the ones the sole stands and pivots on.
+        edge_radius: c
+            .iter()
+            .filter(|s| (s.center.z - s.radius - lowest).abs() < 1e-9)
+            .map(|s| s.radius)
+            .fold(0.0, f64::max),
     }
 }

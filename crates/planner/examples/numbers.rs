@@ -102,15 +102,15 @@ fn main() {
     let mut g6 = g.clone();
     g6.h_ao = 0.08;
     let t6 = fig6_terrain(&g6);
-    describe(
-        "Fig. 6 rough terrain, splined pivot",
-        &Planner::plan(&model, &g6, &t6).expect("Fig. 6"),
-    );
-    g6.pivot = PivotMode::FixedPivot;
-    describe(
-        "Fig. 6 rough terrain, fixed pivot",
-        &Planner::plan(&model, &g6, &t6).expect("Fig. 6 fixed"),
-    );
+    // H_ao = 0.08 m read as an ankle height (below the 0.10 m standing ankle; the scenario
+    // layer refuses it): reported, not required to plan.
+    for pivot in [PivotMode::Splined, PivotMode::FixedPivot] {
+        g6.pivot = pivot;
+        match Planner::plan(&model, &g6, &t6) {
+            Ok(p) => describe(&format!("Fig. 6 rough terrain, ankle apex, {pivot:?}"), &p),
+            Err(e) => println!("Fig. 6 rough terrain, ankle apex, {pivot:?}: {e}"),
+        }
+    }
     g6.apex = planner::ApexHeight::SoleClearance;
     for pivot in [PivotMode::Splined, PivotMode::FixedPivot] {
         g6.pivot = pivot;

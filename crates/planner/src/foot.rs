@@ -34,20 +34,27 @@ pub(crate) fn rot(theta: f64, p: [f64; 2]) -> [f64; 2] {
 /// Sole dimensions in the paper's terms (Fig. 1).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct Sole {
-    /// l_an, m.
+    /// l_an, m: ankle height above the lowest point of the sole.
     pub(crate) l_an: f64,
-    /// l_ab, m.
+    /// l_ab, m: ankle to the heel edge along x.
     pub(crate) l_ab: f64,
-    /// l_af, m.
+    /// l_af, m: ankle to the toe edge along x.
     pub(crate) l_af: f64,
+    /// Radius of the rounded toe and heel edges, m (the contact spheres; 0 for a sharp edge).
+    pub(crate) edge_radius: f64,
 }
 
 impl Sole {
+    /// The toe pivot in the foot frame (x, z): the centre of the toe edge's rounding. A foot
+    /// turning about it keeps its toe touching the ground at the same depth; turning about the
+    /// lowest point instead would push a sphere of radius r into the ground by
+    /// r (1 − cos θ), 9 mm at q_b = −1 rad for r = 2 cm. For r = 0 it is the paper's edge.
     pub(crate) fn toe(&self) -> [f64; 2] {
-        [self.l_af, -self.l_an]
+        [self.l_af, -(self.l_an - self.edge_radius)]
     }
+    /// The heel pivot in the foot frame (x, z), as [`Sole::toe`].
     pub(crate) fn heel(&self) -> [f64; 2] {
-        [-self.l_ab, -self.l_an]
+        [-self.l_ab, -(self.l_an - self.edge_radius)]
     }
 }
 
@@ -153,8 +160,13 @@ impl Swing {
         let sole = p.sole;
         let a0 = from.flat_ankle(&sole);
         let a4 = to.flat_ankle(&sole);
+        // A half step (from or to feet together) has its stride, its apex x (below) and its
+        // toe-off angle scaled by its length: a push-off from standstill needs no full q_b,
+        // and at q_b = −1 rad the full angle would swing the first foot through the ankle
+        // roll / hip yaw singularity (docs/planner.md, "Half steps").
+        let scale = ((to.x - from.x) / p.full_stride).clamp(0.0, 1.0);
         let th0 = from.slope;
-        let th1 = from.slope + p.q_b;
+        let th1 = from.slope + p.q_b * scale;
         let th3 = to.slope + p.q_f;
         let th4 = to.slope;
         let toe0 = {
@@ -173,7 +185,6 @@ impl Swing {
             let r = rot(th3, sole.heel());
             [heel4[0] - r[0], heel4[1] - r[1]]
         };
-        let scale = (to.x - from.x) / p.full_stride;
         let lift = match p.apex {
             ApexHeight::Ankle => p.h_ao,
             ApexHeight::SoleClearance => sole.l_an + p.h_ao,
@@ -380,6 +391,7 @@ mod tests {
                 l_an: 0.10,
                 l_ab: 0.10,
                 l_af: 0.13,
+                edge_radius: 0.0,
             },
         }
     }
@@ -452,6 +464,36 @@ mod tests {
         let toe_z = st.z[0] + toe[1];
         assert!(heel_z > 0.18, "heel at {heel_z}");
         assert!(toe_z.abs() < 1e-9, "toe at {toe_z}");
+    }
+
+    #[test]
+    fn a_rounded_toe_turns_about_its_centre_and_stays_on_the_ground() {
+        let mut p = fig5_params(PivotMode::FixedPivot, FootEnds::ClampedC2);
+        p.q_b = -1.0;
+        p.sole.edge_radius = 0.02;
+        let s = Swing::new(&p, 0.0, level(0.0), level(1.0));
+        for i in 0..=100 {
+            let t = p.td * f64::from(i) / 100.0;
+            let st = s.eval(t);
+            // The toe sphere's centre, and its lowest point r below it.
+            let c = rot(st.theta[0], p.sole.toe());
+            let lowest = st.z[0] + c[1] - p.sole.edge_radius;
+            assert!(
+                lowest.abs() < 1e-12,
+                "toe sphere {lowest} m off the ground at {t}"
+            );
+        }
+        assert!((s.eval(p.td).theta[0] + 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_half_step_pushes_off_with_half_the_toe_off_angle() {
+        let mut p = fig5_params(PivotMode::Splined, FootEnds::ClampedC2);
+        p.q_b = -1.0;
+        let half = Swing::new(&p, 0.0, level(0.0), level(0.5));
+        assert!((half.eval(p.td).theta[0] + 0.5).abs() < 1e-12);
+        let full = Swing::new(&p, 0.0, level(0.0), level(1.0));
+        assert!((full.eval(p.td).theta[0] + 1.0).abs() < 1e-12);
     }
 
     #[test]

@@ -139,6 +139,7 @@ impl Timeline {
             l_an: sg.l_an,
             l_ab: sg.l_ab,
             l_af: sg.l_af,
+            edge_radius: sg.edge_radius,
         };
         let y = |s: Side| match s {
             Side::Left => 0.5 * g.step_width,

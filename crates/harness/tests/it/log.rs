@@ -653,7 +653,10 @@ fn absent_measurements_are_not_logged_and_empty_polygons_are() {
     let n = c.u32() as usize;
     let data = c.take(n, 1);
     let f = |i: usize| f32::from_le_bytes(data[4 * i..4 * i + 4].try_into().unwrap());
-    assert!((0..3).all(|i| f(i).is_nan()), "the absent measured ZMP is NaN");
+    assert!(
+        (0..3).all(|i| f(i).is_nan()),
+        "the absent measured ZMP is NaN"
+    );
     assert_eq!(f(3), 0.0);
     assert!((4..7).all(|i| f(i).is_finite()) && f(7) == 1.0);
     assert!(!c.boolean(), "is_dense is false with a NaN point");

@@ -22,28 +22,36 @@ fn default_plan() -> &'static WalkingPattern {
 fn foot_knots_of_eqs_1_to_6() {
     let p = default_plan();
     let g = p.gait();
+    // The robot's toe and heel edges are rounded by its 2 cm contact spheres: the foot turns
+    // about their centres, l_an - r above the sole, which is eqs. (2)-(3) with l_an - r for
+    // l_an and the edge's centre r above the ground (r = 0 gives the printed equations).
+    let r = model().soles[0].edge_radius;
+    assert_eq!(r, 0.02);
     let (lan, lab, laf) = (0.10, 0.10, 0.13);
-    let (qb, qf) = (-g.q_b, g.q_f); // heel-up and toe-up magnitudes of eqs. (2)-(3)
+    let lp = lan - r;
     for side in Side::BOTH {
         for (knots, _) in p.foot_knots(side) {
             let x0 = p.foot_motion(side, knots[0])[0][0];
             let x4 = p.foot_motion(side, knots[4])[0][0];
             let full = (x4 - x0 - 2.0 * g.ds).abs() < 1e-9;
+            // A half step (from or to feet together) pushes off with q_b scaled by its length.
+            let qb = -g.q_b * ((x4 - x0) / (2.0 * g.ds)).min(1.0);
+            let qf = g.q_f; // heel-up and toe-up magnitudes of eqs. (2)-(3)
             let x = [
                 x0,
-                x0 + lan * qb.sin() + laf * (1.0 - qb.cos()),
+                x0 + lp * qb.sin() + laf * (1.0 - qb.cos()),
                 x0 + g.l_ao * (x4 - x0) / (2.0 * g.ds),
-                x4 - lan * qf.sin() - lab * (1.0 - qf.cos()),
+                x4 - lp * qf.sin() - lab * (1.0 - qf.cos()),
                 x4,
             ];
             let z = [
                 lan,
-                laf * qb.sin() + lan * qb.cos(),
+                r + laf * qb.sin() + lp * qb.cos(),
                 g.h_ao,
-                lab * qf.sin() + lan * qf.cos(),
+                r + lab * qf.sin() + lp * qf.cos(),
                 lan,
             ];
-            let th = [0.0, g.q_b, f64::NAN, g.q_f, 0.0];
+            let th = [0.0, -qb, f64::NAN, g.q_f, 0.0];
             for i in 0..5 {
                 let m = p.foot_motion(side, knots[i]);
                 assert!(

@@ -2,7 +2,7 @@
 
 use model::{Patch, RobotModel, Side, Terrain};
 use nalgebra::Point3;
-use planner::{Contact, GaitParams, PivotMode, Planner};
+use planner::{ApexHeight, Contact, GaitParams, PivotMode, Planner};
 
 /// A sloped patch under every foothold of the feet-together walk.
 fn fig6_terrain(g: &GaitParams) -> Terrain {
@@ -40,31 +40,35 @@ fn fig6_terrain(g: &GaitParams) -> Terrain {
 fn feet_lie_flat_on_every_slope() {
     let model = RobotModel::default_biped();
     let mut g = GaitParams::paper_fig5();
+    // The paper's H_ao = 0.08 m, read as the sole's clearance as in
+    // scenarios/rough_terrain.toml: an ankle 8 cm up would leave the 10 cm ankle height below
+    // the toe-off ankle, and the stretched rear leg out of reach.
     g.h_ao = 0.08;
+    g.apex = ApexHeight::SoleClearance;
     let terrain = fig6_terrain(&g);
-    // With the paper's independent splines the rear toe leaves a +0.2 rad slope before
-    // toe-off (the pivot drifts), and the margin is lost; the fixed pivot keeps it down.
+    // The paper's independent splines let the rear toe drift off its slope before toe-off
+    // (a few mm); the fixed pivot holds it still. On this terrain, read as the shipped
+    // scenario reads it, the splined plan keeps its margin (16 mm) and the fixed pivot's
+    // C¹ joins cost it (-15 mm; also `gaitlab plan scenarios/rough_terrain.toml --set
+    // gait.pivot=fixed`); so the scenario keeps the paper's splines.
     let splined = Planner::plan(&model, &g, &terrain).expect("rough terrain plan, splined");
+    let (toe, heel) = splined.pivot_drift();
     println!(
-        "rough terrain, splined pivot: optimum {:?}, steady margin {:.4} m, whole-walk min {:.4} m, drift {:?}",
+        "rough terrain, splined pivot: optimum {:?}, steady margin {:.4} m, whole-walk min {:.4} m, drift {toe:.4} / {heel:.4} m",
         splined.optimum(),
         splined.steady_margin(),
         splined.min_margin(),
-        splined.pivot_drift()
     );
+    assert!(
+        splined.min_margin() > 0.0,
+        "rough-terrain margin {}",
+        splined.min_margin()
+    );
+    assert!(toe > 1e-3 && heel > 1e-3, "splined drift {toe} {heel}");
     g.pivot = PivotMode::FixedPivot;
-    let p = Planner::plan(&model, &g, &terrain).expect("rough terrain plan");
-    assert!(
-        p.min_margin() > 0.0,
-        "fixed-pivot rough-terrain margin {}",
-        p.min_margin()
-    );
-    assert!(
-        splined.min_margin() < p.min_margin(),
-        "the splined pivot should lose margin: {} vs fixed {}",
-        splined.min_margin(),
-        p.min_margin()
-    );
+    let p = Planner::plan(&model, &g, &terrain).expect("rough terrain plan, fixed pivot");
+    let (toe, heel) = p.pivot_drift();
+    assert!(toe < 1e-9 && heel < 1e-9, "fixed-pivot drift {toe} {heel}");
     let sole = &model.links[model.feet[0]].contacts;
     let mut checked = 0;
     for side in Side::BOTH {
