@@ -135,6 +135,9 @@ fn merge_table(base: &mut toml::Table, over: &toml::Table) {
     }
 }
 
+/// Reads the base scenario a sweep names: its text and folder, or why not.
+type BaseLoader<'a> = dyn Fn(&Path) -> Result<(String, PathBuf), String> + 'a;
+
 /// The paper's three actuator studies (Figs. 7–9), embedded at build time.
 pub const BUILTIN_STUDIES: [(&str, &str); 3] = [
     (
@@ -206,7 +209,7 @@ impl Sweep {
         text: &str,
         src: String,
         stem: &str,
-        load_base: &dyn Fn(&Path) -> Result<(String, PathBuf), String>,
+        load_base: &BaseLoader<'_>,
     ) -> Result<Sweep, HarnessError> {
         let file: SweepFile = toml::from_str(text).map_err(|e| {
             HarnessError::input(format!("{src}: {}", crate::scenario::toml_error(text, &e)))
