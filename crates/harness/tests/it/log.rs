@@ -645,11 +645,17 @@ fn absent_measurements_are_not_logged_and_empty_polygons_are() {
     let mut c = Cdr::new(at(&all, Topic::VizZmp, k));
     c.header();
     assert_eq!((c.u32(), c.u32()), (1, 2), "two points, measured first");
-    for _ in 0..c.u32() {
-        (c.string(), c.u32(), c.u8(), c.u32());
-    }
+    let fields: Vec<String> = (0..c.u32())
+        .map(|_| {
+            let name = c.string();
+            let _offset_datatype_count = (c.u32(), c.u8(), c.u32());
+            name
+        })
+        .collect();
+    assert_eq!(fields, ["x", "y", "z", "intensity"]);
     assert!(!c.boolean(), "little-endian");
-    (c.u32(), c.u32());
+    let steps = (c.u32(), c.u32());
+    assert_eq!(steps, (16, 32), "point step and row step");
     let n = c.u32() as usize;
     let data = c.take(n, 1);
     let f = |i: usize| f32::from_le_bytes(data[4 * i..4 * i + 4].try_into().unwrap());
