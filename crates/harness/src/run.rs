@@ -236,7 +236,7 @@ fn check_swing_clearance(
 }
 
 /// Hands one simulator state and the planned reference it tracks to the recorder.
-fn record_tick<W: Write + std::io::Seek>(
+fn record_tick<W: Write + std::io::Seek + Send + 'static>(
     rec: &mut Recorder<W>,
     model: &model::RobotModel,
     st: &sim::SimState,

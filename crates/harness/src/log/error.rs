@@ -4,9 +4,13 @@
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum LogError {
-    /// The MCAP writer failed (usually an I/O error of the underlying file).
-    #[error("MCAP write failed: {0}")]
+    /// The MCAP writer failed (usually an I/O error of the underlying file); the message
+    /// carries the cause (e.g. "No space left on device").
+    #[error("MCAP write failed: {}", with_causes(.0))]
     Mcap(#[from] mcap::McapError),
+    /// The log's writer thread could not start, panicked or stopped early.
+    #[error("MCAP writer thread: {0}")]
+    Writer(String),
     /// A recorder option is out of range.
     #[error("recorder option {option} = {value} is invalid: {expected}")]
     Option {
@@ -52,4 +56,20 @@ pub enum LogError {
         /// The index given.
         joint: usize,
     },
+}
+
+/// An error's message followed by those of its sources (the `mcap` crate's I/O error names
+/// only its kind; the operating system's reason is its source).
+fn with_causes(e: &dyn std::error::Error) -> String {
+    let mut text = e.to_string();
+    let mut source = e.source();
+    while let Some(s) = source {
+        let t = s.to_string();
+        if !text.contains(&t) {
+            text.push_str(": ");
+            text.push_str(&t);
+        }
+        source = s.source();
+    }
+    text
 }

@@ -13,6 +13,7 @@ mod error;
 mod options;
 mod recorder;
 mod schemas;
+mod sink;
 mod tick;
 mod topic;
 

@@ -1,5 +1,6 @@
 //! The streaming MCAP writer: channels are declared once, then every tick is encoded into one
-//! reused buffer and handed to the `mcap` crate's chunked writer.
+//! reused buffer and handed to the `mcap` crate's chunked writer, which runs on its own thread
+//! ([`super::sink`]).
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -12,6 +13,7 @@ use super::cdr::{CdrWriter, Stamp};
 use super::encode::{self, Level, WORLD_FRAME};
 use super::error::LogError;
 use super::options::{LogCompression, RecorderOptions};
+use super::sink::Sink;
 use super::tick::{LogEvent, LogTick, SupportPhase};
 use super::topic::Topic;
 
@@ -22,11 +24,12 @@ const MAX_SIM_TIME_S: f64 = 1e9;
 /// channels of [`Topic`], stamped with sim time.
 ///
 /// Memory is flat in the length of the run: the `mcap` writer holds at most one chunk, and the
-/// recorder encodes into a buffer it reuses, so a tick allocates nothing once the buffers have
-/// grown. Output depends only on the inputs (no clock, no hash order): the same calls give the
+/// recorder encodes into buffers it reuses, so a tick allocates nothing once the buffers have
+/// grown. The `mcap` writer (chunks, lz4, CRCs, I/O) runs on a thread of its own, fed in
+/// order; output depends only on the inputs (no clock, no hash order): the same calls give the
 /// same bytes.
-pub struct Recorder<W: Write + Seek> {
-    mcap: mcap::Writer<W>,
+pub struct Recorder<W: Write + Seek + Send + 'static> {
+    sink: Sink<W>,
     /// MCAP channel id per topic, indexed like [`Topic::ALL`].
     channel: [u16; Topic::COUNT],
     /// Next message sequence number per topic.
@@ -58,7 +61,7 @@ pub struct Recorder<W: Write + Seek> {
     ticks: u64,
 }
 
-impl<W: Write + Seek> std::fmt::Debug for Recorder<W> {
+impl<W: Write + Seek + Send + 'static> std::fmt::Debug for Recorder<W> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Recorder")
             .field("links", &self.link_names.len())
@@ -68,7 +71,7 @@ impl<W: Write + Seek> std::fmt::Debug for Recorder<W> {
     }
 }
 
-impl<W: Write + Seek> Recorder<W> {
+impl<W: Write + Seek + Send + 'static> Recorder<W> {
     /// Starts a log on `writer`: writes the header, schemas and channels, and the URDF on
     /// `/robot_description` at sim time 0.
     pub fn new(writer: W, model: &RobotModel, opts: RecorderOptions) -> Result<Self, LogError> {
@@ -128,7 +131,7 @@ impl<W: Write + Seek> Recorder<W> {
         let effort_limit = std::array::from_fn(|i| model.actuated_joint(i).effort);
 
         let mut rec = Recorder {
-            mcap,
+            sink: Sink::new(mcap)?,
             channel,
             sequence: [0; Topic::COUNT],
             cdr: CdrWriter::with_capacity(model.urdf.len() + 16),
@@ -313,14 +316,7 @@ impl<W: Write + Seek> Recorder<W> {
     ) -> Result<(), LogError> {
         let (ns, _) = self.stamp(t, 0)?;
         let time = self.epoch_offset_ns + ns;
-        self.mcap.attach(&mcap::Attachment {
-            log_time: time,
-            create_time: time,
-            name: name.to_string(),
-            media_type: media_type.to_string(),
-            data: std::borrow::Cow::Borrowed(data),
-        })?;
-        Ok(())
+        self.sink.attachment(time, name, media_type, data)
     }
 
     /// Writes a metadata record: named string pairs (for example the gaitlab version and the
@@ -330,17 +326,17 @@ impl<W: Write + Seek> Recorder<W> {
         name: &str,
         entries: &BTreeMap<String, String>,
     ) -> Result<(), LogError> {
-        self.mcap.write_metadata(&mcap::records::Metadata {
+        self.sink.metadata(mcap::records::Metadata {
             name: name.to_string(),
             metadata: entries.clone(),
-        })?;
-        Ok(())
+        })
     }
 
     /// Writes the summary section and footer and returns the underlying writer (flush it if
     /// it buffers).
     pub fn finish(self) -> Result<W, LogError> {
-        let Recorder { mut mcap, .. } = self;
+        let Recorder { sink, .. } = self;
+        let mut mcap = sink.finish()?;
         mcap.finish()?;
         Ok(mcap.into_inner())
     }
@@ -383,9 +379,7 @@ impl<W: Write + Seek> Recorder<W> {
             publish_time: time,
         };
         self.sequence[i] = self.sequence[i].wrapping_add(1);
-        self.mcap
-            .write_to_known_channel(&header, self.cdr.bytes())?;
-        Ok(())
+        self.sink.message(header, self.cdr.bytes())
     }
 }
 

@@ -1,11 +1,11 @@
 //! The MCAP recorder: a synthetic 2 s log of the default biped read back with the `mcap` crate
 //! and decoded by a hand-written CDR reader that shares no code with the encoder.
 
-use std::cell::Cell;
 use std::collections::BTreeMap;
 use std::f64::consts::TAU;
 use std::io::{Cursor, Seek, SeekFrom, Write};
-use std::rc::Rc;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicU64, Ordering};
 
 use harness::log::{
     DEFAULT_EPOCH_OFFSET_NS, LogCompression, LogError, LogEvent, LogTick, Recorder,
@@ -177,7 +177,11 @@ fn fall() -> LogEvent {
 }
 
 /// Writes the synthetic log into `writer`.
-fn write_log<W: Write + Seek>(model: &RobotModel, opts: RecorderOptions, writer: W) -> W {
+fn write_log<W: Write + Seek + Send + 'static>(
+    model: &RobotModel,
+    opts: RecorderOptions,
+    writer: W,
+) -> W {
     let mut rec = Recorder::new(writer, model, opts).unwrap();
     // what a run attaches: its scenario and a few facts
     rec.attach(
@@ -716,13 +720,13 @@ fn tf_and_viz_rates_decimate_in_sim_time() {
 /// A writer that counts the bytes that reach it, to see the log stream out during the run.
 struct Counting {
     inner: Cursor<Vec<u8>>,
-    written: Rc<Cell<u64>>,
+    written: Arc<AtomicU64>,
 }
 
 impl Write for Counting {
     fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
         let n = self.inner.write(buf)?;
-        self.written.set(self.written.get() + n as u64);
+        self.written.fetch_add(n as u64, Ordering::Relaxed);
         Ok(n)
     }
     fn flush(&mut self) -> std::io::Result<()> {
@@ -739,7 +743,7 @@ impl Seek for Counting {
 #[test]
 fn the_log_streams_out_chunk_by_chunk() {
     let model = RobotModel::default_biped();
-    let written = Rc::new(Cell::new(0));
+    let written = Arc::new(AtomicU64::new(0));
     let opts = RecorderOptions {
         compression: LogCompression::None,
         ..RecorderOptions::default()
@@ -757,7 +761,7 @@ fn the_log_streams_out_chunk_by_chunk() {
     for k in 0..TICKS {
         rec.tick(&Sample::new(&model, k).tick()).unwrap();
         if k == TICKS - 1 {
-            before_finish = written.get();
+            before_finish = written.load(Ordering::Relaxed);
         }
     }
     let total = rec.finish().unwrap().inner.into_inner().len() as u64;
@@ -899,4 +903,60 @@ fn writes_the_synthetic_log_for_the_viewer_check() {
         synthetic(RecorderOptions::default()),
         "file = in-memory log"
     );
+}
+
+/// A disk that fills up after `room` bytes.
+#[derive(Debug)]
+struct Full {
+    inner: Cursor<Vec<u8>>,
+    room: usize,
+}
+
+impl Write for Full {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        if self.inner.get_ref().len() + buf.len() > self.room {
+            return Err(std::io::Error::new(
+                std::io::ErrorKind::StorageFull,
+                "no space left on device",
+            ));
+        }
+        self.inner.write(buf)
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
+impl Seek for Full {
+    fn seek(&mut self, pos: SeekFrom) -> std::io::Result<u64> {
+        self.inner.seek(pos)
+    }
+}
+
+/// The writer thread's I/O error reaches the caller: at a later tick, or at `finish`.
+#[test]
+fn a_write_error_of_the_writer_thread_is_returned() {
+    let model = RobotModel::default_biped();
+    let opts = RecorderOptions {
+        compression: LogCompression::None,
+        chunk_size: 64 << 10,
+        ..RecorderOptions::default()
+    };
+    let disk = Full {
+        inner: Cursor::new(Vec::new()),
+        room: 256 << 10,
+    };
+    let mut rec = Recorder::new(disk, &model, opts).unwrap();
+    let mut failed_at = None;
+    for k in 0..TICKS {
+        if let Err(e) = rec.tick(&Sample::new(&model, k).tick()) {
+            failed_at = Some((k, e.to_string()));
+            break;
+        }
+    }
+    let message = match failed_at {
+        Some((_, m)) => m,
+        None => rec.finish().unwrap_err().to_string(),
+    };
+    assert!(message.contains("no space left on device"), "{message}");
 }
