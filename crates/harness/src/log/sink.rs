@@ -12,7 +12,7 @@
 //! work, or by [`Sink::finish`].
 
 use std::io::{Seek, Write};
-use std::sync::mpsc::{Receiver, SyncSender, TryRecvError, sync_channel};
+use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
 use std::thread::JoinHandle;
 
 use mcap::records::{MessageHeader, Metadata};
@@ -150,10 +150,9 @@ impl<W: Write + Seek + Send + 'static> Sink<W> {
         if self.batch.messages.is_empty() {
             return Ok(());
         }
-        let next = match self.spare.try_recv() {
-            Ok(b) => b,
-            Err(TryRecvError::Empty | TryRecvError::Disconnected) => Batch::default(),
-        };
+        // A spare batch from the writer if one is back, else a new one (only while the
+        // buffers are filling up at the start).
+        let next = self.spare.try_recv().unwrap_or_default();
         let full = std::mem::replace(&mut self.batch, next);
         self.send(Work::Messages(full))
     }
