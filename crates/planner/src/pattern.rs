@@ -436,48 +436,27 @@ impl WalkingPattern {
     }
 
     /// IK and margin on the `margin_dt` grid plus the instants the support polygon shrinks.
+    ///
+    /// The grid is scanned in two halves on two threads; the result is the one a single scan
+    /// gives: the first IK failure in time, the smallest margin and the earliest instant of
+    /// it (each half keeps its earliest minimum, and the first half wins a tie).
     fn check_whole_walk(&mut self, kin: &Kin<'_>) -> Result<(), PlanError> {
         let t_end = self.duration();
         let dt = self.timeline.gait.margin_dt;
         let n = (t_end / dt).ceil() as usize;
         let dt = t_end / n as f64;
-        let mut frames: [Vec<LinkFrame>; 3] = Default::default();
+        let split = n / 2;
+        let this = &*self;
+        let (first, second) = std::thread::scope(|sc| {
+            let second = sc.spawn(|| this.scan_margins(kin, split + 1, n, dt));
+            let first = this.scan_margins(kin, 0, split, dt);
+            let second = second.join().unwrap_or_else(|e| std::panic::resume_unwind(e));
+            (first, second)
+        });
+        let (a, b) = (first?, second?);
+        let (mut min, mut tmin) = if b.0 < a.0 { b } else { a };
         let mut poses = Vec::new();
         let mut pts = Vec::new();
-        let mut bodies: [Option<BodyState>; 3] = [None; 3];
-        let (mut min, mut tmin) = (f64::INFINITY, 0.0);
-        for i in -1..=(n as isize + 1) {
-            let t = i as f64 * dt;
-            let slot = (i + 1) as usize % 3;
-            let b = self.body(t);
-            let q = kin
-                .ik(&b)
-                .map_err(|(leg, e)| self.ik_error(t.clamp(0.0, t_end), leg, e))?;
-            let wt = kin.world_from_trunk(&b);
-            poses.resize(self.model.links.len(), wt);
-            self.model.forward_kinematics_into(&wt, &q, &mut poses);
-            link_frames(&self.model, &poses, &mut frames[slot]);
-            bodies[slot] = Some(b);
-            if i >= 1 {
-                let c = i as usize;
-                let s = [(c - 1) % 3, c % 3, (c + 1) % 3];
-                let bc = bodies[s[1]].expect("sampled");
-                let (z_ref, _) = kin.contact_points(&bc, &mut pts);
-                let zmp = zmp_from_frames(
-                    &self.model,
-                    &frames[s[0]],
-                    &frames[s[1]],
-                    &frames[s[2]],
-                    dt,
-                    z_ref,
-                );
-                let m = signed_margin([zmp.x, zmp.y], &convex_hull(&pts));
-                if m < min {
-                    min = m;
-                    tmin = (c - 1) as f64 * dt;
-                }
-            }
-        }
         for tc in contact_losses(kin, &self.feet, 0.0, t_end) {
             let mut fr: [Vec<LinkFrame>; 3] = Default::default();
             let mut bc = None;
@@ -487,6 +466,7 @@ impl WalkingPattern {
                     .ik(&b)
                     .map_err(|(leg, e)| self.ik_error(t.clamp(0.0, t_end), leg, e))?;
                 let wt = kin.world_from_trunk(&b);
+                poses.resize(self.model.links.len(), wt);
                 self.model.forward_kinematics_into(&wt, &q, &mut poses);
                 link_frames(&self.model, &poses, &mut fr[k]);
                 if k == 1 {
@@ -504,6 +484,56 @@ impl WalkingPattern {
         self.min_margin = min;
         self.min_margin_t = tmin;
         Ok(())
+    }
+
+    /// Margins at the grid instants `c dt` for `c` in `c0..=c1`: (smallest, its earliest
+    /// instant). Each instant's ZMP takes the link frames one grid step before and after it.
+    fn scan_margins(
+        &self,
+        kin: &Kin<'_>,
+        c0: usize,
+        c1: usize,
+        dt: f64,
+    ) -> Result<(f64, f64), PlanError> {
+        let t_end = self.duration();
+        let mut frames: [Vec<LinkFrame>; 3] = Default::default();
+        let mut poses = Vec::new();
+        let mut pts = Vec::new();
+        let mut bodies: [Option<BodyState>; 3] = [None; 3];
+        let (mut min, mut tmin) = (f64::INFINITY, 0.0);
+        // Sample i sits in slot i mod 3; instant c needs samples c − 1, c, c + 1.
+        let slot = |i: isize| i.rem_euclid(3) as usize;
+        for i in (c0 as isize - 1)..=(c1 as isize + 1) {
+            let t = i as f64 * dt;
+            let b = self.body(t);
+            let q = kin
+                .ik(&b)
+                .map_err(|(leg, e)| self.ik_error(t.clamp(0.0, t_end), leg, e))?;
+            let wt = kin.world_from_trunk(&b);
+            poses.resize(self.model.links.len(), wt);
+            self.model.forward_kinematics_into(&wt, &q, &mut poses);
+            link_frames(&self.model, &poses, &mut frames[slot(i)]);
+            bodies[slot(i)] = Some(b);
+            let c = i - 1;
+            if c >= c0 as isize {
+                let bc = bodies[slot(c)].expect("sampled");
+                let (z_ref, _) = kin.contact_points(&bc, &mut pts);
+                let zmp = zmp_from_frames(
+                    &self.model,
+                    &frames[slot(c - 1)],
+                    &frames[slot(c)],
+                    &frames[slot(c + 1)],
+                    dt,
+                    z_ref,
+                );
+                let m = signed_margin([zmp.x, zmp.y], &convex_hull(&pts));
+                if m < min {
+                    min = m;
+                    tmin = c as f64 * dt;
+                }
+            }
+        }
+        Ok((min, tmin))
     }
 
     /// The robot the pattern was planned for.
