@@ -154,6 +154,35 @@ fn same_inputs_same_bytes() {
     }
 }
 
+/// sha256 of the built-in default walk's MCAP log and summary.json, 1.5 s of it. A change of these bytes is a
+/// decision to make visibly: when this test fails, check that the change is intended (a
+/// physics, planner, controller or log-format change), paste the printed values here and say
+/// why in the commit. (Floating point through the C library's sin / cos: a new toolchain or
+/// libm may change the last bits and so the digest; the determinism test above still holds.)
+const GOLDEN_MCAP_SHA256: &str = "420117b14118588211700ffbdc13b463c614e10dcf5dc1301afa50a884f1ba4c";
+const GOLDEN_SUMMARY_SHA256: &str =
+    "2be16cc97d80d5212187814bb6f4f9793ab43296243c7ea9c2d8cb56260e0a15";
+
+#[test]
+fn golden_digest_of_a_short_default_walk() {
+    let dir = out_dir("golden");
+    let opts = RunOptions {
+        mcap: Some(dir.join("run.mcap")),
+        summary: Some(dir.join("summary.json")),
+        duration: Some(1.5),
+        ..RunOptions::default()
+    };
+    harness::run(&LoadedScenario::builtin_default(), &opts).unwrap();
+    let mcap = harness::sha256_hex(&std::fs::read(dir.join("run.mcap")).unwrap());
+    let summary = harness::sha256_hex(&std::fs::read(dir.join("summary.json")).unwrap());
+    assert!(
+        mcap == GOLDEN_MCAP_SHA256 && summary == GOLDEN_SUMMARY_SHA256,
+        "the default walk's bytes changed; if intended, set in tests/it/run.rs:\n\
+         const GOLDEN_MCAP_SHA256: &str = \"{mcap}\";\n\
+         const GOLDEN_SUMMARY_SHA256: &str = \"{summary}\";"
+    );
+}
+
 #[test]
 fn a_fall_is_reported_and_the_log_stays_valid() {
     let dir = out_dir("fall");

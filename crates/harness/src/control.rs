@@ -40,7 +40,7 @@ const WALK_GAINS: [(f64, f64); 6] = [
     (10000.0, 20.0),
 ];
 
-/// The default servo gains for walking at time step `dt`: [`WALK_GAINS`] limited like
+/// The default servo gains for walking at time step `dt`: the walking gain table limited like
 /// [`sim::ServoGains::default_for`] (Kd ≤ I/dt, Kp ≤ 0.5·I/dt², I the distal inertia about the
 /// joint axis) so that a larger `dt` still gives a stable explicit servo.
 pub fn walking_gains(model: &RobotModel, dt: f64) -> ServoGains {

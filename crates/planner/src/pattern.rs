@@ -450,7 +450,9 @@ impl WalkingPattern {
         let (first, second) = std::thread::scope(|sc| {
             let second = sc.spawn(|| this.scan_margins(kin, split + 1, n, dt));
             let first = this.scan_margins(kin, 0, split, dt);
-            let second = second.join().unwrap_or_else(|e| std::panic::resume_unwind(e));
+            let second = second
+                .join()
+                .unwrap_or_else(|e| std::panic::resume_unwind(e));
             (first, second)
         });
         let (a, b) = (first?, second?);
