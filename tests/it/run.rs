@@ -449,3 +449,41 @@ fn an_unclipped_study_reports_the_demand_above_the_limit() {
         "{k:?}"
     );
 }
+
+/// A sweep run again into the same folder reports this run's outcome, not a stale one.
+#[test]
+fn a_rerun_sweep_replaces_the_old_outcome_of_a_case() {
+    let dir = out_dir("sweep_rerun");
+    std::fs::write(
+        dir.join("base.toml"),
+        "[gait]\nsteps = 3\n[sim]\nsettle = 0.2\n",
+    )
+    .unwrap();
+    std::fs::write(
+        dir.join("s.toml"),
+        "name = \"t\"\nbase = \"base.toml\"\n[[axis]]\nkey = \"gait.h_ao\"\nvalues = [0.16]\n",
+    )
+    .unwrap();
+    let out = dir.join("out");
+    // What an earlier run in which the case had no feasible plan left behind.
+    std::fs::create_dir_all(out.join("cases/c0000")).unwrap();
+    std::fs::write(
+        out.join("cases/c0000/error.txt"),
+        "no feasible walking pattern\n",
+    )
+    .unwrap();
+    let sweep = harness::Sweep::from_file(&dir.join("s.toml")).unwrap();
+    harness::run_sweep(
+        &sweep,
+        &out,
+        &harness::SweepOptions {
+            jobs: 1,
+            shard: None,
+            progress: None,
+        },
+    )
+    .unwrap();
+    assert!(!out.join("cases/c0000/error.txt").exists());
+    let csv = std::fs::read_to_string(out.join("summary.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 12, "{csv}");
+}

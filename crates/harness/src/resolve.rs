@@ -3,7 +3,7 @@
 use std::f64::consts::FRAC_PI_2;
 
 use model::{Patch, RobotModel, Terrain};
-use planner::{ApexHeight, GaitParams, HipHeight, PivotMode, SearchMethod, Stance};
+use planner::{ApexHeight, FootAngle, GaitParams, HipHeight, PivotMode, SearchMethod, Stance};
 use toml::Spanned;
 
 use crate::error::HarnessError;
@@ -383,6 +383,15 @@ fn resolve_gait(c: &Checker<'_>, model: &RobotModel) -> Result<GaitParams, Harne
     p.pivot = match c.choice("gait.pivot", &g.pivot, "splined", &["splined", "fixed"])? {
         "fixed" => PivotMode::FixedPivot,
         _ => PivotMode::Splined,
+    };
+    p.foot_angle = match c.choice(
+        "gait.foot_angle",
+        &g.foot_angle,
+        "paper",
+        &["paper", "apex_knot"],
+    )? {
+        "apex_knot" => FootAngle::ApexKnot,
+        _ => FootAngle::Paper,
     };
     p.h_ao = match p.apex {
         ApexHeight::Ankle => c.num(

@@ -99,6 +99,9 @@ pub struct GaitSection {
     /// Foot motion while it pivots on toe or heel: `"splined"` (the paper's independent
     /// splines) or `"fixed"` (the ankle rotates rigidly about the fixed edge).
     pub pivot: Option<Spanned<String>>,
+    /// Knots of the foot angle θ_a: `"paper"` (eq. 1's four) or `"apex_knot"` (a fifth at
+    /// T_m, between the toe-off and heel-strike angles).
+    pub foot_angle: Option<Spanned<String>>,
 }
 
 /// `[search]`.

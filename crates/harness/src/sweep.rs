@@ -507,6 +507,16 @@ fn missing_cases(out: &Path) -> Result<Vec<String>, HarnessError> {
 fn run_case(sweep: &Sweep, case: &Case, out: &Path) -> Result<(), HarnessError> {
     let dir = out.join("cases").join(&case.id);
     std::fs::create_dir_all(&dir).map_err(|e| HarnessError::io(&dir, e))?;
+    // A folder reused from an earlier run must not keep that run's outcome: a stale
+    // error.txt would be read instead of this run's summary.
+    for f in ["error.txt", "series.csv", "summary.json", "run.mcap"] {
+        match std::fs::remove_file(dir.join(f)) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                return Err(HarnessError::io(&dir.join(f), e));
+            }
+            _ => {}
+        }
+    }
     write_atomic(&dir.join("case.toml"), case.scenario_text.as_bytes())?;
     let mut sc = LoadedScenario::from_str(
         &case.scenario_text,

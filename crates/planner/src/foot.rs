@@ -9,7 +9,7 @@
 //! the flat foot about its toe / heel edge by q_b / q_f, which reduce to eqs. (2)–(3) on level
 //! ground. θ_a is positive toe-up (the figures' sign); the URDF pitch is −θ_a.
 
-use crate::params::{ApexHeight, FootEnds, PivotMode};
+use crate::params::{ApexHeight, FootAngle, FootEnds, PivotMode};
 use crate::spline::{End, Spline};
 
 /// Which part of a foot touches the ground.
@@ -96,6 +96,7 @@ pub(crate) struct FootParams {
     pub(crate) h_ao: f64,
     pub(crate) apex: ApexHeight,
     pub(crate) pivot: PivotMode,
+    pub(crate) foot_angle: FootAngle,
     pub(crate) ends: FootEnds,
     pub(crate) sole: Sole,
 }
@@ -208,9 +209,24 @@ impl Swing {
                 accel: 0.0,
             },
         };
-        let th_t = [knots[0], knots[1], knots[3], knots[4]];
-        let theta = Spline::new(&th_t, &[th0, th1, th3, th4], end, end)
-            .expect("foot knots are increasing (checked by the planner)");
+        let theta = match p.foot_angle {
+            FootAngle::Paper => Spline::new(
+                &[knots[0], knots[1], knots[3], knots[4]],
+                &[th0, th1, th3, th4],
+                end,
+                end,
+            ),
+            FootAngle::ApexKnot => {
+                let f = (knots[2] - knots[1]) / (knots[3] - knots[1]);
+                Spline::new(
+                    &knots,
+                    &[th0, th1, th1 + f * (th3 - th1), th3, th4],
+                    end,
+                    end,
+                )
+            }
+        }
+        .expect("foot knots are increasing (checked by the planner)");
         let (x, z) = match p.pivot {
             PivotMode::Splined => {
                 let xs: Vec<f64> = values.iter().map(|v| v[0]).collect();
@@ -386,6 +402,7 @@ mod tests {
             h_ao: 0.16,
             apex: ApexHeight::Ankle,
             pivot,
+            foot_angle: FootAngle::Paper,
             ends,
             sole: Sole {
                 l_an: 0.10,
@@ -484,6 +501,25 @@ mod tests {
             );
         }
         assert!((s.eval(p.td).theta[0] + 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_apex_knot_stops_the_foot_angle_overshooting_at_a_large_toe_off() {
+        let mut p = fig5_params(PivotMode::Splined, FootEnds::ClampedC2);
+        p.q_b = -1.0;
+        let lowest = |p: &FootParams| {
+            let s = Swing::new(p, 0.0, level(0.0), level(1.0));
+            (0..=1000)
+                .map(|i| s.eval((p.tc + p.td) * f64::from(i) / 1000.0).theta[0])
+                .fold(f64::INFINITY, f64::min)
+        };
+        let paper = lowest(&p);
+        p.foot_angle = FootAngle::ApexKnot;
+        let apex = lowest(&p);
+        // Eq. (1)'s four knots swing the foot 0.7 rad past q_b (98° toe down); the apex knot
+        // keeps it within 0.2 rad of q_b.
+        assert!(paper < -1.6, "paper {paper}");
+        assert!(apex > -1.2, "apex knot {apex}");
     }
 
     #[test]

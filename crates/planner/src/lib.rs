@@ -24,7 +24,8 @@ pub use foot::Contact;
 pub use hip::HipParams;
 pub use margin::{convex_hull, signed_margin};
 pub use params::{
-    ApexHeight, FootEnds, GaitParams, HipHeight, PivotMode, SearchMethod, SearchParams, Stance,
+    ApexHeight, FootAngle, FootEnds, GaitParams, HipHeight, PivotMode, SearchMethod, SearchParams,
+    Stance,
 };
 pub use pattern::{
     FootPlan, FootSample, PatternSample, Planner, SampleScratch, Support, WalkingPattern,

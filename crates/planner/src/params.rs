@@ -56,6 +56,21 @@ pub enum PivotMode {
     FixedPivot,
 }
 
+/// Knots of the foot angle θ_a(t) (eq. 1).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FootAngle {
+    /// The paper's four knots: 0 at heel-off, q_b at toe-off, q_f at heel strike, 0 flat.
+    /// The spline overshoots both pivot angles by about 70 % of q_b: at q_b = −1 rad it
+    /// turns the swing foot on to −1.71 rad (98°, past vertical) 0.17 s after toe-off and
+    /// back through 1.9 rad in 0.55 s.
+    Paper,
+    /// A fifth knot at the apex time T_m, on the straight line from q_b at toe-off to q_f at
+    /// heel strike: the swing foot turns steadily from its toe-off to its heel-strike angle
+    /// (at q_b = −1 rad the minimum is −1.17 rad, 55 ms after toe-off). For large toe-off
+    /// angles, with [`PivotMode::FixedPivot`] (`docs/planner.md`, *Large toe-off angles*).
+    ApexKnot,
+}
+
 /// End condition of the foot splines where they meet the stationary foot.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum FootEnds {
@@ -153,6 +168,8 @@ pub struct GaitParams {
     /// the toe drifts 6.6 mm and the heel 4.0 mm for the Fig. 5 parameters, see
     /// `docs/planner.md`). [`PivotMode::FixedPivot`] removes the drift.
     pub pivot: PivotMode,
+    /// Knots of θ_a. Default [`FootAngle::Paper`].
+    pub foot_angle: FootAngle,
     /// Foot spline end conditions. Default [`FootEnds::ClampedC2`].
     pub foot_ends: FootEnds,
     /// A sole contact sphere counts as touching the ground (a support-polygon point) when its
@@ -186,6 +203,7 @@ impl GaitParams {
             start_stance: Stance::FeetTogether,
             stand_time: 0.9,
             pivot: PivotMode::Splined,
+            foot_angle: FootAngle::Paper,
             contact_tolerance: 1e-3,
             foot_ends: FootEnds::ClampedC2,
             margin_dt: 0.01,

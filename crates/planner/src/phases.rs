@@ -186,6 +186,7 @@ impl Timeline {
             h_ao: g.h_ao,
             apex: g.apex,
             pivot: g.pivot,
+            foot_angle: g.foot_angle,
             ends: g.foot_ends,
             sole,
         };
