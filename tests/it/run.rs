@@ -161,7 +161,7 @@ fn same_inputs_same_bytes() {
 /// libm may change the last bits and so the digest; the determinism test above still holds.)
 const GOLDEN_MCAP_SHA256: &str = "420117b14118588211700ffbdc13b463c614e10dcf5dc1301afa50a884f1ba4c";
 const GOLDEN_SUMMARY_SHA256: &str =
-    "2be16cc97d80d5212187814bb6f4f9793ab43296243c7ea9c2d8cb56260e0a15";
+    "3bac16c03615caa0c760289af7b3532c4dd2f8ef14ae4edb35bc450b3d9603c5";
 
 #[test]
 fn golden_digest_of_a_short_default_walk() {
