@@ -5,8 +5,8 @@
 //!
 //! The writer receives exactly the calls it would receive without the thread, in the same
 //! order, so the bytes are the same (test `log::the_threaded_writer_writes_the_same_bytes`).
-//! The queue holds at most [`QUEUE`] batches of [`BATCH`] messages (a few ticks each), so
-//! memory stays flat and the file lags the simulation by a few ticks at most; batch buffers go
+//! The queue holds at most [`QUEUE`] batches of [`BATCH`] messages (some 35 ticks each), so
+//! memory stays flat and the file lags the simulation by about a tenth of a second of sim; batch buffers go
 //! back to the recorder for reuse, so a tick allocates nothing once they have grown. An error
 //! of the writer (a full disk) ends its thread and is returned by the next call that hands it
 //! work, or by [`Sink::finish`].
@@ -19,10 +19,12 @@ use mcap::records::{MessageHeader, Metadata};
 
 use super::error::LogError;
 
-/// Messages per batch: about four 1 kHz ticks of the default log.
-const BATCH: usize = 64;
+/// Messages per batch: about 35 ticks of the default log (15 channels at 1 kHz, the 3-D ones at
+/// 100 Hz), some 110 kB. Each hand-over may wake the sleeping writer, a system call of a few µs:
+/// with 64-message batches the wake-ups were 3 % of the run (perf), with 512 under 0.5 %.
+const BATCH: usize = 512;
 /// Batches in flight between the recorder and the writer thread.
-const QUEUE: usize = 4;
+const QUEUE: usize = 2;
 
 /// Messages encoded on the caller's thread: headers and their bytes back to back.
 #[derive(Default)]
