@@ -161,7 +161,7 @@ fn same_inputs_same_bytes() {
 /// libm may change the last bits and so the digest; the determinism test above still holds.)
 const GOLDEN_MCAP_SHA256: &str = "420117b14118588211700ffbdc13b463c614e10dcf5dc1301afa50a884f1ba4c";
 const GOLDEN_SUMMARY_SHA256: &str =
-    "3bac16c03615caa0c760289af7b3532c4dd2f8ef14ae4edb35bc450b3d9603c5";
+    "a03a161a0c6ed2a5c048ffd3c5c633aeafc66f038d062f6756f0b3af44068d16";
 
 #[test]
 fn golden_digest_of_a_short_default_walk() {
@@ -400,18 +400,8 @@ fn an_unclipped_study_reports_the_demand_above_the_limit() {
         "name = \"demand\"\nbase = \"base.toml\"\n[set.sim]\neffort_limit = \"report\"\n[[axis]]\nkey = \"gait.h_ao\"\nvalues = [0.16]\n",
     )
     .unwrap();
-    let sweep = harness::Sweep::from_file(&dir.join("s.toml")).unwrap();
     let out = dir.join("out");
-    harness::run_sweep(
-        &sweep,
-        &out,
-        &harness::SweepOptions {
-            jobs: 1,
-            shard: None,
-            progress: None,
-        },
-    )
-    .unwrap();
+    run_sweep_file(&dir.join("s.toml"), &out);
     let text = std::fs::read_to_string(out.join("cases/c0000/summary.json")).unwrap();
     let s: harness::Summary = serde_json::from_str(&text).unwrap();
     assert_eq!(s.effort_limit, "report");
@@ -472,10 +462,18 @@ fn a_rerun_sweep_replaces_the_old_outcome_of_a_case() {
         "no feasible walking pattern\n",
     )
     .unwrap();
-    let sweep = harness::Sweep::from_file(&dir.join("s.toml")).unwrap();
+    run_sweep_file(&dir.join("s.toml"), &out);
+    assert!(!out.join("cases/c0000/error.txt").exists());
+    let csv = std::fs::read_to_string(out.join("summary.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 12, "{csv}");
+}
+
+/// Runs a sweep file into `out` on one thread.
+fn run_sweep_file(file: &Path, out: &Path) {
+    let sweep = harness::Sweep::from_file(file).unwrap();
     harness::run_sweep(
         &sweep,
-        &out,
+        out,
         &harness::SweepOptions {
             jobs: 1,
             shard: None,
@@ -483,7 +481,50 @@ fn a_rerun_sweep_replaces_the_old_outcome_of_a_case() {
         },
     )
     .unwrap();
-    assert!(!out.join("cases/c0000/error.txt").exists());
-    let csv = std::fs::read_to_string(out.join("summary.csv")).unwrap();
-    assert_eq!(csv.lines().count(), 1 + 12, "{csv}");
+}
+
+/// A study of more than `PLOT_CASES` cases gets the sizing tables and one torque–speed
+/// envelope per plotted joint instead of a bar, a line and a point set per case.
+#[test]
+fn a_large_study_plots_envelopes_not_every_case() {
+    let dir = out_dir("sweep_large");
+    std::fs::write(
+        dir.join("base.toml"),
+        "[gait]\nsteps = 3\n[sim]\nsettle = 0.1\n",
+    )
+    .unwrap();
+    let n = harness::PLOT_CASES + 1;
+    std::fs::write(
+        dir.join("s.toml"),
+        format!(
+            "name = \"large\"\nbase = \"base.toml\"\nplot_joints = [\"l_knee\"]\n[[axis]]\nkey = \"gait.h_ao\"\nrange = [0.14, {}, 0.002]\n",
+            0.14 + 0.002 * (n - 1) as f64 + 1e-6
+        ),
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let sweep = harness::Sweep::from_file(&dir.join("s.toml")).unwrap();
+    assert_eq!(sweep.cases.len(), n);
+    harness::run_sweep(
+        &sweep,
+        &out,
+        &harness::SweepOptions {
+            jobs: 2,
+            shard: None,
+            progress: None,
+        },
+    )
+    .unwrap();
+    assert!(!out.join("peak_torque.svg").exists());
+    assert!(!out.join("timeseries_l_knee_torque.svg").exists());
+    let svg = std::fs::read_to_string(out.join("torque_speed_l_knee.svg")).unwrap();
+    assert!(svg.contains(&format!("envelope of {n} cases")), "{svg}");
+    // Two envelope lines and the limit box, not a dot per operating point.
+    assert_eq!(svg.matches("<circle").count(), 0);
+    assert_eq!(svg.matches("<polyline").count(), 3);
+    assert!(
+        std::fs::read_to_string(out.join("sizing.md"))
+            .unwrap()
+            .contains("l_knee")
+    );
 }

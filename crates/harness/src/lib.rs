@@ -27,7 +27,8 @@ pub use run::{RunOptions, RunOutcome, STORM_TIME, SeriesRow, plan, run, sha256_h
 pub use scenario::{LoadedScenario, ScenarioFile};
 pub use summary::{JointStats, JointSummary, Summary};
 pub use sweep::{
-    BUILTIN_STUDIES, Case, MAX_CASES, Shard, Sweep, SweepOptions, finalize, merge, run_sweep,
+    BUILTIN_STUDIES, Case, MAX_CASES, PLOT_CASES, Shard, Sweep, SweepOptions, finalize, merge,
+    run_sweep,
 };
 pub use touchdown::{AIRBORNE_TIME, Touchdown, TouchdownMeter};
 

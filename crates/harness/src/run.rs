@@ -605,7 +605,16 @@ pub fn simulate(
         min_margin_planned_m: pattern.min_margin(),
         min_margin_measured_m: min_margin_measured,
         zmp_rms_error_m: (zmp_n > 0).then(|| (zmp_sq / zmp_n as f64).sqrt()),
-        joints: stats.finish(),
+        joints: {
+            let mut j = stats.finish();
+            for (i, name) in model::JOINT_NAMES.iter().enumerate() {
+                if let Some(js) = j.get_mut(*name) {
+                    js.servo_kp = r.sim.gains.kp[i];
+                    js.servo_kd = r.sim.gains.kd[i];
+                }
+            }
+            j
+        },
         effort_limit: match r.sim.effort_limit {
             sim::EffortLimit::Clip => "clip",
             sim::EffortLimit::Report => "report",

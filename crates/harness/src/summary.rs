@@ -52,6 +52,13 @@ pub struct JointSummary {
     /// The URDF velocity limit, rad/s.
     #[serde(default)]
     pub velocity_limit_rad_s: f64,
+    /// Servo stiffness Kp the run used, N m/rad (the scenario's, or the walking default
+    /// limited at this time step: `docs/control.md`).
+    #[serde(default)]
+    pub servo_kp: f64,
+    /// Servo damping Kd the run used, N m s/rad.
+    #[serde(default)]
+    pub servo_kd: f64,
 }
 
 /// The whole `summary.json`. Keys and their order are part of the interface: the keys of
@@ -251,6 +258,8 @@ impl JointStats {
                         torque_at_peak_speed_nm: self.torque_at_peak_speed[i],
                         effort_limit_nm: self.effort[i],
                         velocity_limit_rad_s: self.velocity[i],
+                        servo_kp: 0.0,
+                        servo_kd: 0.0,
                     },
                 )
             })

@@ -253,8 +253,14 @@ impl Sweep {
                             a.key
                         )));
                     }
+                    // Rounded to 12 significant digits: 0.145, not 0.14500000000000002, in the
+                    // case labels and scenario text.
                     (0..n)
-                        .map(|k| toml::Value::Float(start + k as f64 * step))
+                        .map(|k| {
+                            let v = start + k as f64 * step;
+                            let scale = 10f64.powi(11 - v.abs().max(1e-300).log10().floor() as i32);
+                            toml::Value::Float((v * scale).round() / scale)
+                        })
                         .collect()
                 }
                 _ => {
@@ -653,11 +659,14 @@ struct CaseData {
     series: Vec<Vec<f64>>,
 }
 
+/// Reads a case's outcome; its 100 Hz series only when `with_series` (they are what costs
+/// memory in a large study).
 fn read_case(
     dir: &Path,
     id: &str,
     keys: &[String],
     row: &BTreeMap<String, String>,
+    with_series: bool,
 ) -> Result<CaseData, HarnessError> {
     let cdir = dir.join("cases").join(id);
     let values = keys
@@ -683,12 +692,11 @@ fn read_case(
     })?;
     let summary: Summary = serde_json::from_str(&text)
         .map_err(|e| HarnessError::input(format!("{}: {e}", sp.display())))?;
-    let series_text = std::fs::read_to_string(cdir.join("series.csv")).unwrap_or_default();
-    let series = series_text
-        .lines()
-        .skip(1)
-        .map(|l| l.split(',').filter_map(|v| v.parse::<f64>().ok()).collect())
-        .collect();
+    let series = if with_series {
+        read_series(&cdir)
+    } else {
+        Vec::new()
+    };
     let error = summary.fall_reason.clone();
     Ok(CaseData {
         id: id.into(),
@@ -698,6 +706,25 @@ fn read_case(
         series,
     })
 }
+
+/// The rows of a case's `series.csv` (t, 12 torques, 12 speeds); empty if it has none.
+fn read_series(case_dir: &Path) -> Vec<Vec<f64>> {
+    std::fs::read_to_string(case_dir.join("series.csv"))
+        .unwrap_or_default()
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').filter_map(|v| v.parse::<f64>().ok()).collect())
+        .collect()
+}
+
+/// Studies of at most this many cases get a plot per case (bars, time series, torque–speed
+/// points, the per-joint table of `summary.md`); a larger one gets `sizing.md` and one
+/// torque–speed envelope per plotted joint, read case by case so that memory stays flat (a
+/// 1000-case grid plotted case by case wrote 64 MB SVGs and held 478 MB).
+pub const PLOT_CASES: usize = 12;
+
+/// Speed bins of a large study's torque–speed envelope, over ± the largest speed.
+const ENVELOPE_BINS: usize = 80;
 
 /// `summary.md`: per joint and case, the peak torque (every step and over the moving window),
 /// peak speed and peak power, a `*` where the torque went above the URDF effort limit; then
@@ -720,6 +747,16 @@ fn markdown_table(name: &str, cases: &[CaseData], label: &dyn Fn(&CaseData) -> S
             "the torque is clipped at the limit, so a clipped joint shows the limit, not its demand"
         }
     );
+    if cases.len() > PLOT_CASES {
+        // One column per case is unreadable past a dozen: sizing.md has the per-joint maxima.
+        s.truncate(s.rfind("\n\n| joint |").unwrap_or(s.len()));
+        let _ = writeln!(
+            s,
+            "\n\n{} cases: the per-joint table is left out (more than {PLOT_CASES} cases); `sizing.md` gives each joint's largest demand and the case that sets it, `summary.csv` every figure.\n",
+            cases.len()
+        );
+        return outcomes(s, cases, label);
+    }
     for c in &ran {
         let _ = write!(s, " {} |", label(c));
     }
@@ -745,6 +782,12 @@ fn markdown_table(name: &str, cases: &[CaseData], label: &dyn Fn(&CaseData) -> S
         s.push('\n');
     }
     s.push('\n');
+    outcomes(s, cases, label)
+}
+
+/// The case-by-case outcome lines of `summary.md`, after `s`.
+fn outcomes(mut s: String, cases: &[CaseData], label: &dyn Fn(&CaseData) -> String) -> String {
+    let ran: Vec<&CaseData> = cases.iter().filter(|c| c.summary.is_some()).collect();
     for c in &ran {
         if let Some(sm) = &c.summary {
             let _ = write!(
@@ -927,7 +970,13 @@ pub fn finalize(out: &Path) -> Result<String, HarnessError> {
     let mut cases = Vec::new();
     for row in &m.cases {
         let id = row.get("id").cloned().unwrap_or_default();
-        cases.push(read_case(out, &id, &m.keys, row)?);
+        cases.push(read_case(
+            out,
+            &id,
+            &m.keys,
+            row,
+            m.cases.len() <= PLOT_CASES,
+        )?);
     }
     // summary.csv: one row per case and joint; a case without a plan is one row with its reason.
     let mut csv = String::from("case");
@@ -999,6 +1048,118 @@ pub fn finalize(out: &Path) -> Result<String, HarnessError> {
         }
     };
     let ran: Vec<&CaseData> = cases.iter().filter(|c| c.summary.is_some()).collect();
+    if m.cases.len() <= PLOT_CASES {
+        per_case_plots(out, &m, &ran, &label)?;
+    } else {
+        envelope_plots(out, &m, &ran)?;
+    }
+    write_atomic(
+        &out.join("summary.md"),
+        markdown_table(&m.name, &cases, &label).as_bytes(),
+    )?;
+    let (sizing_md, sizing_csv) = sizing_report(&m.name, &ran, &label);
+    write_atomic(&out.join("sizing.md"), sizing_md.as_bytes())?;
+    write_atomic(&out.join("sizing.csv"), sizing_csv.as_bytes())?;
+    let fell = ran
+        .iter()
+        .filter(|c| c.summary.as_ref().is_some_and(|s| s.fell))
+        .count();
+    Ok(format!(
+        "{}: {} cases, {} simulated ({} fell), {} without a feasible plan. Wrote {}/summary.csv, sizing.md and plots.",
+        m.name,
+        cases.len(),
+        ran.len(),
+        fell,
+        cases.len() - ran.len(),
+        out.display()
+    ))
+}
+
+/// The URDF effort and velocity limits of joint `jn`, from the first case that ran.
+fn limits(ran: &[&CaseData], jn: &str) -> (f64, f64) {
+    ran.first()
+        .and_then(|c| c.summary.as_ref())
+        .map_or((0.0, 0.0), |s| {
+            let j = &s.joints[jn];
+            (j.effort_limit_nm, j.velocity_limit_rad_s)
+        })
+}
+
+/// The actuator's box of a torque–speed plot.
+fn limit_box(e: f64, v: f64) -> Series {
+    Series {
+        label: format!("URDF limit {e} N m, {v} rad/s"),
+        points: vec![(-v, -e), (v, -e), (v, e), (-v, e), (-v, -e)],
+        dots: false,
+        dashed: true,
+    }
+}
+
+/// A large study's torque–speed plot per plotted joint: over all cases, the largest and the
+/// smallest torque at each speed (binned), against the URDF limits.
+fn envelope_plots(out: &Path, m: &ManifestIn, ran: &[&CaseData]) -> Result<(), HarnessError> {
+    for jn in &m.plot_joints {
+        let Some(ji) = JOINT_NAMES.iter().position(|n| n == jn) else {
+            continue;
+        };
+        let vmax = ran
+            .iter()
+            .filter_map(|c| c.summary.as_ref())
+            .map(|s| s.joints[jn.as_str()].peak_speed_rad_s)
+            .fold(0.0f64, f64::max)
+            .max(1e-9);
+        let mut hi = [f64::NEG_INFINITY; ENVELOPE_BINS];
+        let mut lo = [f64::INFINITY; ENVELOPE_BINS];
+        for c in ran {
+            for r in read_series(&out.join("cases").join(&c.id)) {
+                let (Some(&tau), Some(&qd)) = (r.get(1 + ji), r.get(1 + NUM_JOINTS + ji)) else {
+                    continue;
+                };
+                let f = ((qd + vmax) / (2.0 * vmax) * ENVELOPE_BINS as f64).floor();
+                let b = (f.max(0.0) as usize).min(ENVELOPE_BINS - 1);
+                hi[b] = hi[b].max(tau);
+                lo[b] = lo[b].min(tau);
+            }
+        }
+        let centre = |b: usize| -vmax + (b as f64 + 0.5) * 2.0 * vmax / ENVELOPE_BINS as f64;
+        let line = |v: &[f64; ENVELOPE_BINS]| -> Vec<(f64, f64)> {
+            (0..ENVELOPE_BINS)
+                .filter(|&b| v[b].is_finite())
+                .map(|b| (centre(b), v[b]))
+                .collect()
+        };
+        let (e, v) = limits(ran, jn);
+        let chart = Chart {
+            title: format!(
+                "{}: {jn} torque vs speed, envelope of {} cases",
+                m.name,
+                ran.len()
+            ),
+            x_label: "speed (rad/s)".into(),
+            y_label: "torque (N m)".into(),
+            series: vec![
+                Series::line("largest torque at this speed", line(&hi)),
+                Series::line("smallest torque at this speed", line(&lo)),
+                limit_box(e, v),
+            ],
+            equal_axes: false,
+        };
+        write_atomic(
+            &out.join(format!("torque_speed_{jn}.svg")),
+            chart.to_svg().as_bytes(),
+        )?;
+    }
+    Ok(())
+}
+
+/// A small study's plots: bars per joint and case, the plotted joints' time series and
+/// torque–speed operating points, case by case.
+fn per_case_plots(
+    out: &Path,
+    m: &ManifestIn,
+    ran: &[&CaseData],
+    label: &dyn Fn(&CaseData) -> String,
+) -> Result<(), HarnessError> {
     let categories: Vec<String> = JOINT_NAMES.iter().map(|s| s.to_string()).collect();
     for (file, title, unit, pick) in [
         (
@@ -1082,13 +1243,7 @@ pub fn finalize(out: &Path) -> Result<String, HarnessError> {
         }
         // Torque–speed operating points against the URDF limits (the actuator's box) of the
         // robot the cases ran.
-        let (e, v) = ran
-            .first()
-            .and_then(|c| c.summary.as_ref())
-            .map_or((0.0, 0.0), |s| {
-                let j = &s.joints[jn.as_str()];
-                (j.effort_limit_nm, j.velocity_limit_rad_s)
-            });
+        let (e, v) = limits(ran, jn);
         let mut series: Vec<Series> = ran
             .iter()
             .map(|c| Series {
@@ -1103,12 +1258,7 @@ pub fn finalize(out: &Path) -> Result<String, HarnessError> {
                 dashed: false,
             })
             .collect();
-        series.push(Series {
-            label: format!("URDF limit {e} N m, {v} rad/s"),
-            points: vec![(-v, -e), (v, -e), (v, e), (-v, e), (-v, -e)],
-            dots: false,
-            dashed: true,
-        });
+        series.push(limit_box(e, v));
         let chart = Chart {
             title: format!("{}: {jn} torque vs speed", m.name),
             x_label: "speed (rad/s)".into(),
@@ -1121,24 +1271,5 @@ pub fn finalize(out: &Path) -> Result<String, HarnessError> {
             chart.to_svg().as_bytes(),
         )?;
     }
-    write_atomic(
-        &out.join("summary.md"),
-        markdown_table(&m.name, &cases, &label).as_bytes(),
-    )?;
-    let (sizing_md, sizing_csv) = sizing_report(&m.name, &ran, &label);
-    write_atomic(&out.join("sizing.md"), sizing_md.as_bytes())?;
-    write_atomic(&out.join("sizing.csv"), sizing_csv.as_bytes())?;
-    let fell = ran
-        .iter()
-        .filter(|c| c.summary.as_ref().is_some_and(|s| s.fell))
-        .count();
-    Ok(format!(
-        "{}: {} cases, {} simulated ({} fell), {} without a feasible plan. Wrote {}/summary.csv, sizing.md and plots.",
-        m.name,
-        cases.len(),
-        ran.len(),
-        fell,
-        cases.len() - ran.len(),
-        out.display()
-    ))
+    Ok(())
 }

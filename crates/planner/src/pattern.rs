@@ -463,14 +463,7 @@ impl WalkingPattern {
             let mut fr: [Vec<LinkFrame>; 3] = Default::default();
             let mut bc = None;
             for (k, t) in [tc - dt, tc, tc + dt].into_iter().enumerate() {
-                let b = self.body(t);
-                let q = kin
-                    .ik(&b)
-                    .map_err(|(leg, e)| self.ik_error(t.clamp(0.0, t_end), leg, e))?;
-                let wt = kin.world_from_trunk(&b);
-                poses.resize(self.model.links.len(), wt);
-                self.model.forward_kinematics_into(&wt, &q, &mut poses);
-                link_frames(&self.model, &poses, &mut fr[k]);
+                let b = self.frames_at(kin, t, &mut poses, &mut fr[k])?;
                 if k == 1 {
                     bc = Some(b);
                 }
@@ -488,6 +481,25 @@ impl WalkingPattern {
         Ok(())
     }
 
+    /// The body at `t` (clamped to the walk), its IK and the link frames of its pose in `out`.
+    fn frames_at(
+        &self,
+        kin: &Kin<'_>,
+        t: f64,
+        poses: &mut Vec<Isometry3<f64>>,
+        out: &mut Vec<LinkFrame>,
+    ) -> Result<BodyState, PlanError> {
+        let b = self.body(t);
+        let q = kin
+            .ik(&b)
+            .map_err(|(leg, e)| self.ik_error(t.clamp(0.0, self.duration()), leg, e))?;
+        let wt = kin.world_from_trunk(&b);
+        poses.resize(self.model.links.len(), wt);
+        self.model.forward_kinematics_into(&wt, &q, poses);
+        link_frames(&self.model, poses, out);
+        Ok(b)
+    }
+
     /// Margins at the grid instants `c dt` for `c` in `c0..=c1`: (smallest, its earliest
     /// instant). Each instant's ZMP takes the link frames one grid step before and after it.
     fn scan_margins(
@@ -497,7 +509,6 @@ impl WalkingPattern {
         c1: usize,
         dt: f64,
     ) -> Result<(f64, f64), PlanError> {
-        let t_end = self.duration();
         let mut frames: [Vec<LinkFrame>; 3] = Default::default();
         let mut poses = Vec::new();
         let mut pts = Vec::new();
@@ -506,15 +517,7 @@ impl WalkingPattern {
         // Sample i sits in slot i mod 3; instant c needs samples c − 1, c, c + 1.
         let slot = |i: isize| i.rem_euclid(3) as usize;
         for i in (c0 as isize - 1)..=(c1 as isize + 1) {
-            let t = i as f64 * dt;
-            let b = self.body(t);
-            let q = kin
-                .ik(&b)
-                .map_err(|(leg, e)| self.ik_error(t.clamp(0.0, t_end), leg, e))?;
-            let wt = kin.world_from_trunk(&b);
-            poses.resize(self.model.links.len(), wt);
-            self.model.forward_kinematics_into(&wt, &q, &mut poses);
-            link_frames(&self.model, &poses, &mut frames[slot(i)]);
+            let b = self.frames_at(kin, i as f64 * dt, &mut poses, &mut frames[slot(i)])?;
             bodies[slot(i)] = Some(b);
             let c = i - 1;
             if c >= c0 as isize {
