@@ -51,6 +51,8 @@ def run_study(bin_, out, name, dt, servo):
     text = text.replace('base = "../level_ground.toml"',
                         f'base = "{ROOT / "scenarios" / "level_ground.toml"}"')
     assert "[set.sim]" in text, name
+    # The study's own time step (if it sets one) gives way to the one under test.
+    text = "\n".join(l for l in text.splitlines() if not l.startswith("dt = "))
     text = text.replace("[set.sim]", f'[set.sim]\ndt = {dt}\nservo = "{servo}"', 1)
     d = out / f"{name}_{dt}_{servo}"
     d.mkdir(parents=True, exist_ok=True)
