@@ -75,7 +75,7 @@ fn ranges_name_key_and_allowed_range() {
         &["line 2", "gait.td = 0.95", "(0, 0.9)"],
     );
     check("[gait]\ntm = 0.1\n", &["gait.tm", "td < tm < tc"]);
-    check("[gait]\nq_b = -1.7\n", &["gait.q_b", "pi/2"]);
+    check("[gait]\nq_b = -1.7\n", &["gait.q_b", "(-1.5, 1.5)"]);
     check("[gait]\nq_f = 1.6\n", &["gait.q_f"]);
     check("[gait]\nh_ao = 0.05\n", &["gait.h_ao", "l_an"]);
     check("[gait]\nh_hmax = 1.2\n", &["gait.h_hmax", "reach"]);
@@ -326,4 +326,25 @@ fn the_built_in_studies_are_the_shipped_files() {
     }
     let e = harness::Sweep::builtin("fig10").unwrap_err().to_string();
     assert!(e.contains("fig7_foot_clearance"), "{e}");
+}
+
+/// A rule owned by the planner is checked where the file is read, with its key and line:
+/// `q_b` = -1.52 (inside the old scenario check |q_b| < pi/2, outside the planner's 1.5) and
+/// two steps from feet apart (the planner takes it; the scenario check used to refuse it).
+#[test]
+fn the_planners_rules_are_the_scenarios() {
+    check(
+        "[gait]\nq_b = -1.52\n",
+        &["line 2", "gait.q_b", "-1.52", "1.5"],
+    );
+    check("[gait]\nq_f = 1.5\n", &["line 2", "gait.q_f", "1.5"]);
+    check(
+        "[gait]\nsteps = 2\n",
+        &["line 2", "gait.steps", "3 to 1000"],
+    );
+    let sc = LoadedScenario::from_str("[gait]\nsteps = 2\nstart_stance = \"apart\"\n", "t.toml")
+        .unwrap();
+    let r = harness::resolve(&sc).expect("two steps from feet apart are a walk");
+    assert_eq!(r.gait.steps, 2);
+    assert_eq!(planner::min_steps(planner::Stance::FeetApart), 1);
 }

@@ -161,7 +161,7 @@ fn same_inputs_same_bytes() {
 /// libm may change the last bits and so the digest; the determinism test above still holds.)
 const GOLDEN_MCAP_SHA256: &str = "420117b14118588211700ffbdc13b463c614e10dcf5dc1301afa50a884f1ba4c";
 const GOLDEN_SUMMARY_SHA256: &str =
-    "a03a161a0c6ed2a5c048ffd3c5c633aeafc66f038d062f6756f0b3af44068d16";
+    "825e6d9657c7a9472f2815f36b2f8902aeb14ce9c784c8b24146ebbce597ea7e";
 
 #[test]
 fn golden_digest_of_a_short_default_walk() {

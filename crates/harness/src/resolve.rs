@@ -3,7 +3,10 @@
 use std::f64::consts::FRAC_PI_2;
 
 use model::{Patch, RobotModel, Terrain};
-use planner::{ApexHeight, FootAngle, GaitParams, HipHeight, PivotMode, SearchMethod, Stance};
+use planner::{
+    ApexHeight, FootAngle, GaitParams, HipHeight, MAX_FOOT_ANGLE_RAD, PivotMode, SearchMethod,
+    Stance,
+};
 use toml::Spanned;
 
 use crate::error::HarnessError;
@@ -318,7 +321,24 @@ fn resolve_gait(c: &Checker<'_>, model: &RobotModel) -> Result<GaitParams, Harne
     let g = &c.sc.file.gait;
     let mut p = GaitParams::for_model(model);
     let reach = model.legs[0].reach().min(model.legs[1].reach());
-    p.steps = c.int("gait.steps", &g.steps, p.steps, 3, 1000)?;
+    p.start_stance = match c.choice(
+        "gait.start_stance",
+        &g.start_stance,
+        "together",
+        &["together", "apart"],
+    )? {
+        "apart" => Stance::FeetApart,
+        _ => Stance::FeetTogether,
+    };
+    // The planner owns the rule; its range is checked here with the file, line and key.
+    let min_steps = planner::min_steps(p.start_stance);
+    p.steps = c.int(
+        "gait.steps",
+        &g.steps,
+        p.steps.max(min_steps),
+        min_steps as i64,
+        1000,
+    )?;
     p.ds = c.num(
         "gait.ds",
         &g.ds,
@@ -355,17 +375,17 @@ fn resolve_gait(c: &Checker<'_>, model: &RobotModel) -> Result<GaitParams, Harne
         "gait.q_b",
         &g.q_b,
         p.q_b,
-        Bound::Open(-FRAC_PI_2),
-        Bound::Open(FRAC_PI_2),
-        "rad (|q_b| < pi/2)",
+        Bound::Open(-MAX_FOOT_ANGLE_RAD),
+        Bound::Open(MAX_FOOT_ANGLE_RAD),
+        "rad (|q_b| < 1.5, the planner's limit)",
     )?;
     p.q_f = c.num(
         "gait.q_f",
         &g.q_f,
         p.q_f,
-        Bound::Open(-FRAC_PI_2),
-        Bound::Open(FRAC_PI_2),
-        "rad (|q_f| < pi/2)",
+        Bound::Open(-MAX_FOOT_ANGLE_RAD),
+        Bound::Open(MAX_FOOT_ANGLE_RAD),
+        "rad (|q_f| < 1.5, the planner's limit)",
     )?;
     p.l_ao = c.num(
         "gait.l_ao",
@@ -449,15 +469,6 @@ fn resolve_gait(c: &Checker<'_>, model: &RobotModel) -> Result<GaitParams, Harne
             resolution: 0.002,
         },
         _ => HipHeight::Fixed,
-    };
-    p.start_stance = match c.choice(
-        "gait.start_stance",
-        &g.start_stance,
-        "together",
-        &["together", "apart"],
-    )? {
-        "apart" => Stance::FeetApart,
-        _ => Stance::FeetTogether,
     };
     let s = &c.sc.file.search;
     p.search.method = match c.choice(

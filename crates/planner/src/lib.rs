@@ -28,8 +28,8 @@ pub use params::{
     Stance,
 };
 pub use pattern::{
-    FootPlan, FootSample, PatternSample, Planner, SampleScratch, Support, WalkingPattern,
-    foot_trajectories,
+    FootPlan, FootSample, MAX_FOOT_ANGLE_RAD, PatternSample, Planner, SampleScratch, Support,
+    WalkingPattern, foot_trajectories, min_steps,
 };
 pub use phases::Phase;
 pub use spline::{End, Spline, SplineError, solve_cyclic, solve_tridiagonal};

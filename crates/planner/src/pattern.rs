@@ -140,11 +140,21 @@ fn check(name: &'static str, value: f64, ok: bool, reason: &'static str) -> Resu
     }
 }
 
-fn validate(g: &GaitParams) -> Result<(), PlanError> {
-    let min_steps = match g.start_stance {
+/// Largest |q_b| and |q_f| the planner takes, rad: at π/2 the sole would stand vertical and the
+/// pivot geometry of eqs. (2)–(3) degenerates. The scenario layer checks keys against it.
+pub const MAX_FOOT_ANGLE_RAD: f64 = 1.5;
+
+/// Fewest steps a walk can have from `stance`: from feet together a half step, a steady step
+/// and a closing half step; from feet apart one steady step.
+pub fn min_steps(stance: Stance) -> usize {
+    match stance {
         Stance::FeetTogether => 3,
         Stance::FeetApart => 1,
-    };
+    }
+}
+
+fn validate(g: &GaitParams) -> Result<(), PlanError> {
+    let min_steps = min_steps(g.start_stance);
     check(
         "steps",
         g.steps as f64,
@@ -181,8 +191,18 @@ fn validate(g: &GaitParams) -> Result<(), PlanError> {
         g.search.dt > 0.0 && g.search.dt <= 0.1,
         "0 < dt ≤ 0.1 s",
     )?;
-    check("q_b", g.q_b, g.q_b.abs() < 1.5, "|q_b| < 1.5 rad")?;
-    check("q_f", g.q_f, g.q_f.abs() < 1.5, "|q_f| < 1.5 rad")?;
+    check(
+        "q_b",
+        g.q_b,
+        g.q_b.abs() < MAX_FOOT_ANGLE_RAD,
+        "|q_b| < 1.5 rad",
+    )?;
+    check(
+        "q_f",
+        g.q_f,
+        g.q_f.abs() < MAX_FOOT_ANGLE_RAD,
+        "|q_f| < 1.5 rad",
+    )?;
     for (n, v) in [
         ("search.resolution_x", g.search.resolution_x),
         ("search.resolution_y", g.search.resolution_y),
