@@ -2,7 +2,6 @@
 //! only crate that writes files.
 
 mod bench;
-mod control;
 mod error;
 pub mod log;
 mod model_report;
@@ -17,7 +16,10 @@ mod sweep;
 mod touchdown;
 
 pub use bench::bench;
-pub use control::{ControlParams, ControlTerms, WALK_DT, WalkController, walking_gains};
+pub use control::{
+    ControlParams, ControlTerms, Controller, OpenLoop, ServoCommand, WALK_DT, WalkController,
+    walking_gains,
+};
 pub use error::HarnessError;
 pub use model_report::model_summary;
 pub use output::{PendingFile, write_atomic};

@@ -35,7 +35,7 @@ pub struct Resolved {
     /// Moving window of the summary's windowed peaks, s.
     pub peak_window_s: f64,
     /// The walking controller's tunables.
-    pub control: crate::control::ControlParams,
+    pub control: control::ControlParams,
     /// Control (and log) period, s: the controller ticks every `round(period / dt)` steps.
     pub control_period: f64,
 }
@@ -226,9 +226,9 @@ pub fn resolve(sc: &LoadedScenario) -> Result<Resolved, HarnessError> {
 fn resolve_control(
     c: &Checker<'_>,
     dt: f64,
-) -> Result<(crate::control::ControlParams, f64), HarnessError> {
+) -> Result<(control::ControlParams, f64), HarnessError> {
     let k = &c.sc.file.control;
-    let d = crate::control::ControlParams::default();
+    let d = control::ControlParams::default();
     let rate_hz = c.num(
         "control.rate_hz",
         &k.rate_hz,
@@ -237,7 +237,7 @@ fn resolve_control(
         Bound::Closed(1.0 / dt),
         "Hz (at most 1/dt)",
     )?;
-    let p = crate::control::ControlParams {
+    let p = control::ControlParams {
         enabled: k.stabilizer.unwrap_or(d.enabled),
         foot_placement: k.foot_placement.unwrap_or(d.foot_placement),
         feedforward: k.feedforward.unwrap_or(d.feedforward),
@@ -673,12 +673,12 @@ fn resolve_sim(c: &Checker<'_>, model: &RobotModel) -> Result<sim::SimConfig, Ha
     cfg.dt = c.num(
         "sim.dt",
         &f.sim.dt,
-        crate::control::WALK_DT,
+        control::WALK_DT,
         Bound::Open(0.0),
         Bound::Closed(0.01),
         "s",
     )?;
-    cfg.gains = crate::control::walking_gains(model, cfg.dt);
+    cfg.gains = control::walking_gains(model, cfg.dt);
     cfg.servo = match c.choice(
         "sim.servo",
         &f.sim.servo,

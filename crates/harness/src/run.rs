@@ -10,13 +10,13 @@ use planner::{Planner, WalkingPattern};
 use sha2::{Digest, Sha256};
 use sim::{Command, SimError, Simulation};
 
-use crate::control::WalkController;
 use crate::error::HarnessError;
 use crate::log::{LogEvent, LogTick, Recorder, RecorderOptions, SupportPhase};
 use crate::output::{PendingFile, write_atomic};
 use crate::resolve::{Resolved, resolve};
 use crate::scenario::LoadedScenario;
 use crate::summary::{JointStats, Summary};
+use control::{Controller, OpenLoop, WalkController};
 
 /// What to write and how to report progress.
 #[derive(Default)]
@@ -380,8 +380,15 @@ pub fn simulate(
     let mut poly_buf: Vec<[f64; 2]> = Vec::with_capacity(16);
     let progress_every = (0.1 / tick_dt).round().max(1.0) as u64;
 
-    let mut controller =
-        WalkController::new(model, r.control, tick_dt, r.sim.gravity).with_terrain(&r.terrain);
+    // Open-loop tracking is its own controller; any stabiliser or feed-forward is the walking
+    // controller's (scenario keys `control.stabilizer`, `control.feedforward`).
+    let mut controller: Box<dyn Controller> = if !r.control.enabled && !r.control.feedforward {
+        Box::new(OpenLoop)
+    } else {
+        Box::new(
+            WalkController::new(model, r.control, tick_dt, r.sim.gravity).with_terrain(&r.terrain),
+        )
+    };
     // The planned reference of each tick, sampled into reused buffers.
     let mut sample_scratch = planner::SampleScratch::default();
     let mut reference = pattern.sample(0.0);
@@ -396,8 +403,8 @@ pub fn simulate(
         }
         let t_ref = (n as f64 * tick_dt).min(plan_end);
         pattern.sample_into(t_ref, &mut sample_scratch, &mut reference);
-        let (q_cmd, qd_cmd) = controller.update(model, &reference, simulation.state());
-        let tau_ff = r.control.feedforward.then(|| *controller.tau_ff());
+        let cmd = controller.update(model, &reference, simulation.state());
+        let (q_cmd, qd_cmd, tau_ff) = (cmd.q, cmd.qd, cmd.tau_ff);
         for sub in 0..substeps {
             let result = simulation.step(Command::Servo {
                 q: &q_cmd,

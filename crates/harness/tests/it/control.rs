@@ -102,3 +102,46 @@ fn feedforward_equals_the_standing_torques_of_the_simulator() {
         );
     }
 }
+
+#[test]
+fn open_loop_is_the_walking_controller_with_everything_off() {
+    // `harness::run` picks `OpenLoop` for stabilizer = false with feedforward = false: over a
+    // second of the planned walk it must command what the walking controller does then.
+    use harness::{ControlParams, Controller, OpenLoop, WalkController};
+    use sim::{Command, Simulation};
+    let sc = LoadedScenario::builtin_default();
+    let r = harness::resolve(&sc).unwrap();
+    let pattern = harness::plan(&sc, &r).unwrap();
+    let s0 = pattern.sample(0.0);
+    let mut simulation = Simulation::new(
+        &r.model,
+        &r.terrain,
+        r.sim.clone(),
+        s0.world_from_trunk,
+        &s0.q,
+    )
+    .unwrap();
+    let params = ControlParams {
+        enabled: false,
+        feedforward: false,
+        ..ControlParams::default()
+    };
+    let substeps = (1e-3 / r.sim.dt).round() as usize;
+    let mut walk = WalkController::new(&r.model, params, substeps as f64 * r.sim.dt, 9.81);
+    let mut open = OpenLoop;
+    for k in 0..1000 {
+        let reference = pattern.sample(k as f64 * 1e-3);
+        let a = Controller::update(&mut walk, &r.model, &reference, simulation.state());
+        let b = open.update(&r.model, &reference, simulation.state());
+        assert_eq!(a, b, "tick {k}");
+        for _ in 0..substeps {
+            simulation
+                .step(Command::Servo {
+                    q: &b.q,
+                    qd: &b.qd,
+                    tau_ff: b.tau_ff.as_ref(),
+                })
+                .unwrap();
+        }
+    }
+}

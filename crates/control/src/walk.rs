@@ -290,6 +290,11 @@ impl WalkController {
         }
     }
 
+    /// The parameters it runs with.
+    pub fn params(&self) -> &ControlParams {
+        &self.params
+    }
+
     /// The terms of the last tick.
     pub fn terms(&self) -> &ControlTerms {
         &self.terms
