@@ -340,7 +340,7 @@ impl WalkController {
         let mut d_sum = Vector2::zeros();
         for side in Side::BOTH {
             let i = side.index();
-            if r.feet[i].contact == Contact::Flat && st.foot_wrench[i].0.z > MIN_LOAD {
+            if r.feet[i].contact == Contact::Flat && st.foot_wrench_world[i].0.z > MIN_LOAD {
                 let a = st.world_from_link[model.feet[i]].translation.vector.xy();
                 let b = r.feet[i].world_from_foot.translation.vector.xy();
                 w_sum += share[i];

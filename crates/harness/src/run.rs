@@ -246,8 +246,8 @@ fn record_tick<W: Write + std::io::Seek + Send + 'static>(
     poly_buf.clear();
     poly_buf.extend(st.support_polygon.iter().map(|v| [v.x, v.y]));
     // The simulator gives foot wrenches in world axes; the log wants each foot's frame.
-    let foot_wrench = [Side::Left, Side::Right].map(|side| {
-        let (f, m) = st.foot_wrench[side.index()];
+    let foot_wrench_in_foot = [Side::Left, Side::Right].map(|side| {
+        let (f, m) = st.foot_wrench_world[side.index()];
         let r = st.world_from_link[model.feet[side.index()]].rotation;
         (
             r.inverse_transform_vector(&f),
@@ -264,7 +264,7 @@ fn record_tick<W: Write + std::io::Seek + Send + 'static>(
         qd_planned: &reference.qd,
         zmp_measured: st.zmp,
         zmp_planned: reference.zmp,
-        foot_wrench,
+        foot_wrench_in_foot,
         support_polygon_measured: poly_buf.as_slice(),
         support_polygon_planned: reference.support_polygon.as_slice(),
         margin_measured: st.margin,

@@ -1129,27 +1129,42 @@ fn envelope_plots(out: &Path, m: &ManifestIn, ran: &[&CaseData]) -> Result<(), H
                 .collect()
         };
         let (e, v) = limits(ran, jn);
-        let chart = Chart {
-            title: format!(
+        torque_speed_chart(
+            out,
+            format!(
                 "{}: {jn} torque vs speed, envelope of {} cases",
                 m.name,
                 ran.len()
             ),
-            x_label: "speed (rad/s)".into(),
-            y_label: "torque (N m)".into(),
-            series: vec![
+            jn,
+            vec![
                 Series::line("largest torque at this speed", line(&hi)),
                 Series::line("smallest torque at this speed", line(&lo)),
                 limit_box(e, v),
             ],
-            equal_axes: false,
-        };
-        write_atomic(
-            &out.join(format!("torque_speed_{jn}.svg")),
-            chart.to_svg().as_bytes(),
         )?;
     }
     Ok(())
+}
+
+/// Writes `torque_speed_<jn>.svg`.
+fn torque_speed_chart(
+    out: &Path,
+    title: String,
+    jn: &str,
+    series: Vec<Series>,
+) -> Result<(), HarnessError> {
+    let chart = Chart {
+        title,
+        x_label: "speed (rad/s)".into(),
+        y_label: "torque (N m)".into(),
+        series,
+        equal_axes: false,
+    };
+    write_atomic(
+        &out.join(format!("torque_speed_{jn}.svg")),
+        chart.to_svg().as_bytes(),
+    )
 }
 
 /// A small study's plots: bars per joint and case, the plotted joints' time series and
@@ -1259,17 +1274,7 @@ fn per_case_plots(
             })
             .collect();
         series.push(limit_box(e, v));
-        let chart = Chart {
-            title: format!("{}: {jn} torque vs speed", m.name),
-            x_label: "speed (rad/s)".into(),
-            y_label: "torque (N m)".into(),
-            series,
-            equal_axes: false,
-        };
-        write_atomic(
-            &out.join(format!("torque_speed_{jn}.svg")),
-            chart.to_svg().as_bytes(),
-        )?;
+        torque_speed_chart(out, format!("{}: {jn} torque vs speed", m.name), jn, series)?;
     }
     Ok(())
 }

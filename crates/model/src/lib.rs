@@ -25,6 +25,10 @@ pub use robot::{
 };
 pub use terrain::{Patch, Surface, Terrain};
 
+/// Gravitational acceleration g, m/s²: the one value the planner (its ZMP, eqs. 13–14) and the
+/// simulator (its world) both use.
+pub const STANDARD_GRAVITY: f64 = 9.81;
+
 /// The shipped Table I biped (`assets/huang2001_biped.urdf`), embedded in the binary.
 pub const DEFAULT_URDF: &str = include_str!("../../../assets/huang2001_biped.urdf");
 

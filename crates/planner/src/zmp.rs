@@ -17,8 +17,8 @@ use nalgebra::{Isometry3, Point3, UnitQuaternion, Vector3};
 /// biped's 0.05 kg joint frames (3e-5 kg m²) move the ZMP by less than 1e-6 m.
 const NEGLIGIBLE_INERTIA: f64 = 1e-4;
 
-/// Gravitational acceleration g, m/s².
-pub const GRAVITY: f64 = 9.81;
+/// Gravitational acceleration g, m/s² ([`model::STANDARD_GRAVITY`]).
+pub const GRAVITY: f64 = model::STANDARD_GRAVITY;
 
 /// One link's mass centre (world) and orientation at one instant.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -10,8 +10,8 @@ use crate::servo::ServoGains;
 /// `robot::feet_do_not_chatter_at_the_default_step`).
 pub const DEFAULT_DT: f64 = 1.0e-3;
 
-/// Standard gravity, m/s².
-pub const STANDARD_GRAVITY: f64 = 9.81;
+/// Standard gravity, m/s² (the model's, shared with the planner).
+pub use model::STANDARD_GRAVITY;
 
 /// When a run counts as fallen or diverged.
 #[derive(Debug, Clone, Copy, PartialEq)]

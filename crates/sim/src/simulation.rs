@@ -106,7 +106,7 @@ impl Simulation {
             com: Vector3::zeros(),
             com_velocity: Vector3::zeros(),
             contacts: world.contacts().to_vec(),
-            foot_wrench: [(Vector3::zeros(), Vector3::zeros()); 2],
+            foot_wrench_world: [(Vector3::zeros(), Vector3::zeros()); 2],
             zmp: None,
             support_polygon: Vec::with_capacity(2 * ns + 2),
             margin: None,
@@ -261,7 +261,7 @@ impl Simulation {
         let mut m_tot = Vector3::zeros();
         let mut fz_sum = 0.0;
         let mut zf = 0.0;
-        s.foot_wrench = [(Vector3::zeros(), Vector3::zeros()); 2];
+        s.foot_wrench_world = [(Vector3::zeros(), Vector3::zeros()); 2];
         self.hull_pts.clear();
         for c in s.contacts.iter().filter(|c| c.in_contact) {
             f_tot += c.force;
@@ -271,8 +271,8 @@ impl Simulation {
             zf += fnrm * c.position.z;
             if let Some(k) = self.feet.iter().position(|&f| f == c.body) {
                 let o = s.world_from_link[c.body].translation.vector;
-                s.foot_wrench[k].0 += c.force;
-                s.foot_wrench[k].1 += (c.position - o).cross(&c.force);
+                s.foot_wrench_world[k].0 += c.force;
+                s.foot_wrench_world[k].1 += (c.position - o).cross(&c.force);
             }
             self.hull_pts.push(Vector2::new(c.position.x, c.position.y));
         }

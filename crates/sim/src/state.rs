@@ -8,7 +8,7 @@ use crate::contact::ContactPoint;
 /// The robot's state and measurements after a step.
 ///
 /// Timing: `q`, `qd`, poses and velocities are those at `t`. `tau`, `power`, `saturated` and
-/// `contacts` (hence `foot_wrench`, `zmp`, `support_polygon`, `margin`) describe what acted
+/// `contacts` (hence `foot_wrench_world`, `zmp`, `support_polygon`, `margin`) describe what acted
 /// during the step that ended at `t`, the interval [t − dt, t]: the torques applied and the
 /// contact forces computed from the poses at t − dt (contact positions are those at t − dt).
 /// At t = 0 no step has run: torques and contact forces are zero and `zmp` is `None`.
@@ -53,7 +53,7 @@ pub struct SimState {
     pub contacts: Vec<ContactPoint>,
     /// Per foot (left, right): resultant contact force and torque about the foot frame
     /// origin (the ankle centre), both in world-frame axes, N and N·m.
-    pub foot_wrench: [(Vector3<f64>, Vector3<f64>); 2],
+    pub foot_wrench_world: [(Vector3<f64>, Vector3<f64>); 2],
     /// Measured ZMP: the point of the horizontal plane z = z̄ (z̄ the normal-force weighted
     /// mean height of the touching spheres' contact points) about which the contact forces
     /// have no horizontal moment. Uses the full 3-D forces, so it holds on slopes and when

@@ -66,8 +66,11 @@ pub(crate) fn joint_state(
     }
     c.f64_seq(position);
     c.f64_seq(velocity);
-    // No effort: an empty array, the ROS convention for "not available".
-    c.f64_seq(effort.map_or(&[][..], |e| &e[..]));
+    // No effort: NaN in each of the 12 entries. ROS also allows an empty array for "not
+    // available", but readers index `effort[i]` next to `position[i]` and the shared MCAP
+    // checker requires all arrays 12 long (an empty one made it fail with an index error);
+    // NaN gives a gap in a plot instead.
+    c.f64_seq(effort.unwrap_or(&[f64::NAN; NUM_JOINTS]));
 }
 
 /// `geometry_msgs/msg/PointStamped`.

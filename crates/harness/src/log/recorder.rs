@@ -206,7 +206,7 @@ impl<W: Write + Seek + Send + 'static> Recorder<W> {
         self.write(Topic::Com, ns)?;
 
         for side in Side::BOTH {
-            let (force, torque) = &tick.foot_wrench[side.index()];
+            let (force, torque) = &tick.foot_wrench_in_foot[side.index()];
             let frame = &self.foot_frame[side.index()];
             encode::wrench_stamped(&mut self.cdr, stamp, frame, force, torque);
             let topic = match side {

@@ -28,7 +28,7 @@ pub struct LogTick<'a> {
     pub zmp_planned: Vector3<f64>,
     /// Contact wrench on each foot `[left, right]`: (force N, torque N·m about the link
     /// origin), both in that foot's link frame.
-    pub foot_wrench: [(Vector3<f64>, Vector3<f64>); 2],
+    pub foot_wrench_in_foot: [(Vector3<f64>, Vector3<f64>); 2],
     /// Measured support polygon, world x-y vertices, m (may be empty).
     pub support_polygon_measured: &'a [[f64; 2]],
     /// Planned support polygon, world x-y vertices, m.

@@ -14,7 +14,7 @@ pub enum Topic {
     /// applied torque (N·m) of the 12 joints.
     JointStates,
     /// `/joint_states/planned`, `sensor_msgs/msg/JointState`: planned angle and speed; `effort`
-    /// is empty (the plan has no torques; ROS's convention for "not available").
+    /// is NaN (the plan has no torques; 12 entries like the other arrays, see `encode.rs`).
     JointStatesPlanned,
     /// `/zmp/measured`, `geometry_msgs/msg/PointStamped` in `world`, m; absent while no foot
     /// touches the ground.

@@ -56,19 +56,9 @@ fn feedforward_equals_the_standing_torques_of_the_simulator() {
     // ±3 N at 3 s (measured with Newton's law holding on every step), so the torques are
     // compared after 4 s.
     use harness::{ControlParams, WalkController};
-    use sim::{Command, Simulation};
-    let sc = LoadedScenario::builtin_default();
-    let r = harness::resolve(&sc).unwrap();
-    let pattern = harness::plan(&sc, &r).unwrap();
+    use sim::Command;
+    let (r, pattern, mut simulation) = default_walk_at_rest();
     let s0 = pattern.sample(0.0);
-    let mut simulation = Simulation::new(
-        &r.model,
-        &r.terrain,
-        r.sim.clone(),
-        s0.world_from_trunk,
-        &s0.q,
-    )
-    .unwrap();
     let params = ControlParams {
         enabled: false,
         ..ControlParams::default()
@@ -108,19 +98,8 @@ fn open_loop_is_the_walking_controller_with_everything_off() {
     // `harness::run` picks `OpenLoop` for stabilizer = false with feedforward = false: over a
     // second of the planned walk it must command what the walking controller does then.
     use harness::{ControlParams, Controller, OpenLoop, WalkController};
-    use sim::{Command, Simulation};
-    let sc = LoadedScenario::builtin_default();
-    let r = harness::resolve(&sc).unwrap();
-    let pattern = harness::plan(&sc, &r).unwrap();
-    let s0 = pattern.sample(0.0);
-    let mut simulation = Simulation::new(
-        &r.model,
-        &r.terrain,
-        r.sim.clone(),
-        s0.world_from_trunk,
-        &s0.q,
-    )
-    .unwrap();
+    use sim::Command;
+    let (r, pattern, mut simulation) = default_walk_at_rest();
     let params = ControlParams {
         enabled: false,
         feedforward: false,
@@ -144,4 +123,21 @@ fn open_loop_is_the_walking_controller_with_everything_off() {
                 .unwrap();
         }
     }
+}
+
+/// The built-in default scenario resolved and planned, and its simulator at the plan's start.
+fn default_walk_at_rest() -> (harness::Resolved, planner::WalkingPattern, sim::Simulation) {
+    let sc = LoadedScenario::builtin_default();
+    let r = harness::resolve(&sc).unwrap();
+    let pattern = harness::plan(&sc, &r).unwrap();
+    let s0 = pattern.sample(0.0);
+    let simulation = sim::Simulation::new(
+        &r.model,
+        &r.terrain,
+        r.sim.clone(),
+        s0.world_from_trunk,
+        &s0.q,
+    )
+    .unwrap();
+    (r, pattern, simulation)
 }

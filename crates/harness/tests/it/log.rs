@@ -127,7 +127,7 @@ impl Sample {
             qd_planned: &self.qd_planned,
             zmp_measured: self.zmp_measured,
             zmp_planned: self.zmp_planned,
-            foot_wrench: self.wrench,
+            foot_wrench_in_foot: self.wrench,
             support_polygon_measured: &self.poly_measured,
             support_polygon_planned: &self.poly_planned,
             margin_measured: self.margin_measured,
@@ -466,7 +466,7 @@ fn one_message_of_each_channel_decodes_to_the_logged_values() {
             Topic::JointStatesPlanned,
             &s.q_planned,
             &s.qd_planned,
-            Vec::new(),
+            vec![f64::NAN; NUM_JOINTS],
         ),
     ] {
         let mut c = Cdr::new(at(&all, topic, PROBE));

@@ -87,11 +87,11 @@ fn standing_robot_is_placed_at_static_penetration_and_zmp_is_under_the_com() {
     // Foot wrenches carry the weight, and their torques (about the ankle centres, world axes)
     // put each foot's centre of pressure on the plane z = z_bar where the ZMP says: the
     // force-weighted mean of the two feet's CoPs is the ZMP (exact, tangential parts included).
-    let fz = s.foot_wrench[0].0.z + s.foot_wrench[1].0.z;
+    let fz = s.foot_wrench_world[0].0.z + s.foot_wrench_world[1].0.z;
     assert!((fz - model.total_mass() * 9.81).abs() < 1.0, "fz {fz}");
     let mut cop = nalgebra::Vector2::zeros();
     for (k, &f) in model.feet.iter().enumerate() {
-        let (force, torque) = s.foot_wrench[k];
+        let (force, torque) = s.foot_wrench_world[k];
         // The wrench's reference point: the foot frame origin in the same state.
         let o = s.world_from_link[f].translation.vector;
         let h = o.z - zmp.z;
