@@ -1,4 +1,4 @@
-use crate::robot::Side;
+use crate::side::Side;
 
 /// Everything that can go wrong while reading a URDF into a [`crate::RobotModel`].
 ///

@@ -13,6 +13,7 @@ mod error;
 mod ik;
 mod kinematics;
 mod robot;
+mod side;
 mod terrain;
 mod urdf;
 

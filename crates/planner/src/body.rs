@@ -65,6 +65,12 @@ impl SoleSpheres {
     }
 }
 
+/// Safety margin of the search's IK from the joint limits, rad (the search and the phase
+/// tuning sample coarser than the final check, so their optimum keeps this far from a limit).
+pub(crate) const IK_SLACK_RAD: f64 = 0.02;
+/// Safety margin of the search's IK from the stretched leg, m.
+pub(crate) const IK_SLACK_M: f64 = 0.005;
+
 /// Poses, joint angles and frames of the planned body, and its ground contacts.
 #[derive(Debug, Clone)]
 pub(crate) struct Kin<'m> {

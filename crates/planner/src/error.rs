@@ -33,7 +33,7 @@ pub enum PlanError {
     /// No hip parameter candidate of the search is kinematically feasible.
     #[error(
         "no feasible hip trajectory: the best candidate (x_sd {:.3}, x_ed {:.3}, y_sd {:.3}, y_ed {:.3}) fails at t = {t:.3} s, step {step}, {leg} leg, {excess_m:.4} beyond the limit (the search keeps {} mm from full stretch and {} rad from joint limits): {source}",
-        best.x_sd, best.x_ed, best.y_sd, best.y_ed, 1e3 * crate::pattern::IK_SLACK_M, crate::pattern::IK_SLACK_RAD
+        best.x_sd, best.x_ed, best.y_sd, best.y_ed, 1e3 * crate::body::IK_SLACK_M, crate::body::IK_SLACK_RAD
     )]
     NoFeasibleHip {
         /// The candidate that came closest.

@@ -105,11 +105,6 @@ pub struct SampleScratch {
     hull_work: Vec<[f64; 2]>,
 }
 
-/// Safety margin of the search's IK from the joint limits, rad.
-pub(crate) const IK_SLACK_RAD: f64 = 0.02;
-/// Safety margin of the search's IK from the stretched leg, m.
-pub(crate) const IK_SLACK_M: f64 = 0.005;
-
 /// Sample step of the start / end knot tuning, s (contact losses are sampled exactly).
 const TUNE_DT: f64 = 0.03;
 
@@ -310,7 +305,7 @@ fn plan_at(
     // margin from the joint limits and the stretched leg so the optimum stays feasible between
     // their samples.
     let mut kin_search = kin.clone();
-    kin_search.slack = (IK_SLACK_RAD, IK_SLACK_M);
+    kin_search.slack = (crate::body::IK_SLACK_RAD, crate::body::IK_SLACK_M);
     let spec = timeline.steady_spec(h_hmax, h_hmin);
     // Steady window: two steady steps (one lateral period). From feet together the first
     // steady step still has the half step's foot landing in it, so start one step later
