@@ -348,3 +348,46 @@ fn the_planners_rules_are_the_scenarios() {
     assert_eq!(r.gait.steps, 2);
     assert_eq!(planner::min_steps(planner::Stance::FeetApart), 1);
 }
+
+/// Every key of the commented default scenario (`gaitlab scenario --print-default`, the keys
+/// set and the ones shown commented out) is documented in `docs/scenarios.md`, or for the
+/// controller and the contact in `docs/control.md` / `docs/contact.md`: a new key without
+/// its documentation fails here.
+#[test]
+fn every_default_key_is_documented() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let docs: String = ["docs/scenarios.md", "docs/control.md", "docs/contact.md"]
+        .iter()
+        .map(|f| std::fs::read_to_string(root.join(f)).unwrap())
+        .collect();
+    let mut section = String::new();
+    let mut missing = Vec::new();
+    let mut seen = 0;
+    for line in harness::DEFAULT_SCENARIO_TOML.lines() {
+        let l = line.trim();
+        if let Some(name) = l.strip_prefix('[').and_then(|r| r.strip_suffix(']')) {
+            section = name.to_string();
+            continue;
+        }
+        let l = l.trim_start_matches('#').trim_start();
+        let Some((key, _)) = l.split_once('=') else {
+            continue;
+        };
+        let key = key.trim();
+        if section.is_empty()
+            || key.is_empty()
+            || !key
+                .chars()
+                .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_')
+        {
+            continue;
+        }
+        seen += 1;
+        let dotted = format!("`{section}.{key}`");
+        if !docs.contains(&format!("`{key}`")) && !docs.contains(&dotted) {
+            missing.push(format!("{section}.{key}"));
+        }
+    }
+    assert!(seen > 40, "only {seen} keys read from the default scenario");
+    assert!(missing.is_empty(), "undocumented keys: {missing:?}");
+}
