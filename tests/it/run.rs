@@ -234,12 +234,11 @@ fn an_interrupted_run_leaves_a_valid_log() {
 #[test]
 fn merged_shards_equal_an_unsharded_sweep() {
     let dir = out_dir("sweep");
-    std::fs::write(
-        dir.join("base.toml"),
+    write_sweep_files(
+        &dir,
         "[gait]\nsteps = 3\n[sim]\nsettle = 0.2\n",
-    )
-    .unwrap();
-    std::fs::write(dir.join("s.toml"), "name = \"t\"\nbase = \"base.toml\"\n[[axis]]\nkey = \"gait.h_ao\"\nvalues = [0.16, 0.20, 0.23]\n").unwrap();
+        "name = \"t\"\nbase = \"base.toml\"\n[[axis]]\nkey = \"gait.h_ao\"\nvalues = [0.16, 0.20, 0.23]\n",
+    );
     let sweep = harness::Sweep::from_file(&dir.join("s.toml")).unwrap();
     let all = dir.join("all");
     harness::run_sweep(
@@ -390,16 +389,11 @@ fn an_unclipped_study_reports_the_demand_above_the_limit() {
     // limit; the same walk with the limit clipping shows the limit itself.
     let dir = out_dir("demand");
     write_weak_knees(&dir, 100);
-    std::fs::write(
-        dir.join("base.toml"),
+    write_sweep_files(
+        &dir,
         "[robot]\nurdf = \"weak.urdf\"\n[gait]\nsteps = 3\n[sim]\nsettle = 0.2\n",
-    )
-    .unwrap();
-    std::fs::write(
-        dir.join("s.toml"),
         "name = \"demand\"\nbase = \"base.toml\"\n[set.sim]\neffort_limit = \"report\"\n[[axis]]\nkey = \"gait.h_ao\"\nvalues = [0.16]\n",
-    )
-    .unwrap();
+    );
     let out = dir.join("out");
     run_sweep_file(&dir.join("s.toml"), &out);
     let text = std::fs::read_to_string(out.join("cases/c0000/summary.json")).unwrap();
@@ -444,16 +438,11 @@ fn an_unclipped_study_reports_the_demand_above_the_limit() {
 #[test]
 fn a_rerun_sweep_replaces_the_old_outcome_of_a_case() {
     let dir = out_dir("sweep_rerun");
-    std::fs::write(
-        dir.join("base.toml"),
+    write_sweep_files(
+        &dir,
         "[gait]\nsteps = 3\n[sim]\nsettle = 0.2\n",
-    )
-    .unwrap();
-    std::fs::write(
-        dir.join("s.toml"),
         "name = \"t\"\nbase = \"base.toml\"\n[[axis]]\nkey = \"gait.h_ao\"\nvalues = [0.16]\n",
-    )
-    .unwrap();
+    );
     let out = dir.join("out");
     // What an earlier run in which the case had no feasible plan left behind.
     std::fs::create_dir_all(out.join("cases/c0000")).unwrap();
@@ -488,20 +477,15 @@ fn run_sweep_file(file: &Path, out: &Path) {
 #[test]
 fn a_large_study_plots_envelopes_not_every_case() {
     let dir = out_dir("sweep_large");
-    std::fs::write(
-        dir.join("base.toml"),
-        "[gait]\nsteps = 3\n[sim]\nsettle = 0.1\n",
-    )
-    .unwrap();
     let n = harness::PLOT_CASES + 1;
-    std::fs::write(
-        dir.join("s.toml"),
-        format!(
+    write_sweep_files(
+        &dir,
+        "[gait]\nsteps = 3\n[sim]\nsettle = 0.1\n",
+        &format!(
             "name = \"large\"\nbase = \"base.toml\"\nplot_joints = [\"l_knee\"]\n[[axis]]\nkey = \"gait.h_ao\"\nrange = [0.14, {}, 0.002]\n",
             0.14 + 0.002 * (n - 1) as f64 + 1e-6
         ),
-    )
-    .unwrap();
+    );
     let out = dir.join("out");
     let sweep = harness::Sweep::from_file(&dir.join("s.toml")).unwrap();
     assert_eq!(sweep.cases.len(), n);
@@ -527,4 +511,10 @@ fn a_large_study_plots_envelopes_not_every_case() {
             .unwrap()
             .contains("l_knee")
     );
+}
+
+/// A sweep test's two files in `dir`: the base scenario `base.toml` and the sweep `s.toml`.
+fn write_sweep_files(dir: &Path, base: &str, sweep: &str) {
+    std::fs::write(dir.join("base.toml"), base).unwrap();
+    std::fs::write(dir.join("s.toml"), sweep).unwrap();
 }

@@ -471,7 +471,7 @@ pub fn run_sweep(
     // cases, and the shard that finds every case of the study complete writes the tables. At
     // least one does: each shard looks after its own cases are complete, so the last to look
     // sees all of them. Two that both see them write the same bytes.
-    let missing = missing_cases(out)?;
+    let missing = missing_cases(out, &read_manifest(out)?);
     if missing.is_empty() {
         let report = finalize(out)?;
         return Ok(format!(
@@ -500,14 +500,13 @@ fn case_complete(dir: &Path) -> bool {
     dir.join("series.csv").is_file() || dir.join("error.txt").is_file()
 }
 
-/// The ids of the manifest's cases whose folder in `out` is not complete.
-fn missing_cases(out: &Path) -> Result<Vec<String>, HarnessError> {
-    let m = read_manifest(out)?;
-    Ok(m.cases
+/// The ids of the manifest `m`'s cases whose folder in `out` is not complete.
+fn missing_cases(out: &Path, m: &ManifestIn) -> Vec<String> {
+    m.cases
         .iter()
         .map(|row| row.get("id").cloned().unwrap_or_default())
         .filter(|id| !case_complete(&out.join("cases").join(id)))
-        .collect())
+        .collect()
 }
 
 fn run_case(sweep: &Sweep, case: &Case, out: &Path) -> Result<(), HarnessError> {
@@ -957,7 +956,7 @@ fn csv_field(s: &str) -> String {
 /// naming them, if a case of the manifest is missing or incomplete.
 pub fn finalize(out: &Path) -> Result<String, HarnessError> {
     let m = read_manifest(out)?;
-    let missing = missing_cases(out)?;
+    let missing = missing_cases(out, &m);
     if !missing.is_empty() {
         return Err(HarnessError::input(format!(
             "{}: {} of {} cases are missing or incomplete ({}): run every shard, then merge their folders",
