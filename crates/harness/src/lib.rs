@@ -5,6 +5,7 @@ mod bench;
 mod error;
 pub mod log;
 mod model_report;
+mod observe;
 mod output;
 mod plan_output;
 pub mod plot;
@@ -13,7 +14,6 @@ mod run;
 mod scenario;
 mod summary;
 mod sweep;
-mod touchdown;
 
 pub use bench::bench;
 pub use control::{
@@ -22,17 +22,17 @@ pub use control::{
 };
 pub use error::HarnessError;
 pub use model_report::model_summary;
+pub use observe::{AIRBORNE_TIME, STORM_TIME, SeriesRow, Touchdown, TouchdownMeter};
 pub use output::{PendingFile, write_atomic};
 pub use plan_output::{csv_header, pattern_csv, pattern_plots, plan_to_files};
 pub use resolve::{Resolved, resolve};
-pub use run::{RunOptions, RunOutcome, STORM_TIME, SeriesRow, plan, run, sha256_hex, simulate};
+pub use run::{RunOptions, RunOutcome, plan, run, sha256_hex, simulate};
 pub use scenario::{LoadedScenario, ScenarioFile};
 pub use summary::{JointStats, JointSummary, Summary};
 pub use sweep::{
     BUILTIN_STUDIES, Case, MAX_CASES, PLOT_CASES, Shard, Sweep, SweepOptions, finalize, merge,
     run_sweep,
 };
-pub use touchdown::{AIRBORNE_TIME, Touchdown, TouchdownMeter};
 
 /// The built-in default scenario (the paper's Fig. 5), as commented TOML: the text of
 /// `scenarios/level_ground.toml`, which `gaitlab run` uses when given no scenario.

@@ -7,6 +7,9 @@ use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 use sim::SimState;
 
+use super::{Events, Observer, Step};
+use crate::error::HarnessError;
+
 /// How long a foot must have been off the ground for its next contact to count as a
 /// touchdown, s (a bounce or a sphere chattering at the edge of contact is not one).
 pub const AIRBORNE_TIME: f64 = 0.02;
@@ -99,5 +102,59 @@ impl TouchdownMeter {
     /// The touchdowns so far, in time order.
     pub fn touchdowns(&self) -> &[Touchdown] {
         &self.touchdowns
+    }
+}
+
+impl Observer for TouchdownMeter {
+    fn on_step(&mut self, step: &Step<'_>, _events: &mut Events) -> Result<(), HarnessError> {
+        self.observe(step.state);
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::testing::{hold, standing, step};
+    use super::*;
+
+    #[test]
+    fn a_foot_that_lands_after_an_airborne_stretch_is_one_touchdown_at_its_speed() {
+        let (model, reference, standing_state) = standing();
+        let cmd = hold(&reference);
+        let mut meter = TouchdownMeter::new(&model);
+        let left = model.feet[Side::Left.index()];
+        // The left foot in the air for 30 ms, falling at 0.2 m/s, then touching.
+        let mut air = standing_state.clone();
+        for c in air.contacts.iter_mut().filter(|c| c.side == Side::Left) {
+            c.in_contact = false;
+        }
+        air.link_linear_velocity[left] = Vector3::new(0.0, 0.0, -0.2);
+        air.link_angular_velocity[left] = Vector3::zeros();
+        for k in 0..=30 {
+            air.t = 1.0 + k as f64 * 1e-3;
+            meter
+                .on_step(
+                    &step(&model, &reference, &cmd, &air, 1),
+                    &mut Events::default(),
+                )
+                .unwrap();
+        }
+        let mut down = standing_state.clone();
+        down.t = 1.031;
+        for c in down.contacts.iter_mut().filter(|c| c.side == Side::Left) {
+            c.in_contact = true;
+            c.normal = Vector3::z();
+        }
+        meter
+            .on_step(
+                &step(&model, &reference, &cmd, &down, 1),
+                &mut Events::default(),
+            )
+            .unwrap();
+        let td = meter.touchdowns();
+        assert_eq!(td.len(), 1, "{td:?}");
+        assert_eq!(td[0].foot, "left");
+        assert!((td[0].normal_speed_m_s - 0.2).abs() < 1e-9, "{td:?}");
+        assert_eq!(td[0].t_s, 1.031);
     }
 }
