@@ -159,9 +159,9 @@ fn same_inputs_same_bytes() {
 /// physics, planner, controller or log-format change), paste the printed values here and say
 /// why in the commit. (Floating point through the C library's sin / cos: a new toolchain or
 /// libm may change the last bits and so the digest; the determinism test above still holds.)
-const GOLDEN_MCAP_SHA256: &str = "24f2e88e72b4db359cb22b273b1b33d2b97730a64837a81f681102c877739c5e";
+const GOLDEN_MCAP_SHA256: &str = "332432eebae33a448d715c5abb6a953ce2d886db78c1bcc57197323acfbce547";
 const GOLDEN_SUMMARY_SHA256: &str =
-    "825e6d9657c7a9472f2815f36b2f8902aeb14ce9c784c8b24146ebbce597ea7e";
+    "39483f5df949e5f6890976216be55a71a76c3cc08350ff31d47db70585a20763";
 
 #[test]
 fn golden_digest_of_a_short_default_walk() {

@@ -20,6 +20,7 @@
 //! The joint targets are the analytic leg IK of the corrected trunk pose to the (shifted)
 //! planned foot poses. No allocation per tick.
 
+use model::polygon::clamp_into;
 use model::{NUM_JOINTS, RobotModel, Side, Terrain};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector2, Vector3};
 use planner::{Contact, PatternSample};
@@ -356,13 +357,18 @@ impl WalkController {
         let xi_ref = c_ref.xy() + cd_ref.xy() / omega;
         let xi = st.com.xy() - self.drift + st.com_velocity.xy() / omega;
         let mut p_d = r.zmp.xy() + p.k_dcm * (xi - xi_ref);
-        p_d = clamp_into(&r.support_polygon, p_d, p.zmp_inset);
+        p_d = clamp_into(&r.support_polygon, p_d.into(), p.zmp_inset).into();
         // The measured ZMP is clamped like the desired one: when both sit on the sole's edge
         // (the foot tipping) the ZMP term stops, instead of winding the offset up by the
         // inset, and the DCM term alone pulls the trunk back over the feet.
         let zmp_term = match st.zmp {
             Some(z) => {
-                let pm = clamp_into(&r.support_polygon, z.xy() - self.drift, p.zmp_inset);
+                let pm: Vector2<f64> = clamp_into(
+                    &r.support_polygon,
+                    (z.xy() - self.drift).into(),
+                    p.zmp_inset,
+                )
+                .into();
                 p.k_zmp * (pm - p_d)
             }
             None => Vector2::zeros(),
@@ -508,49 +514,4 @@ fn shifted(pose: &Isometry3<f64>, by: &Vector3<f64>) -> Isometry3<f64> {
     let mut p = *pose;
     p.translation.vector += by;
     p
-}
-
-/// `p` moved into the convex polygon `poly` (counter-clockwise) shrunk by `inset`, by
-/// clipping against each edge's inward half-plane in turn (exact for a point outside one edge,
-/// close enough near corners). A polygon with fewer than 3 vertices leaves `p` unchanged.
-fn clamp_into(poly: &[[f64; 2]], p: Vector2<f64>, inset: f64) -> Vector2<f64> {
-    let n = poly.len();
-    if n < 3 {
-        return p;
-    }
-    let mut q = p;
-    for _ in 0..2 {
-        for i in 0..n {
-            let a = Vector2::new(poly[i][0], poly[i][1]);
-            let b = Vector2::new(poly[(i + 1) % n][0], poly[(i + 1) % n][1]);
-            let d = b - a;
-            let len = d.norm();
-            if len < 1e-9 {
-                continue;
-            }
-            // Inward normal of a counter-clockwise edge.
-            let nrm = Vector2::new(-d.y, d.x) / len;
-            let s = (q - a).dot(&nrm) - inset;
-            if s < 0.0 {
-                q -= s * nrm;
-            }
-        }
-    }
-    q
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn clamp_keeps_inside_points_and_moves_outside_ones_to_the_inset_edge() {
-        let sq = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]];
-        let inside = clamp_into(&sq, Vector2::new(0.5, 0.5), 0.1);
-        assert_eq!(inside, Vector2::new(0.5, 0.5));
-        let out = clamp_into(&sq, Vector2::new(1.5, 0.5), 0.1);
-        assert!((out - Vector2::new(0.9, 0.5)).norm() < 1e-12, "{out}");
-        let corner = clamp_into(&sq, Vector2::new(-1.0, -1.0), 0.1);
-        assert!((corner - Vector2::new(0.1, 0.1)).norm() < 1e-12, "{corner}");
-    }
 }

@@ -12,6 +12,7 @@
 mod error;
 mod ik;
 mod kinematics;
+pub mod polygon;
 mod robot;
 mod side;
 mod terrain;

@@ -11,7 +11,6 @@ mod body;
 mod error;
 mod foot;
 mod hip;
-mod margin;
 mod params;
 mod pattern;
 mod phases;
@@ -22,7 +21,6 @@ mod zmp;
 pub use error::PlanError;
 pub use foot::Contact;
 pub use hip::HipParams;
-pub use margin::{convex_hull, signed_margin};
 pub use params::{
     ApexHeight, FootAngle, FootEnds, GaitParams, HipHeight, PivotMode, SearchMethod, SearchParams,
     Stance,

@@ -8,11 +8,11 @@ use crate::body::{BodyState, Kin, SoleSpheres, body_at, contact_losses};
 use crate::error::PlanError;
 use crate::foot::{Contact, FootTrajectory};
 use crate::hip::{HipParams, HipTrajectory};
-use crate::margin::{convex_hull, convex_hull_into, signed_margin};
 use crate::params::{GaitParams, HipHeight, Stance};
 use crate::phases::{Phase, PhaseShape, Timeline};
 use crate::search::{Evaluator, search, tune};
 use crate::zmp::{LinkFrame, link_frames, zmp_from_frames};
+use model::polygon::{convex_hull, convex_hull_into, signed_margin};
 
 /// Which feet bear weight.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -22,9 +22,9 @@ use crate::body::{BodyState, HipSource, Kin, contact_losses};
 use crate::error::ik_excess;
 use crate::foot::{FootState, FootTrajectory};
 use crate::hip::{HipParams, SteadyHip, SteadySpec};
-use crate::margin::{convex_hull, signed_margin};
 use crate::params::{SearchMethod, SearchParams};
 use crate::zmp::{LinkFrame, link_frames, zmp_from_frames};
+use model::polygon::{convex_hull, signed_margin};
 
 /// An infeasible candidate's first failure.
 #[derive(Debug, Clone, PartialEq)]

@@ -11,7 +11,6 @@ mod convert;
 mod dense;
 mod error;
 mod mechanism;
-mod polygon;
 mod servo;
 mod simulation;
 mod state;

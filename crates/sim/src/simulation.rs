@@ -1,16 +1,16 @@
 //! The 12-joint robot in a [`World`]: servo, saturation, measurement, fall detection.
 
 use model::{NUM_JOINTS, RobotModel, Terrain};
-use nalgebra::{Isometry3, Point3, Vector2, Vector3};
+use nalgebra::{Isometry3, Point3, Vector3};
 
 use crate::config::{EffortLimit, ServoMode, SimConfig};
 use crate::contact::ContactPoint;
 use crate::error::SimError;
 use crate::mechanism::Mechanism;
-use crate::polygon::{convex_hull, signed_distance};
 use crate::servo::Command;
 use crate::state::SimState;
 use crate::world::World;
+use model::polygon::{convex_hull_into, signed_margin};
 
 /// A joint uses the implicit servo only while its explicit prediction stays below this
 /// fraction of the effort limit.
@@ -33,7 +33,9 @@ pub struct Simulation {
     feet: [usize; 2],
     state: SimState,
     stopped: Option<SimError>,
-    hull_pts: Vec<Vector2<f64>>,
+    hull_pts: Vec<[f64; 2]>,
+    /// Sorting buffer of the hull.
+    hull_work: Vec<[f64; 2]>,
     /// Joints driven by rapier's implicit spring in the current step.
     implicit: [bool; NUM_JOINTS],
 }
@@ -123,6 +125,7 @@ impl Simulation {
             state,
             stopped: None,
             hull_pts: Vec::with_capacity(ns),
+            hull_work: Vec::with_capacity(ns),
             implicit: [false; NUM_JOINTS],
         };
         sim.measure();
@@ -274,7 +277,7 @@ impl Simulation {
                 s.foot_wrench_world[k].0 += c.force;
                 s.foot_wrench_world[k].1 += (c.position - o).cross(&c.force);
             }
-            self.hull_pts.push(Vector2::new(c.position.x, c.position.y));
+            self.hull_pts.push([c.position.x, c.position.y]);
         }
         s.zmp = if f_tot.z > 1.0 && fz_sum > 0.0 {
             let z = zf / fz_sum;
@@ -286,10 +289,12 @@ impl Simulation {
         } else {
             None
         };
-        convex_hull(&mut self.hull_pts, &mut s.support_polygon);
+        convex_hull_into(&self.hull_pts, &mut self.hull_work, &mut s.support_polygon);
         s.margin = match s.zmp {
-            Some(p) => signed_distance(&s.support_polygon, &Vector2::new(p.x, p.y)),
-            None => None,
+            Some(p) if !s.support_polygon.is_empty() => {
+                Some(signed_margin([p.x, p.y], &s.support_polygon))
+            }
+            _ => None,
         };
     }
 

@@ -1,7 +1,7 @@
 //! What a step exposes.
 
 use model::NUM_JOINTS;
-use nalgebra::{Isometry3, Vector2, Vector3};
+use nalgebra::{Isometry3, Vector3};
 
 use crate::contact::ContactPoint;
 
@@ -60,8 +60,9 @@ pub struct SimState {
     /// the feet are at different heights; on level ground it is the centre of pressure.
     /// `None` when the total vertical force is below 1 N.
     pub zmp: Option<Vector3<f64>>,
-    /// Convex hull (counter-clockwise, x–y) of the touching contact points.
-    pub support_polygon: Vec<Vector2<f64>>,
+    /// Convex hull (counter-clockwise, world `[x, y]`, m) of the touching contact points
+    /// ([`model::polygon::convex_hull`]).
+    pub support_polygon: Vec<[f64; 2]>,
     /// Signed distance from the ZMP to the support polygon's edge, m: positive inside.
     pub margin: Option<f64>,
 }

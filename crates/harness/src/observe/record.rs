@@ -22,8 +22,6 @@ pub(crate) struct LogWriter {
     /// The target path as text, for error messages.
     path: String,
     every_step: bool,
-    /// The measured support polygon as `[x, y]` pairs, reused.
-    poly_buf: Vec<[f64; 2]>,
 }
 
 impl LogWriter {
@@ -53,7 +51,6 @@ impl LogWriter {
             rec,
             path: path.display().to_string(),
             every_step,
-            poly_buf: Vec::with_capacity(16),
         };
         log.record(model, state, reference)?;
         Ok(log)
@@ -81,9 +78,6 @@ impl LogWriter {
         st: &SimState,
         reference: &PatternSample,
     ) -> Result<(), HarnessError> {
-        self.poly_buf.clear();
-        self.poly_buf
-            .extend(st.support_polygon.iter().map(|v| [v.x, v.y]));
         // The simulator gives foot wrenches in world axes; the log wants each foot's frame.
         let foot_wrench_in_foot = Side::BOTH.map(|side| {
             let (f, m) = st.foot_wrench_world[side.index()];
@@ -105,7 +99,7 @@ impl LogWriter {
                 zmp_measured: st.zmp,
                 zmp_planned: reference.zmp,
                 foot_wrench_in_foot,
-                support_polygon_measured: self.poly_buf.as_slice(),
+                support_polygon_measured: st.support_polygon.as_slice(),
                 support_polygon_planned: reference.support_polygon.as_slice(),
                 margin_measured: st.margin,
                 margin_planned: reference.margin,

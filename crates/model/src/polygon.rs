@@ -1,5 +1,8 @@
 //! Support polygon and stability margin (App. A, Fig. 12): the convex hull of the ground
-//! contact points, and the signed distance from the ZMP to its boundary (negative outside).
+//! contact points seen from above, the signed distance from the ZMP to its boundary
+//! (negative outside), and a point clamped into it. The one polygon code of the workspace:
+//! the planner's margin (its search objective), the simulator's measured margin and the
+//! walking controller's ZMP clamp all use it. Points are world `[x, y]`, m.
 
 /// Convex hull of 2-D points, counter-clockwise, without collinear points (Andrew's monotone
 /// chain). Fewer than three distinct points give the points themselves (a point or segment).
@@ -12,11 +15,7 @@ pub fn convex_hull(points: &[[f64; 2]]) -> Vec<[f64; 2]> {
 
 /// [`convex_hull`] into `hull`, with `work` as the sorting buffer (both reused: no allocation
 /// once they have grown).
-pub(crate) fn convex_hull_into(
-    points: &[[f64; 2]],
-    work: &mut Vec<[f64; 2]>,
-    hull: &mut Vec<[f64; 2]>,
-) {
+pub fn convex_hull_into(points: &[[f64; 2]], work: &mut Vec<[f64; 2]>, hull: &mut Vec<[f64; 2]>) {
     let p = work;
     p.clear();
     p.extend_from_slice(points);
@@ -90,6 +89,35 @@ pub fn signed_margin(q: [f64; 2], hull: &[[f64; 2]]) -> f64 {
     }
 }
 
+/// `p` moved into the convex polygon `poly` (counter-clockwise, from [`convex_hull`]) shrunk
+/// by `inset`, by clipping against each edge's inward half-plane in turn, twice (exact for a
+/// point outside one edge, close enough near corners). A polygon with fewer than 3 vertices
+/// leaves `p` unchanged.
+pub fn clamp_into(poly: &[[f64; 2]], p: [f64; 2], inset: f64) -> [f64; 2] {
+    let n = poly.len();
+    if n < 3 {
+        return p;
+    }
+    let mut q = p;
+    for _ in 0..2 {
+        for i in 0..n {
+            let (a, b) = (poly[i], poly[(i + 1) % n]);
+            let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+            let len = (dx * dx + dy * dy).sqrt();
+            if len < 1e-9 {
+                continue;
+            }
+            // Inward normal of a counter-clockwise edge.
+            let nrm = [-dy / len, dx / len];
+            let s = (q[0] - a[0]) * nrm[0] + (q[1] - a[1]) * nrm[1] - inset;
+            if s < 0.0 {
+                q = [q[0] - s * nrm[0], q[1] - s * nrm[1]];
+            }
+        }
+    }
+    q
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -118,5 +146,36 @@ mod tests {
         assert_eq!(h.len(), 2);
         assert!((signed_margin([0.5, 0.2], &h) + 0.2).abs() < 1e-12);
         assert_eq!(signed_margin([0.5, 0.0], &h), 0.0);
+    }
+
+    #[test]
+    fn clamp_keeps_inside_points_and_moves_outside_ones_to_the_inset_edge() {
+        let sq = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]];
+        assert_eq!(clamp_into(&sq, [0.5, 0.5], 0.1), [0.5, 0.5]);
+        let out = clamp_into(&sq, [1.5, 0.5], 0.1);
+        assert!(
+            (out[0] - 0.9).abs() < 1e-12 && (out[1] - 0.5).abs() < 1e-12,
+            "{out:?}"
+        );
+        let corner = clamp_into(&sq, [-1.0, -1.0], 0.1);
+        assert!((corner[0] - 0.1).abs() < 1e-12 && (corner[1] - 0.1).abs() < 1e-12);
+        assert_eq!(clamp_into(&sq[..2], [5.0, 5.0], 0.1), [5.0, 5.0]);
+    }
+
+    #[test]
+    fn hull_of_points_with_an_inner_and_a_collinear_one_and_margins() {
+        let pts = [
+            [0.0, 0.0],
+            [2.0, 0.0],
+            [1.0, 0.5],
+            [2.0, 1.0],
+            [0.0, 1.0],
+            [1.0, 0.0],
+        ];
+        let h = convex_hull(&pts);
+        assert_eq!(h, [[0.0, 0.0], [2.0, 0.0], [2.0, 1.0], [0.0, 1.0]]);
+        assert!((signed_margin([1.0, 0.3], &h) - 0.3).abs() < 1e-12);
+        assert!((signed_margin([3.0, 2.0], &h) + 2f64.sqrt()).abs() < 1e-12);
+        assert_eq!(signed_margin([1.0, 0.3], &[]), f64::NEG_INFINITY);
     }
 }
