@@ -30,9 +30,11 @@ G = 9.81
 CHATTER_RAD_S = 1e-2  # RMS foot angular velocity over the last 0.5 s above this = chatter
 
 
-# crates/sim ServoGains nominal values (servo.rs); at dt = 1 ms its step-size limits
-# (Kd <= I/dt, Kp <= 0.5 I/dt^2, I = distal inertia about the axis) leave them unchanged.
-GAITLAB_GAINS = "hip_yaw=300/5,hip_roll=800/40,hip_pitch=800/40,knee=800/40,ankle_pitch=600/10,ankle_roll=600/10"
+# crates/sim ServoGains::nominal() (servo.rs, the default gains of every gaitlab run); at its
+# default dt = 0.5 ms the step-size limits (Kd <= I/dt, Kp <= 0.5 I/dt^2, I = distal inertia
+# about the axis) leave them unchanged; at 1 ms they cap ankle_pitch Kp to about 13450, and the
+# explicit servo chatters there in gaitlab (docs/contact.md).
+GAITLAB_GAINS = "hip_yaw=3000/10,hip_roll=20000/100,hip_pitch=20000/150,knee=20000/150,ankle_pitch=15000/20,ankle_roll=10000/20"
 
 
 def parse_gains(text: str) -> tuple[list[float], list[float]]:

@@ -352,7 +352,7 @@ fn a_saturation_storm_is_flagged() {
         .collect();
     assert!(!knees.is_empty(), "{:?}", out.saturation_storms);
     assert!(
-        out.summary.joints["l_knee"].saturations as f64 * harness::WALK_DT >= harness::STORM_TIME
+        out.summary.joints["l_knee"].saturations as f64 * sim::DEFAULT_DT >= harness::STORM_TIME
     );
     if out.summary.fell {
         assert!(

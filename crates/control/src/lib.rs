@@ -14,7 +14,7 @@ use model::{NUM_JOINTS, RobotModel};
 use planner::PatternSample;
 use sim::SimState;
 
-pub use walk::{ControlParams, ControlTerms, WALK_DT, WalkController, walking_gains};
+pub use walk::{ControlParams, ControlTerms, WalkController};
 
 /// What a controller asks of the joint servo for the next control period.
 #[derive(Debug, Clone, Copy, PartialEq)]

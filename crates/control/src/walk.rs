@@ -24,39 +24,7 @@ use model::polygon::clamp_into;
 use model::{NUM_JOINTS, RobotModel, Side, Terrain};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector2, Vector3};
 use planner::{Contact, PatternSample};
-use sim::{ServoGains, SimState};
-
-/// The default simulator time step for walking, s: with the walking gains the explicit servo
-/// of the light feet chatters at 1 ms and does not at 0.5 ms (`docs/control.md`).
-pub const WALK_DT: f64 = 5.0e-4;
-
-/// Walking servo gains (Kp N m/rad, Kd N m s/rad) per leg joint, proximal to distal: hip yaw,
-/// hip roll, hip pitch, knee, ankle pitch, ankle roll.
-const WALK_GAINS: [(f64, f64); 6] = [
-    (3000.0, 10.0),
-    (20000.0, 100.0),
-    (20000.0, 150.0),
-    (20000.0, 150.0),
-    (15000.0, 20.0),
-    (10000.0, 20.0),
-];
-
-/// The default servo gains for walking at time step `dt`: the walking gain table limited like
-/// [`sim::ServoGains::default_for`] (Kd ≤ I/dt, Kp ≤ 0.5·I/dt², I the distal inertia about the
-/// joint axis) so that a larger `dt` still gives a stable explicit servo.
-pub fn walking_gains(model: &RobotModel, dt: f64) -> ServoGains {
-    let mut g = ServoGains {
-        kp: [0.0; NUM_JOINTS],
-        kd: [0.0; NUM_JOINTS],
-    };
-    for i in 0..NUM_JOINTS {
-        let (kp, kd) = WALK_GAINS[i % 6];
-        let inertia = sim::joint_inertia(model, i);
-        g.kp[i] = kp.min(0.5 * inertia / (dt * dt));
-        g.kd[i] = kd.min(inertia / dt);
-    }
-    g
-}
+use sim::SimState;
 
 /// Low-pass time constant of the planned CoM acceleration, s.
 const ACC_TIME: f64 = 0.02;

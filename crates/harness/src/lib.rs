@@ -17,8 +17,7 @@ mod sweep;
 
 pub use bench::bench;
 pub use control::{
-    ControlParams, ControlTerms, Controller, OpenLoop, ServoCommand, WALK_DT, WalkController,
-    walking_gains,
+    ControlParams, ControlTerms, Controller, OpenLoop, ServoCommand, WalkController,
 };
 pub use error::HarnessError;
 pub use model_report::model_summary;

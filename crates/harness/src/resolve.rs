@@ -673,12 +673,12 @@ fn resolve_sim(c: &Checker<'_>, model: &RobotModel) -> Result<sim::SimConfig, Ha
     cfg.dt = c.num(
         "sim.dt",
         &f.sim.dt,
-        control::WALK_DT,
+        sim::DEFAULT_DT,
         Bound::Open(0.0),
         Bound::Closed(0.01),
         "s",
     )?;
-    cfg.gains = control::walking_gains(model, cfg.dt);
+    cfg.gains = sim::ServoGains::default_for(model, cfg.dt);
     cfg.servo = match c.choice(
         "sim.servo",
         &f.sim.servo,

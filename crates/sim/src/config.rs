@@ -5,10 +5,11 @@ use model::RobotModel;
 use crate::contact::ContactParams;
 use crate::servo::ServoGains;
 
-/// The default time step, s. Chosen by the stability study in `docs/simulator.md`: with the
-/// semi-implicit contact damping the standing feet do not chatter at this step (test
-/// `robot::feet_do_not_chatter_at_the_default_step`).
-pub const DEFAULT_DT: f64 = 1.0e-3;
+/// The default time step, s (scenario key `sim.dt`): the largest step at which the explicit
+/// servo with the default gains ([`ServoGains::default_for`]) keeps the light feet quiet; at
+/// 1 ms the ankle servos chatter (test `robot::default_step_is_the_largest_candidate_without_chatter`,
+/// `docs/contact.md`; the walk's time-step study is in `docs/performance.md`).
+pub const DEFAULT_DT: f64 = 5.0e-4;
 
 /// Standard gravity, m/s² (the model's, shared with the planner).
 pub use model::STANDARD_GRAVITY;

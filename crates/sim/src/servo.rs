@@ -1,6 +1,6 @@
 //! Joint commands and the PD servo's gains.
 
-use model::{JOINT_NAMES, LegJoint, NUM_JOINTS, RobotModel};
+use model::{JOINT_NAMES, NUM_JOINTS, RobotModel};
 use nalgebra::{Isometry3, Point3};
 
 /// What drives the joints for one step.
@@ -28,39 +28,41 @@ pub struct ServoGains {
     pub kd: [f64; NUM_JOINTS],
 }
 
-/// Nominal (Kp, Kd) per leg joint before the step-size limits.
-fn nominal(j: LegJoint) -> (f64, f64) {
-    match j {
-        LegJoint::HipYaw => (300.0, 5.0),
-        LegJoint::HipRoll | LegJoint::HipPitch | LegJoint::Knee => (800.0, 40.0),
-        LegJoint::AnklePitch | LegJoint::AnkleRoll => (600.0, 10.0),
-    }
-}
-
-const LEG: [LegJoint; 6] = [
-    LegJoint::HipYaw,
-    LegJoint::HipRoll,
-    LegJoint::HipPitch,
-    LegJoint::Knee,
-    LegJoint::AnklePitch,
-    LegJoint::AnkleRoll,
+/// The servo's nominal gains (Kp N·m/rad, Kd N·m·s/rad) per leg joint before the step-size
+/// limits, proximal to distal: hip yaw, hip roll, hip pitch, knee, ankle pitch, ankle roll. A
+/// stiff position servo, as the walking pattern needs (`docs/control.md`: with softer gains the
+/// knees sag in the planned crouch and the robot tips over while standing). At the default step
+/// [`crate::DEFAULT_DT`] the limits of [`ServoGains::default_for`] do not bite.
+const NOMINAL: [(f64, f64); 6] = [
+    (3000.0, 10.0),
+    (20000.0, 100.0),
+    (20000.0, 150.0),
+    (20000.0, 150.0),
+    (15000.0, 20.0),
+    (10000.0, 20.0),
 ];
 
 impl ServoGains {
-    /// Gains for `model` at time step `dt`: nominal values (hip yaw 300/5, hip roll, hip pitch
-    /// and knee 800/40, ankles 600/10, in N·m/rad and N·m·s/rad) limited for the explicit servo to
-    /// Kd ≤ I/dt (half the stability bound 2I/dt) and Kp ≤ 0.5·I/dt² (ω·dt ≤ 0.7), where I is
-    /// [`joint_inertia`] (the distal subtree about the joint axis in the zero posture).
-    pub fn default_for(model: &RobotModel, dt: f64) -> ServoGains {
-        let mut kp = [0.0; NUM_JOINTS];
-        let mut kd = [0.0; NUM_JOINTS];
-        for i in 0..NUM_JOINTS {
-            let (p, d) = nominal(LEG[i % 6]);
-            let inertia = joint_inertia(model, i);
-            kd[i] = d.min(inertia / dt);
-            kp[i] = p.min(0.5 * inertia / (dt * dt));
+    /// The nominal gains ([`NOMINAL`] on both legs), without any step-size limit.
+    pub fn nominal() -> ServoGains {
+        ServoGains {
+            kp: std::array::from_fn(|i| NOMINAL[i % 6].0),
+            kd: std::array::from_fn(|i| NOMINAL[i % 6].1),
         }
-        ServoGains { kp, kd }
+    }
+
+    /// Gains for `model` at time step `dt`: the [`ServoGains::nominal`] values limited for the
+    /// explicit servo to Kd ≤ I/dt (half the stability bound 2I/dt) and Kp ≤ 0.5·I/dt²
+    /// (ω·dt ≤ 0.7), where I is [`joint_inertia`] (the distal subtree about the joint axis in
+    /// the zero posture), so that a larger `dt` still gives a stable explicit servo.
+    pub fn default_for(model: &RobotModel, dt: f64) -> ServoGains {
+        let mut g = ServoGains::nominal();
+        for i in 0..NUM_JOINTS {
+            let inertia = joint_inertia(model, i);
+            g.kp[i] = g.kp[i].min(0.5 * inertia / (dt * dt));
+            g.kd[i] = g.kd[i].min(inertia / dt);
+        }
+        g
     }
 }
 

@@ -504,22 +504,6 @@ fn rapier_poses_match_the_model_kinematics_for_the_measured_angles() {
     }
 }
 
-/// Stiff walking-type gains (Kp up to 20000 N m/rad), uncapped.
-fn stiff_gains() -> ServoGains {
-    let per_leg: [(f64, f64); 6] = [
-        (3000.0, 10.0),
-        (20000.0, 100.0),
-        (20000.0, 150.0),
-        (20000.0, 150.0),
-        (15000.0, 20.0),
-        (10000.0, 20.0),
-    ];
-    ServoGains {
-        kp: std::array::from_fn(|i| per_leg[i % 6].0),
-        kd: std::array::from_fn(|i| per_leg[i % 6].1),
-    }
-}
-
 /// Stands 2 s; returns the mean left-knee torque over the last 0.5 s (or None on a fall).
 fn mean_knee_torque(cfg: SimConfig) -> Option<f64> {
     let dt = cfg.dt;
@@ -550,7 +534,7 @@ fn implicit_servo_holds_stiff_gains_at_large_steps() {
     let cfg = |dt: f64, mode: sim::ServoMode| {
         let mut c = SimConfig::default_for(&model);
         c.dt = dt;
-        c.gains = stiff_gains();
+        c.gains = ServoGains::nominal();
         c.servo = mode;
         c
     };
