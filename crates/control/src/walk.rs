@@ -280,7 +280,32 @@ impl WalkController {
         self.q = r.q;
         self.qd = r.qd;
         self.tau_ff = [0.0; NUM_JOINTS];
-        // Planned whole-body centre of mass and its velocity (backward difference).
+        let (c_ref, cd_ref) = self.planned_com(model, r);
+        let share = planned_load_share(r);
+        if self.params.feedforward {
+            self.feedforward(model, r, share);
+        }
+        if !self.params.enabled {
+            return (self.q, self.qd);
+        }
+        self.estimate_drift(model, r, st, share);
+        let trunk = self.balance(r, st, c_ref, cd_ref);
+        if self.params.foot_placement {
+            self.place_swing_foot(model, r, st, share);
+        }
+        self.guard_clearance(model, r);
+        self.leg_targets(model, r, &trunk);
+        self.feed_correction_rate(r);
+        (self.q, self.qd)
+    }
+
+    /// The planned whole-body centre of mass and its velocity (backward difference over one
+    /// tick); updates the low-passed planned CoM acceleration of the feed-forward.
+    fn planned_com(
+        &mut self,
+        model: &RobotModel,
+        r: &PatternSample,
+    ) -> (Vector3<f64>, Vector3<f64>) {
         model.forward_kinematics_into(&r.world_from_trunk, &r.q, &mut self.poses);
         let c_ref = model.center_of_mass(&self.poses);
         let cd_ref = match self.prev_com_ref {
@@ -293,18 +318,20 @@ impl WalkController {
             self.cdd_ref += a * ((cd_ref - prev) / self.dt - self.cdd_ref);
         }
         self.prev_cd_ref = Some(cd_ref);
-        let share = planned_load_share(r);
-        if self.params.feedforward {
-            self.feedforward(model, r, share);
-        }
-        if !self.params.enabled {
-            return (self.q, self.qd);
-        }
-        let p = self.params;
-        // Drift of the robot from the planned footholds: the load-weighted offset of the
-        // loaded feet's ankles from their planned places, low-passed (T = 50 ms). The
-        // feedback below works in the frame of the feet, so landing a few centimetres off the
-        // plan does not read as a balance error.
+        (c_ref, cd_ref)
+    }
+
+    /// Drift of the robot from the planned footholds: the load-weighted offset of the loaded
+    /// feet's ankles from their planned places, low-passed ([`DRIFT_TIME`]). The feedback works
+    /// in the frame of the feet, so landing a few centimetres off the plan does not read as a
+    /// balance error.
+    fn estimate_drift(
+        &mut self,
+        model: &RobotModel,
+        r: &PatternSample,
+        st: &SimState,
+        share: [f64; 2],
+    ) {
         let mut w_sum = 0.0;
         let mut d_sum = Vector2::zeros();
         for side in Side::BOTH {
@@ -320,6 +347,19 @@ impl WalkController {
             let a = (self.dt / DRIFT_TIME).min(1.0);
             self.drift += a * (d_sum / w_sum - self.drift);
         }
+    }
+
+    /// The stabiliser: DCM feedback to a desired ZMP, ZMP tracking and DCM feedback moving the
+    /// trunk (the integrated offset Δ), trunk attitude feedback. Returns the corrected trunk
+    /// pose and records the tick's [`ControlTerms`].
+    fn balance(
+        &mut self,
+        r: &PatternSample,
+        st: &SimState,
+        c_ref: Vector3<f64>,
+        cd_ref: Vector3<f64>,
+    ) -> Isometry3<f64> {
+        let p = self.params;
         let z_c = (c_ref.z - r.zmp.z).max(0.1);
         let omega = (self.gravity / z_c).sqrt();
         let xi_ref = c_ref.xy() + cd_ref.xy() / omega;
@@ -347,6 +387,13 @@ impl WalkController {
         if n > p.max_offset {
             self.offset *= p.max_offset / n;
         }
+        self.terms = ControlTerms {
+            zmp_desired: p_d,
+            dcm: xi,
+            dcm_ref: xi_ref,
+            offset: self.offset,
+            drift: self.drift,
+        };
         // Trunk attitude error (roll, pitch) in world axes.
         let r_err = st.world_from_trunk.rotation * r.world_from_trunk.rotation.inverse();
         let e = r_err.scaled_axis();
@@ -357,10 +404,13 @@ impl WalkController {
             trunk.translation.vector + Vector3::new(self.offset.x, self.offset.y, 0.0),
         );
         trunk.rotation = tilt * trunk.rotation;
-        if p.foot_placement {
-            self.place_swing_foot(model, r, st, share);
-        }
-        self.guard_clearance(model, r);
+        trunk
+    }
+
+    /// Joint targets: the leg IK from the corrected `trunk` to the planned feet shifted by the
+    /// swing-foot placement and lifted by the clearance guard (a leg whose IK fails keeps its
+    /// planned angles).
+    fn leg_targets(&mut self, model: &RobotModel, r: &PatternSample, trunk: &Isometry3<f64>) {
         let trunk_inv = trunk.inverse();
         for side in Side::BOTH {
             let k = side.index();
@@ -371,15 +421,12 @@ impl WalkController {
                 self.q[k..k + 6].copy_from_slice(&qs);
             }
         }
-        self.terms = ControlTerms {
-            zmp_desired: p_d,
-            dcm: xi,
-            dcm_ref: xi_ref,
-            offset: self.offset,
-            drift: self.drift,
-        };
-        // The correction's own rate joins the planned velocity, so the servo's damping does
-        // not resist the stabiliser's motion.
+    }
+
+    /// The correction's own rate joins the planned velocity, so the servo's damping does not
+    /// resist the stabiliser's motion.
+    fn feed_correction_rate(&mut self, r: &PatternSample) {
+        let p = self.params;
         for i in 0..NUM_JOINTS {
             let c = self.q[i] - r.q[i];
             if self.have_prev {
@@ -388,7 +435,6 @@ impl WalkController {
             self.prev_correction[i] = c;
         }
         self.have_prev = true;
-        (self.q, self.qd)
     }
 
     /// Swing-foot placement: the commanded feet are the planned ones shifted by `place[i]`

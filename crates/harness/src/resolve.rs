@@ -132,27 +132,27 @@ impl Checker<'_> {
         Ok(v as usize)
     }
 
-    fn choice<'c>(
+    /// A word from a closed set: `choices` pairs each allowed word with its value; the first
+    /// is the default.
+    fn word<T: Copy>(
         &self,
         key: &str,
-        s: &'c Option<Spanned<String>>,
-        default: &'c str,
-        allowed: &[&str],
-    ) -> Result<&'c str, HarnessError> {
-        let Some(s) = s else { return Ok(default) };
+        s: &Option<Spanned<String>>,
+        choices: &[(&str, T)],
+    ) -> Result<T, HarnessError> {
+        let Some(s) = s else { return Ok(choices[0].1) };
         let v = s.get_ref().as_str();
-        if allowed.contains(&v) {
-            Ok(v)
-        } else {
-            Err(HarnessError::input(format!(
+        match choices.iter().find(|(w, _)| *w == v) {
+            Some((_, value)) => Ok(*value),
+            None => Err(HarnessError::input(format!(
                 "{}: {key} = \"{v}\" is not allowed: one of {}",
                 self.at(s.span()),
-                allowed
+                choices
                     .iter()
-                    .map(|a| format!("\"{a}\""))
+                    .map(|(w, _)| format!("\"{w}\""))
                     .collect::<Vec<_>>()
                     .join(", ")
-            )))
+            ))),
         }
     }
 }
@@ -321,15 +321,14 @@ fn resolve_gait(c: &Checker<'_>, model: &RobotModel) -> Result<GaitParams, Harne
     let g = &c.sc.file.gait;
     let mut p = GaitParams::for_model(model);
     let reach = model.legs[0].reach().min(model.legs[1].reach());
-    p.start_stance = match c.choice(
+    p.start_stance = c.word(
         "gait.start_stance",
         &g.start_stance,
-        "together",
-        &["together", "apart"],
-    )? {
-        "apart" => Stance::FeetApart,
-        _ => Stance::FeetTogether,
-    };
+        &[
+            ("together", Stance::FeetTogether),
+            ("apart", Stance::FeetApart),
+        ],
+    )?;
     // The planner owns the rule; its range is checked here with the file, line and key.
     let min_steps = planner::min_steps(p.start_stance);
     p.steps = c.int(
@@ -371,6 +370,21 @@ fn resolve_gait(c: &Checker<'_>, model: &RobotModel) -> Result<GaitParams, Harne
         Bound::Open(p.tc),
         "s (the apex lies inside the swing, td < tm < tc)",
     )?;
+    resolve_swing_foot(c, model, &mut p)?;
+    resolve_hip(c, model, &mut p)?;
+    resolve_search(c, &mut p)?;
+    Ok(p)
+}
+
+/// The foot's motion: the foot angles at toe-off and heel contact (q_b, q_f), the apex's place
+/// and height (L_ao, H_ao), and how the swing is splined.
+fn resolve_swing_foot(
+    c: &Checker<'_>,
+    model: &RobotModel,
+    p: &mut GaitParams,
+) -> Result<(), HarnessError> {
+    let g = &c.sc.file.gait;
+    let reach = model.legs[0].reach().min(model.legs[1].reach());
     p.q_b = c.num(
         "gait.q_b",
         &g.q_b,
@@ -396,23 +410,30 @@ fn resolve_gait(c: &Checker<'_>, model: &RobotModel) -> Result<GaitParams, Harne
         "m (inside the stride, 0 < l_ao < 2 ds)",
     )?;
     let sole = model.soles[0];
-    p.apex = match c.choice("gait.apex", &g.apex, "ankle", &["ankle", "sole_clearance"])? {
-        "sole_clearance" => ApexHeight::SoleClearance,
-        _ => ApexHeight::Ankle,
-    };
-    p.pivot = match c.choice("gait.pivot", &g.pivot, "splined", &["splined", "fixed"])? {
-        "fixed" => PivotMode::FixedPivot,
-        _ => PivotMode::Splined,
-    };
-    p.foot_angle = match c.choice(
+    p.apex = c.word(
+        "gait.apex",
+        &g.apex,
+        &[
+            ("ankle", ApexHeight::Ankle),
+            ("sole_clearance", ApexHeight::SoleClearance),
+        ],
+    )?;
+    p.pivot = c.word(
+        "gait.pivot",
+        &g.pivot,
+        &[
+            ("splined", PivotMode::Splined),
+            ("fixed", PivotMode::FixedPivot),
+        ],
+    )?;
+    p.foot_angle = c.word(
         "gait.foot_angle",
         &g.foot_angle,
-        "paper",
-        &["paper", "apex_knot"],
-    )? {
-        "apex_knot" => FootAngle::ApexKnot,
-        _ => FootAngle::Paper,
-    };
+        &[
+            ("paper", FootAngle::Paper),
+            ("apex_knot", FootAngle::ApexKnot),
+        ],
+    )?;
     p.h_ao = match p.apex {
         ApexHeight::Ankle => c.num(
             "gait.h_ao",
@@ -431,6 +452,19 @@ fn resolve_gait(c: &Checker<'_>, model: &RobotModel) -> Result<GaitParams, Harne
             "m (sole clearance at the apex)",
         )?,
     };
+    Ok(())
+}
+
+/// The hip: its height range (H_hmin, H_hmax), the lateral distance of the feet, how the
+/// height is chosen.
+fn resolve_hip(
+    c: &Checker<'_>,
+    model: &RobotModel,
+    p: &mut GaitParams,
+) -> Result<(), HarnessError> {
+    let g = &c.sc.file.gait;
+    let reach = model.legs[0].reach().min(model.legs[1].reach());
+    let sole = model.soles[0];
     let com = model.trunk_com_height();
     let max_hip = com + reach + sole.l_an;
     p.h_hmax = c.num(
@@ -457,29 +491,30 @@ fn resolve_gait(c: &Checker<'_>, model: &RobotModel) -> Result<GaitParams, Harne
         Bound::Closed(1.0),
         "m",
     )?;
-    p.hip_height = match c.choice(
+    let auto = HipHeight::Auto {
+        min_h_hmax: com + sole.l_an + 0.05,
+        max_h_hmax: p.h_hmax,
+        resolution: 0.002,
+    };
+    p.hip_height = c.word(
         "gait.hip_height",
         &g.hip_height,
-        "fixed",
-        &["fixed", "auto"],
-    )? {
-        "auto" => HipHeight::Auto {
-            min_h_hmax: com + sole.l_an + 0.05,
-            max_h_hmax: p.h_hmax,
-            resolution: 0.002,
-        },
-        _ => HipHeight::Fixed,
-    };
+        &[("fixed", HipHeight::Fixed), ("auto", auto)],
+    )?;
+    Ok(())
+}
+
+/// The hip-motion search (eqs. 11–12): method and grid resolution.
+fn resolve_search(c: &Checker<'_>, p: &mut GaitParams) -> Result<(), HarnessError> {
     let s = &c.sc.file.search;
-    p.search.method = match c.choice(
+    p.search.method = c.word(
         "search.method",
         &s.method,
-        "refined",
-        &["refined", "exhaustive"],
-    )? {
-        "exhaustive" => SearchMethod::Exhaustive,
-        _ => SearchMethod::CoarseToFine,
-    };
+        &[
+            ("refined", SearchMethod::CoarseToFine),
+            ("exhaustive", SearchMethod::Exhaustive),
+        ],
+    )?;
     // The grid spans (0, ds/2) per axis: bound its size so a typo cannot ask for 10^12 plans.
     let min_res = p.ds / 2.0 / 200.0;
     let r = c.num(
@@ -492,179 +527,202 @@ fn resolve_gait(c: &Checker<'_>, model: &RobotModel) -> Result<GaitParams, Harne
     )?;
     p.search.resolution_x = r;
     p.search.resolution_y = r;
-    Ok(p)
+    Ok(())
 }
 
+/// Half the width of the ground the terrain builders lay down, m (y from −1 to 1).
+const HALF_WIDTH: f64 = 1.0;
+
 fn resolve_terrain(c: &Checker<'_>, gait: &GaitParams) -> Result<Terrain, HarnessError> {
-    let t = &c.sc.file.terrain;
-    let mut terrain = Terrain::flat();
-    let half = 1.0;
-    match c.choice(
-        "terrain.kind",
-        &t.kind,
-        "flat",
-        &["flat", "slopes", "stairs", "patches"],
-    )? {
-        "slopes" => {
-            let lim = Bound::Open(FRAC_PI_2 / 2.0);
-            let neg = Bound::Open(-FRAC_PI_2 / 2.0);
-            let left = c.num(
-                "terrain.left_slope",
-                &t.left_slope,
-                0.2,
-                neg,
-                lim,
-                "rad (|slope| < pi/4)",
-            )?;
-            let right = c.num(
-                "terrain.right_slope",
-                &t.right_slope,
-                -0.2,
-                neg,
-                lim,
-                "rad (|slope| < pi/4)",
-            )?;
-            let len = c.num(
-                "terrain.patch_length",
-                &t.patch_length,
-                0.3,
-                Bound::Open(0.0),
-                Bound::Closed(gait.ds.max(1e-6) * 2.0),
-                "m",
-            )?;
-            // A sloped wedge under every foothold of each foot (Fig. 6), none elsewhere, so
-            // a swinging foot never passes over a wedge it does not step on. Each wedge rises
-            // from the floor at its low edge (it never dips below the floor, so leaving it
-            // is no step up) and is centred on the foothold's ankle x.
-            let footholds = |side_left: bool| -> Vec<f64> {
-                // Feet together: both start at 0; the right foot then steps to D_s, 3 D_s, …,
-                // the left to 2 D_s, 4 D_s, …; the last step is a half step. Feet apart: the
-                // right foot starts at 0, the left at D_s, then every foot moves 2 D_s.
-                let mut xs = Vec::new();
-                let (first_right, first_left) = match gait.start_stance {
-                    Stance::FeetTogether => (1i64, 2i64),
-                    Stance::FeetApart => (0, 1),
-                };
-                if gait.start_stance == Stance::FeetTogether {
-                    xs.push(0.0);
-                }
-                let first = if side_left { first_left } else { first_right };
-                let mut k = first;
-                while k <= gait.steps as i64 + 1 {
-                    xs.push(k as f64 * gait.ds);
-                    k += 2;
-                }
-                xs
-            };
-            for (slope, y0, y1, is_left) in [(left, 0.0, half, true), (right, -half, 0.0, false)] {
-                for xc in footholds(is_left) {
-                    let (x_min, x_max) = (xc - len / 2.0, xc + len / 2.0);
-                    // The low edge is at floor level.
-                    let x_ref = if slope >= 0.0 { x_min } else { x_max };
-                    terrain.patches.push(Patch {
-                        x_min,
-                        x_max,
-                        y_min: y0,
-                        y_max: y1,
-                        z0: 0.0,
-                        x_ref,
-                        slope,
-                    });
-                }
-            }
-        }
-        "stairs" => {
-            let x_start = c.num(
-                "terrain.x_start",
-                &t.x_start,
-                0.25,
-                Bound::None,
-                Bound::None,
-                "m",
-            )?;
-            let tread = c.num(
-                "terrain.tread",
-                &t.tread,
-                gait.ds,
-                Bound::Open(0.0),
-                Bound::Closed(5.0),
-                "m",
-            )?;
-            let rise = c.num(
-                "terrain.rise",
-                &t.rise,
-                0.05,
-                Bound::Closed(-0.5),
-                Bound::Closed(0.5),
-                "m",
-            )?;
-            let count = c.int("terrain.count", &t.count, 4, 1, 1000)?;
-            terrain = Terrain::stairs(x_start, tread, rise, count, 10.0, half);
-        }
-        _ => {}
+    #[derive(Clone, Copy)]
+    enum Kind {
+        Flat,
+        Slopes,
+        Stairs,
+        Patches,
     }
+    let t = &c.sc.file.terrain;
+    let kinds = [
+        ("flat", Kind::Flat),
+        ("slopes", Kind::Slopes),
+        ("stairs", Kind::Stairs),
+        ("patches", Kind::Patches),
+    ];
+    let mut terrain = match c.word("terrain.kind", &t.kind, &kinds)? {
+        Kind::Slopes => Terrain {
+            patches: slope_wedges(c, gait)?,
+        },
+        Kind::Stairs => stairs(c, gait)?,
+        // `[[terrain.patch]]` entries add to any kind; "patches" is a floor with only those.
+        Kind::Flat | Kind::Patches => Terrain::flat(),
+    };
     for (i, p) in t.patch.iter().enumerate() {
-        let key = |k: &str| format!("terrain.patch[{i}].{k}");
-        let x_min = *p.x_min.get_ref();
-        let x_max = c.num(
-            &key("x_max"),
-            &Some(p.x_max.clone()),
-            0.0,
-            Bound::Open(x_min),
-            Bound::None,
-            "m (greater than x_min)",
-        )?;
-        let y_min = c.num(
-            &key("y_min"),
-            &p.y_min,
-            -half,
-            Bound::None,
-            Bound::None,
-            "m",
-        )?;
-        let y_max = c.num(
-            &key("y_max"),
-            &p.y_max,
-            half,
-            Bound::Open(y_min),
-            Bound::None,
-            "m (greater than y_min)",
-        )?;
-        let z0 = c.num(
-            &key("z0"),
-            &Some(p.z0.clone()),
-            0.0,
-            Bound::Closed(-1.0),
-            Bound::Closed(1.0),
-            "m",
-        )?;
-        let x_ref = c.num(
-            &key("x_ref"),
-            &p.x_ref,
-            x_min,
-            Bound::None,
-            Bound::None,
-            "m",
-        )?;
-        let slope = c.num(
-            &key("slope"),
-            &p.slope,
-            0.0,
-            Bound::Open(-FRAC_PI_2 / 2.0),
-            Bound::Open(FRAC_PI_2 / 2.0),
-            "rad",
-        )?;
-        terrain.patches.push(Patch {
-            x_min,
-            x_max,
-            y_min,
-            y_max,
-            z0,
-            x_ref,
-            slope,
-        });
+        terrain.patches.push(patch(c, i, p)?);
     }
     Ok(terrain)
+}
+
+/// Ankle x of every foothold of one foot: feet together, both start at 0; the right foot then
+/// steps to D_s, 3 D_s, …, the left to 2 D_s, 4 D_s, …; the last step is a half step. Feet
+/// apart: the right foot starts at 0, the left at D_s, then every foot moves 2 D_s.
+fn footholds(gait: &GaitParams, left: bool) -> Vec<f64> {
+    let (first_right, first_left) = match gait.start_stance {
+        Stance::FeetTogether => (1i64, 2i64),
+        Stance::FeetApart => (0, 1),
+    };
+    let mut xs = Vec::new();
+    if gait.start_stance == Stance::FeetTogether {
+        xs.push(0.0);
+    }
+    let mut k = if left { first_left } else { first_right };
+    while k <= gait.steps as i64 + 1 {
+        xs.push(k as f64 * gait.ds);
+        k += 2;
+    }
+    xs
+}
+
+/// `terrain.kind = "slopes"` (Fig. 6): a sloped wedge under every foothold of each foot, none
+/// elsewhere, so a swinging foot never passes over a wedge it does not step on. Each wedge
+/// rises from the floor at its low edge (it never dips below the floor, so leaving it is no
+/// step up) and is centred on the foothold's ankle x.
+fn slope_wedges(c: &Checker<'_>, gait: &GaitParams) -> Result<Vec<Patch>, HarnessError> {
+    let t = &c.sc.file.terrain;
+    let lim = Bound::Open(FRAC_PI_2 / 2.0);
+    let neg = Bound::Open(-FRAC_PI_2 / 2.0);
+    let unit = "rad (|slope| < pi/4)";
+    let left = c.num("terrain.left_slope", &t.left_slope, 0.2, neg, lim, unit)?;
+    let right = c.num("terrain.right_slope", &t.right_slope, -0.2, neg, lim, unit)?;
+    let len = c.num(
+        "terrain.patch_length",
+        &t.patch_length,
+        0.3,
+        Bound::Open(0.0),
+        Bound::Closed(gait.ds.max(1e-6) * 2.0),
+        "m",
+    )?;
+    let mut wedges = Vec::new();
+    let sides = [
+        (left, 0.0, HALF_WIDTH, true),
+        (right, -HALF_WIDTH, 0.0, false),
+    ];
+    for (slope, y_min, y_max, is_left) in sides {
+        for xc in footholds(gait, is_left) {
+            let (x_min, x_max) = (xc - len / 2.0, xc + len / 2.0);
+            // The low edge is at floor level.
+            let x_ref = if slope >= 0.0 { x_min } else { x_max };
+            wedges.push(Patch {
+                x_min,
+                x_max,
+                y_min,
+                y_max,
+                z0: 0.0,
+                x_ref,
+                slope,
+            });
+        }
+    }
+    Ok(wedges)
+}
+
+/// `terrain.kind = "stairs"`: `count` steps of `rise` every `tread` from `x_start`.
+fn stairs(c: &Checker<'_>, gait: &GaitParams) -> Result<Terrain, HarnessError> {
+    let t = &c.sc.file.terrain;
+    let x_start = c.num(
+        "terrain.x_start",
+        &t.x_start,
+        0.25,
+        Bound::None,
+        Bound::None,
+        "m",
+    )?;
+    let tread = c.num(
+        "terrain.tread",
+        &t.tread,
+        gait.ds,
+        Bound::Open(0.0),
+        Bound::Closed(5.0),
+        "m",
+    )?;
+    let rise = c.num(
+        "terrain.rise",
+        &t.rise,
+        0.05,
+        Bound::Closed(-0.5),
+        Bound::Closed(0.5),
+        "m",
+    )?;
+    let count = c.int("terrain.count", &t.count, 4, 1, 1000)?;
+    Ok(Terrain::stairs(
+        x_start, tread, rise, count, 10.0, HALF_WIDTH,
+    ))
+}
+
+/// One `[[terrain.patch]]` entry (index `i`).
+fn patch(
+    c: &Checker<'_>,
+    i: usize,
+    p: &crate::scenario::PatchSection,
+) -> Result<Patch, HarnessError> {
+    let key = |k: &str| format!("terrain.patch[{i}].{k}");
+    let x_min = *p.x_min.get_ref();
+    let x_max = c.num(
+        &key("x_max"),
+        &Some(p.x_max.clone()),
+        0.0,
+        Bound::Open(x_min),
+        Bound::None,
+        "m (greater than x_min)",
+    )?;
+    let y_min = c.num(
+        &key("y_min"),
+        &p.y_min,
+        -HALF_WIDTH,
+        Bound::None,
+        Bound::None,
+        "m",
+    )?;
+    let y_max = c.num(
+        &key("y_max"),
+        &p.y_max,
+        HALF_WIDTH,
+        Bound::Open(y_min),
+        Bound::None,
+        "m (greater than y_min)",
+    )?;
+    let z0 = c.num(
+        &key("z0"),
+        &Some(p.z0.clone()),
+        0.0,
+        Bound::Closed(-1.0),
+        Bound::Closed(1.0),
+        "m",
+    )?;
+    let x_ref = c.num(
+        &key("x_ref"),
+        &p.x_ref,
+        x_min,
+        Bound::None,
+        Bound::None,
+        "m",
+    )?;
+    let slope = c.num(
+        &key("slope"),
+        &p.slope,
+        0.0,
+        Bound::Open(-FRAC_PI_2 / 2.0),
+        Bound::Open(FRAC_PI_2 / 2.0),
+        "rad",
+    )?;
+    Ok(Patch {
+        x_min,
+        x_max,
+        y_min,
+        y_max,
+        z0,
+        x_ref,
+        slope,
+    })
 }
 
 fn resolve_sim(c: &Checker<'_>, model: &RobotModel) -> Result<sim::SimConfig, HarnessError> {
@@ -679,24 +737,22 @@ fn resolve_sim(c: &Checker<'_>, model: &RobotModel) -> Result<sim::SimConfig, Ha
         "s",
     )?;
     cfg.gains = sim::ServoGains::default_for(model, cfg.dt);
-    cfg.servo = match c.choice(
+    cfg.servo = c.word(
         "sim.servo",
         &f.sim.servo,
-        "explicit",
-        &["explicit", "implicit"],
-    )? {
-        "implicit" => sim::ServoMode::Implicit,
-        _ => sim::ServoMode::Explicit,
-    };
-    cfg.effort_limit = match c.choice(
+        &[
+            ("explicit", sim::ServoMode::Explicit),
+            ("implicit", sim::ServoMode::Implicit),
+        ],
+    )?;
+    cfg.effort_limit = c.word(
         "sim.effort_limit",
         &f.sim.effort_limit,
-        "clip",
-        &["clip", "report"],
-    )? {
-        "report" => sim::EffortLimit::Report,
-        _ => sim::EffortLimit::Clip,
-    };
+        &[
+            ("clip", sim::EffortLimit::Clip),
+            ("report", sim::EffortLimit::Report),
+        ],
+    )?;
     let k = &f.contact;
     let d = cfg.contact;
     cfg.contact.e_m = c.num(
@@ -731,8 +787,14 @@ fn resolve_sim(c: &Checker<'_>, model: &RobotModel) -> Result<sim::SimConfig, Ha
         Bound::Closed(10.0),
         "",
     )?;
-    match c.choice("contact.law", &k.law, "hertz", &["hertz", "spring_damper"])? {
-        "spring_damper" => {
+    #[derive(Clone, Copy)]
+    enum Law {
+        Hertz,
+        SpringDamper,
+    }
+    let law = [("hertz", Law::Hertz), ("spring_damper", Law::SpringDamper)];
+    match c.word("contact.law", &k.law, &law)? {
+        Law::SpringDamper => {
             let kf = c.num(
                 "contact.k_f",
                 &k.k_f,
@@ -751,7 +813,7 @@ fn resolve_sim(c: &Checker<'_>, model: &RobotModel) -> Result<sim::SimConfig, Ha
             )?;
             cfg.contact.model = sim::NormalLaw::SpringDamper { k: kf, d: df };
         }
-        _ => cfg.contact.model = sim::NormalLaw::Hertz,
+        Law::Hertz => cfg.contact.model = sim::NormalLaw::Hertz,
     }
     for (table, gains, key) in [
         (&f.servo.kp, &mut cfg.gains.kp, "servo.kp"),
