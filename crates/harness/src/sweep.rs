@@ -232,45 +232,7 @@ impl Sweep {
         }
         let mut axes: Vec<(String, Vec<toml::Value>)> = Vec::new();
         for (i, a) in file.axis.iter().enumerate() {
-            let vals = match (&a.values, a.range) {
-                (Some(v), None) if !v.is_empty() => v.clone(),
-                (None, Some([start, stop, step])) => {
-                    if !(step.is_finite()
-                        && step > 0.0
-                        && start.is_finite()
-                        && stop.is_finite()
-                        && stop >= start)
-                    {
-                        return Err(HarnessError::input(format!(
-                            "{src}: axis[{i}] ({}): range = [start, stop, step] needs step > 0 and stop >= start",
-                            a.key
-                        )));
-                    }
-                    let n = ((stop - start) / step + 1e-9).floor() as usize + 1;
-                    if n > MAX_CASES {
-                        return Err(HarnessError::input(format!(
-                            "{src}: axis[{i}] ({}): {n} values, allowed at most {MAX_CASES}",
-                            a.key
-                        )));
-                    }
-                    // Rounded to 12 significant digits: 0.145, not 0.14500000000000002, in the
-                    // case labels and scenario text.
-                    (0..n)
-                        .map(|k| {
-                            let v = start + k as f64 * step;
-                            let scale = 10f64.powi(11 - v.abs().max(1e-300).log10().floor() as i32);
-                            toml::Value::Float((v * scale).round() / scale)
-                        })
-                        .collect()
-                }
-                _ => {
-                    return Err(HarnessError::input(format!(
-                        "{src}: axis[{i}] ({}): give either a non-empty `values` list or `range = [start, stop, step]`",
-                        a.key
-                    )));
-                }
-            };
-            axes.push((a.key.clone(), vals));
+            axes.push((a.key.clone(), axis_values(&src, i, a)?));
         }
         let total = axes
             .iter()
@@ -281,54 +243,10 @@ impl Sweep {
                 "{src}: the grid has {total} cases, allowed at most {MAX_CASES}"
             )));
         }
+        let name = file.name.as_deref().unwrap_or("sweep");
         let mut cases = Vec::with_capacity(total);
         for index in 0..total {
-            let mut rem = index;
-            let mut pick = vec![0usize; axes.len()];
-            for k in (0..axes.len()).rev() {
-                pick[k] = rem % axes[k].1.len();
-                rem /= axes[k].1.len();
-            }
-            let mut t = base.clone();
-            let mut values = Vec::new();
-            for (k, (key, vals)) in axes.iter().enumerate() {
-                let v = vals[pick[k]].clone();
-                set_dotted(&mut t, key, v.clone())
-                    .map_err(|e| HarnessError::input(format!("{src}: axis key {key}: {e}")))?;
-                // A table value sweeps several keys together: one column per sub-key.
-                match &v {
-                    toml::Value::Table(t) => {
-                        for (sub, sv) in t {
-                            values.push((format!("{key}.{sub}"), value_text(sv)));
-                        }
-                    }
-                    _ => values.push((key.clone(), value_text(&v))),
-                }
-            }
-            let id = format!("c{index:04}");
-            t.insert(
-                "name".into(),
-                toml::Value::String(format!("{}-{id}", file.name.as_deref().unwrap_or("sweep"))),
-            );
-            let scenario_text =
-                toml::to_string(&t).map_err(|e| HarnessError::input(format!("{src}: {e}")))?;
-            let case_name = format!(
-                "{src} case {id} ({})",
-                values
-                    .iter()
-                    .map(|(k, v)| format!("{k} = {v}"))
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            );
-            let mut sc = LoadedScenario::from_str(&scenario_text, &case_name)?;
-            sc.base_dir = base_dir.clone();
-            crate::resolve::resolve(&sc)?;
-            cases.push(Case {
-                index,
-                id,
-                values,
-                scenario_text,
-            });
+            cases.push(grid_case(&src, &base, &base_dir, &axes, name, index)?);
         }
         let plot_joints = file.plot_joints.clone().unwrap_or_else(|| {
             vec![
@@ -355,6 +273,104 @@ impl Sweep {
             cases,
         })
     }
+}
+
+/// The values of sweep axis `i`: its `values` list, or its `range = [start, stop, step]`
+/// (at most [`MAX_CASES`] values, each rounded to 12 significant digits).
+fn axis_values(src: &str, i: usize, a: &Axis) -> Result<Vec<toml::Value>, HarnessError> {
+    Ok(match (&a.values, a.range) {
+        (Some(v), None) if !v.is_empty() => v.clone(),
+        (None, Some([start, stop, step])) => {
+            if !(step.is_finite()
+                && step > 0.0
+                && start.is_finite()
+                && stop.is_finite()
+                && stop >= start)
+            {
+                return Err(HarnessError::input(format!(
+                    "{src}: axis[{i}] ({}): range = [start, stop, step] needs step > 0 and stop >= start",
+                    a.key
+                )));
+            }
+            let n = ((stop - start) / step + 1e-9).floor() as usize + 1;
+            if n > MAX_CASES {
+                return Err(HarnessError::input(format!(
+                    "{src}: axis[{i}] ({}): {n} values, allowed at most {MAX_CASES}",
+                    a.key
+                )));
+            }
+            // Rounded to 12 significant digits: 0.145, not 0.14500000000000002, in the
+            // case labels and scenario text.
+            (0..n)
+                .map(|k| {
+                    let v = start + k as f64 * step;
+                    let scale = 10f64.powi(11 - v.abs().max(1e-300).log10().floor() as i32);
+                    toml::Value::Float((v * scale).round() / scale)
+                })
+                .collect()
+        }
+        _ => {
+            return Err(HarnessError::input(format!(
+                "{src}: axis[{i}] ({}): give either a non-empty `values` list or `range = [start, stop, step]`",
+                a.key
+            )));
+        }
+    })
+}
+
+/// Case `index` of the grid (the last axis varies fastest): the base scenario with the
+/// case's axis values set, checked like a scenario file.
+fn grid_case(
+    src: &str,
+    base: &toml::Table,
+    base_dir: &Path,
+    axes: &[(String, Vec<toml::Value>)],
+    name: &str,
+    index: usize,
+) -> Result<Case, HarnessError> {
+    let mut rem = index;
+    let mut pick = vec![0usize; axes.len()];
+    for k in (0..axes.len()).rev() {
+        pick[k] = rem % axes[k].1.len();
+        rem /= axes[k].1.len();
+    }
+    let mut t = base.clone();
+    let mut values = Vec::new();
+    for (k, (key, vals)) in axes.iter().enumerate() {
+        let v = vals[pick[k]].clone();
+        set_dotted(&mut t, key, v.clone())
+            .map_err(|e| HarnessError::input(format!("{src}: axis key {key}: {e}")))?;
+        // A table value sweeps several keys together: one column per sub-key.
+        match &v {
+            toml::Value::Table(t) => {
+                for (sub, sv) in t {
+                    values.push((format!("{key}.{sub}"), value_text(sv)));
+                }
+            }
+            _ => values.push((key.clone(), value_text(&v))),
+        }
+    }
+    let id = format!("c{index:04}");
+    t.insert("name".into(), toml::Value::String(format!("{name}-{id}")));
+    let scenario_text =
+        toml::to_string(&t).map_err(|e| HarnessError::input(format!("{src}: {e}")))?;
+    let case_name = format!(
+        "{src} case {id} ({})",
+        values
+            .iter()
+            .map(|(k, v)| format!("{k} = {v}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    let mut sc = LoadedScenario::from_str(&scenario_text, &case_name)?;
+    sc.base_dir = base_dir.to_path_buf();
+    crate::resolve::resolve(&sc)?;
+    Ok(Case {
+        index,
+        id,
+        values,
+        scenario_text,
+    })
 }
 
 /// A swept value as table text: strings without their TOML quotes.
@@ -952,38 +968,15 @@ fn csv_field(s: &str) -> String {
     }
 }
 
-/// Writes `summary.csv` and the plots of every case under `out/cases`, in grid order; fails,
-/// naming them, if a case of the manifest is missing or incomplete.
-pub fn finalize(out: &Path) -> Result<String, HarnessError> {
-    let m = read_manifest(out)?;
-    let missing = missing_cases(out, &m);
-    if !missing.is_empty() {
-        return Err(HarnessError::input(format!(
-            "{}: {} of {} cases are missing or incomplete ({}): run every shard, then merge their folders",
-            out.display(),
-            missing.len(),
-            m.cases.len(),
-            missing.join(", ")
-        )));
-    }
-    let mut cases = Vec::new();
-    for row in &m.cases {
-        let id = row.get("id").cloned().unwrap_or_default();
-        cases.push(read_case(
-            out,
-            &id,
-            &m.keys,
-            row,
-            m.cases.len() <= PLOT_CASES,
-        )?);
-    }
-    // summary.csv: one row per case and joint; a case without a plan is one row with its reason.
+/// `summary.csv`: one row per case and joint; a case without a plan is one row with its
+/// reason.
+fn summary_csv(keys: &[String], cases: &[CaseData]) -> String {
     let mut csv = String::from("case");
-    for k in &m.keys {
+    for k in keys {
         let _ = write!(csv, ",{k}");
     }
     csv.push_str(",joint,peak_torque_nm,peak_speed_rad_s,peak_power_w,rms_torque_nm,max_tracking_error_rad,saturations,peak_torque_window_nm,peak_speed_window_rad_s,p99_torque_nm,p99_speed_rad_s,time_above_effort_s,worst_effort_excess_nm,time_above_velocity_s,torque_at_peak_speed_nm,effort_limit,fell,reason\n");
-    for c in &cases {
+    for c in cases {
         let prefix = std::iter::once(c.id.clone())
             .chain(c.values.iter().map(|v| csv_field(v)))
             .collect::<Vec<_>>()
@@ -1024,28 +1017,62 @@ pub fn finalize(out: &Path) -> Result<String, HarnessError> {
             }
         }
     }
-    write_atomic(&out.join("summary.csv"), csv.as_bytes())?;
-    let label = |c: &CaseData| {
-        let v = m
-            .keys
-            .iter()
-            .zip(&c.values)
-            .filter(|(_, v)| !v.is_empty())
-            .map(|(k, v)| {
-                format!(
-                    "{}={}",
-                    k.rsplit('.').next().unwrap_or(k),
-                    v.trim_matches('"')
-                )
-            })
-            .collect::<Vec<_>>()
-            .join(" ");
-        if c.summary.as_ref().is_some_and(|s| s.fell) {
-            format!("{v} (fell)")
-        } else {
-            v
-        }
-    };
+    csv
+}
+
+/// A case's label in tables and plot legends: its grid values (`key=value`, last part of the
+/// key), "(fell)" when it fell.
+fn case_label(keys: &[String], c: &CaseData) -> String {
+    let v = keys
+        .iter()
+        .zip(&c.values)
+        .filter(|(_, v)| !v.is_empty())
+        .map(|(k, v)| {
+            format!(
+                "{}={}",
+                k.rsplit('.').next().unwrap_or(k),
+                v.trim_matches('"')
+            )
+        })
+        .collect::<Vec<_>>()
+        .join(" ");
+    if c.summary.as_ref().is_some_and(|s| s.fell) {
+        format!("{v} (fell)")
+    } else {
+        v
+    }
+}
+
+/// Writes `summary.csv` and the plots of every case under `out/cases`, in grid order; fails,
+/// naming them, if a case of the manifest is missing or incomplete.
+pub fn finalize(out: &Path) -> Result<String, HarnessError> {
+    let m = read_manifest(out)?;
+    let missing = missing_cases(out, &m);
+    if !missing.is_empty() {
+        return Err(HarnessError::input(format!(
+            "{}: {} of {} cases are missing or incomplete ({}): run every shard, then merge their folders",
+            out.display(),
+            missing.len(),
+            m.cases.len(),
+            missing.join(", ")
+        )));
+    }
+    let mut cases = Vec::new();
+    for row in &m.cases {
+        let id = row.get("id").cloned().unwrap_or_default();
+        cases.push(read_case(
+            out,
+            &id,
+            &m.keys,
+            row,
+            m.cases.len() <= PLOT_CASES,
+        )?);
+    }
+    write_atomic(
+        &out.join("summary.csv"),
+        summary_csv(&m.keys, &cases).as_bytes(),
+    )?;
+    let label = |c: &CaseData| case_label(&m.keys, c);
     let ran: Vec<&CaseData> = cases.iter().filter(|c| c.summary.is_some()).collect();
     if m.cases.len() <= PLOT_CASES {
         per_case_plots(out, &m, &ran, &label)?;
