@@ -43,7 +43,9 @@ const NOMINAL: [(f64, f64); 6] = [
 ];
 
 impl ServoGains {
-    /// The nominal gains ([`NOMINAL`] on both legs), without any step-size limit.
+    /// The nominal gains (the table above on both legs: hip yaw 3000 / 10, hip roll 20000 / 100,
+    /// hip pitch and knee 20000 / 150, ankle pitch 15000 / 20, ankle roll 10000 / 20), without any
+    /// step-size limit.
     pub fn nominal() -> ServoGains {
         ServoGains {
             kp: std::array::from_fn(|i| NOMINAL[i % 6].0),
