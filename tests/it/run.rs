@@ -159,9 +159,9 @@ fn same_inputs_same_bytes() {
 /// physics, planner, controller or log-format change), paste the printed values here and say
 /// why in the commit. (Floating point through the C library's sin / cos: a new toolchain or
 /// libm may change the last bits and so the digest; the determinism test above still holds.)
-const GOLDEN_MCAP_SHA256: &str = "332432eebae33a448d715c5abb6a953ce2d886db78c1bcc57197323acfbce547";
+const GOLDEN_MCAP_SHA256: &str = "148d951effcbb8d108048ee52ce19e0836c21f6c7ccbe8aa1bd1a4fe152a8c71";
 const GOLDEN_SUMMARY_SHA256: &str =
-    "39483f5df949e5f6890976216be55a71a76c3cc08350ff31d47db70585a20763";
+    "2822a19270215b40c822c7d3eb886c98937abf5ee85a4483835292282484224d";
 
 #[test]
 fn golden_digest_of_a_short_default_walk() {

@@ -1051,9 +1051,12 @@ mod tests {
         w.step(&vec![0.0; nq]);
 
         let mbody = w.multibody().unwrap();
-        let (p, l, u) = mbody.inv_augmented_mass().clone().unpack();
-        let mut m = l * u;
-        p.inv_permute_rows(&mut m);
+        // No kinematic dofs: the solver's dof order is the multibody's.
+        let m = mbody.augmented_mass().clone();
+        assert!(
+            mbody.inv_augmented_mass().is_cholesky(),
+            "M was factorised by LU"
+        );
         assert_eq!(m.nrows(), nd);
         let scale = m.amax();
         assert!(
@@ -1091,5 +1094,47 @@ mod tests {
             rel_m < 1e-7,
             "M differs from Σ JᵀMJ by {rel_m:e} (relative)"
         );
+    }
+
+    /// The vendored rapier factorises the symmetric positive definite augmented mass matrix by
+    /// Cholesky (vendor/README.md, item 7); its solves equal an LU solve of the same matrix to
+    /// 1e-12 relative, on the walking robot standing on the ground (contacts, damping, servo).
+    #[test]
+    fn cholesky_solves_of_the_mass_matrix_match_lu() {
+        let model = RobotModel::default_biped();
+        let mech = Mechanism::from_model(&model, false);
+        let nq = mech.revolute_bodies().len();
+        let q0: Vec<f64> = (0..nq).map(|k| 0.3 * ((k as f64) * 1.3).sin()).collect();
+        let root = Isometry3::translation(0.0, 0.0, 0.9);
+        let mut w = World::new(
+            &mech,
+            &Terrain::flat(),
+            ContactParams::default(),
+            5e-4,
+            crate::STANDARD_GRAVITY,
+            &root,
+            &q0,
+        )
+        .unwrap();
+        for k in 0..200 {
+            let tau: Vec<f64> = (0..nq).map(|i| 5.0 * ((i + k) as f64).sin()).collect();
+            w.step(&tau);
+        }
+        let mbody = w.multibody().unwrap();
+        let factor = mbody.inv_augmented_mass();
+        assert!(factor.is_cholesky());
+        let m = mbody.augmented_mass().clone();
+        let nd = m.nrows();
+        let b = DMatrix::<f64>::from_fn(nd, 7, |i, j| ((i * 7 + j) as f64 * 0.37).cos());
+        let mut x = b.clone();
+        assert!(factor.solve_mut(&mut x));
+        let x_lu = m.clone().lu().solve(&b).unwrap();
+        let rel = (&x - &x_lu).amax() / x_lu.amax();
+        println!(
+            "Cholesky vs LU solve of M (n = {nd}): largest difference {rel:.2e} of the largest entry"
+        );
+        assert!(rel <= 1e-12, "{rel}");
+        // And it solves M x = b.
+        assert!((&m * &x - &b).amax() <= 1e-9 * b.amax() * m.amax());
     }
 }
