@@ -159,9 +159,9 @@ fn same_inputs_same_bytes() {
 /// physics, planner, controller or log-format change), paste the printed values here and say
 /// why in the commit. (Floating point through the C library's sin / cos: a new toolchain or
 /// libm may change the last bits and so the digest; the determinism test above still holds.)
-const GOLDEN_MCAP_SHA256: &str = "148d951effcbb8d108048ee52ce19e0836c21f6c7ccbe8aa1bd1a4fe152a8c71";
+const GOLDEN_MCAP_SHA256: &str = "2284d279479d613abca01455804dbdf5cf74a7e091b215c513d4d19164fdd7a5";
 const GOLDEN_SUMMARY_SHA256: &str =
-    "2822a19270215b40c822c7d3eb886c98937abf5ee85a4483835292282484224d";
+    "967964366775e36d3ffcf83673c3972d3a5131fcaf7f6ffdabd4769372c30820";
 
 #[test]
 fn golden_digest_of_a_short_default_walk() {
@@ -517,4 +517,52 @@ fn a_large_study_plots_envelopes_not_every_case() {
 fn write_sweep_files(dir: &Path, base: &str, sweep: &str) {
     std::fs::write(dir.join("base.toml"), base).unwrap();
     std::fs::write(dir.join("s.toml"), sweep).unwrap();
+}
+
+/// The largest touchdown speed into the ground of a run of `sc` with `sets` applied.
+fn hardest_touchdown(sc: &LoadedScenario, sets: &[&str], name: &str) -> (f64, usize) {
+    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    let sc = sc.with_overrides(&sets).unwrap();
+    let dir = out_dir(name);
+    let opts = RunOptions {
+        summary: Some(dir.join("summary.json")),
+        ..RunOptions::default()
+    };
+    let out = harness::run(&sc, &opts).unwrap();
+    let s = &out.summary;
+    assert!(
+        !s.fell && s.steps_completed == s.steps_planned,
+        "{name}: {s:?}"
+    );
+    let max = s
+        .touchdowns
+        .iter()
+        .map(|t| t.normal_speed_m_s)
+        .fold(0.0, f64::max);
+    (max, s.touchdowns.len())
+}
+
+/// Issue 13: the heel strikes are softened at their cause, the stance foot's real pose (sunk
+/// into the sole, tilted) that made the heel land early while still descending. With the
+/// landing-height correction and the ramped servo target (the defaults) the default walk lands
+/// below 0.16 m/s and the rough terrain below 0.25 m/s; without them (the old behaviour) the
+/// default walk hit at 0.227 m/s. Measured: 0.139 / 0.202 against 0.227 m/s
+/// (docs/control.md, *Landing height*).
+#[test]
+fn heels_land_softly_when_the_swing_height_follows_the_stance_foot() {
+    let level = LoadedScenario::builtin_default();
+    let (soft, n) = hardest_touchdown(&level, &[], "land_soft");
+    assert_eq!(n, 10);
+    let old = ["control.landing_height=false", "sim.servo_target=\"hold\""];
+    let (hard, _) = hardest_touchdown(&level, &old, "land_hard");
+    println!("default walk, hardest touchdown: {soft:.3} m/s (without: {hard:.3} m/s)");
+    assert!(soft < 0.16 && hard > 0.2, "{soft} vs {hard}");
+    let rough = LoadedScenario::from_file(std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../scenarios/rough_terrain.toml"
+    )))
+    .unwrap();
+    let (rough_soft, n) = hardest_touchdown(&rough, &[], "land_rough");
+    println!("rough terrain, hardest touchdown: {rough_soft:.3} m/s over {n} touchdowns");
+    assert!(rough_soft < 0.25 && n == 10, "{rough_soft} over {n}");
 }

@@ -39,6 +39,13 @@ const LIFT_TIME: f64 = 0.05;
 /// Time constant of the swing-foot placement correction, s.
 const PLACE_TIME: f64 = 0.05;
 
+/// Time constant in which a landed foot's height correction fades out, s.
+const LANDING_FADE: f64 = 0.05;
+
+/// Longest time after its planned contact that a foot not yet measured on the ground keeps
+/// its height correction, s.
+const LANDING_WAIT: f64 = 0.1;
+
 /// Foot load below which a foot does not count as bearing weight, N.
 const MIN_LOAD: f64 = 20.0;
 
@@ -68,6 +75,10 @@ pub struct ControlParams {
     pub rate_feed: f64,
     /// Place the swing foot relative to the measured stance foot instead of the trunk.
     pub foot_placement: bool,
+    /// With `foot_placement`: also correct the swing foot's height for where the measured
+    /// stance foot is (sunk into the soft sole, tilted), so that the heel meets the ground when
+    /// planned, not early while still descending.
+    pub landing_height: bool,
     /// Add quasi-static feed-forward torques (weight of the distal links against the planned
     /// ground reaction) to the servo.
     pub feedforward: bool,
@@ -89,6 +100,7 @@ impl Default for ControlParams {
             zmp_inset: 0.01,
             rate_feed: 0.0,
             foot_placement: true,
+            landing_height: true,
             feedforward: true,
             clearance: 0.01,
         }
@@ -123,6 +135,10 @@ pub struct WalkController {
     offset: Vector2<f64>,
     drift: Vector2<f64>,
     place: [Vector3<f64>; 2],
+    /// Per foot: height correction of a swinging foot for the measured stance foot, m.
+    landing: [f64; 2],
+    /// Per foot: time since its planned contact began, s.
+    down_for: [f64; 2],
     prev_correction: [f64; NUM_JOINTS],
     have_prev: bool,
     prev_cd_ref: Option<Vector3<f64>>,
@@ -151,6 +167,8 @@ impl WalkController {
             offset: Vector2::zeros(),
             drift: Vector2::zeros(),
             place: [Vector3::zeros(); 2],
+            landing: [0.0; 2],
+            down_for: [0.0; 2],
             prev_correction: [0.0; NUM_JOINTS],
             have_prev: false,
             prev_cd_ref: None,
@@ -196,12 +214,14 @@ impl WalkController {
                 for sphere in &model.links[model.feet[i]].contacts {
                     let p = pose * nalgebra::Point3::from(sphere.center);
                     let low = p.z - sphere.radius;
-                    let under = terrain.height(p.x, p.y);
+                    let ground = terrain.surface(p.x, p.y);
+                    let under = ground.z;
                     need = need.max(under - low);
                     for dx in [-sphere.radius, sphere.radius] {
-                        // A ground step within the sphere's reach: keep `c` above its top.
+                        // A ground step within the sphere's reach (ground above the plane
+                        // under the sphere: a slope is no step): keep `c` above its top.
                         let h = terrain.height(p.x + dx, p.y);
-                        if h > under + EDGE_STEP {
+                        if h > under + ground.slope.tan() * dx + EDGE_STEP {
                             need = need.max(h + c - low);
                         }
                     }
@@ -414,7 +434,7 @@ impl WalkController {
         let trunk_inv = trunk.inverse();
         for side in Side::BOTH {
             let k = side.index();
-            let by = self.place[k] + Vector3::new(0.0, 0.0, self.lift[k]);
+            let by = self.place[k] + Vector3::new(0.0, 0.0, self.lift[k] + self.landing[k]);
             let tf = trunk_inv * shifted(&r.feet[k].world_from_foot, &by);
             if let Ok(qs) = model.leg_ik_unlimited(side, &tf) {
                 let k = side.index() * 6;
@@ -463,20 +483,40 @@ impl WalkController {
         self.place[0] -= anchor;
         self.place[1] -= anchor;
         let a = (self.dt / PLACE_TIME).min(1.0);
+        let fade = (self.dt / LANDING_FADE).min(1.0);
         for i in 0..2 {
             let s = 1 - i;
-            if r.feet[i].contact != Contact::Air || r.feet[s].contact == Contact::Air {
+            if r.feet[i].contact != Contact::Air {
+                // Planned down: the height correction stays until the foot is measured on the
+                // ground (it puts the foot where the plan has it, relative to the real stance
+                // foot), at most LANDING_WAIT, then fades out over the weight transfer.
+                self.down_for[i] += self.dt;
+                let touching = st
+                    .contacts
+                    .iter()
+                    .any(|c| c.side.index() == i && c.in_contact);
+                if touching || self.down_for[i] > LANDING_WAIT {
+                    self.landing[i] -= fade * self.landing[i];
+                }
+                continue;
+            }
+            self.down_for[i] = 0.0;
+            if r.feet[s].contact == Contact::Air {
                 continue;
             }
             let planned_s = &r.feet[s].world_from_foot;
             let cmd_s = shifted(planned_s, &self.place[s]);
-            let cmd_i = shifted(&r.feet[i].world_from_foot, &self.place[i]);
+            let up = Vector3::new(0.0, 0.0, self.landing[i]);
+            let cmd_i = shifted(&r.feet[i].world_from_foot, &(self.place[i] + up));
             let actual_s = &st.world_from_link[model.feet[s]];
             let predicted = actual_s * cmd_s.inverse() * cmd_i;
             let e = r.feet[i].world_from_foot.translation.vector - predicted.translation.vector;
-            // Horizontal only: the heights stay those of the plan frame, so the heel strikes
-            // when planned.
+            // The horizontal part moves the foot in the place vector, which is re-centred on
+            // the loaded foot (so the trunk follows); the height part only the swing foot.
             self.place[i] += a * Vector3::new(e.x, e.y, 0.0);
+            if self.params.landing_height {
+                self.landing[i] += a * e.z;
+            }
         }
     }
 }

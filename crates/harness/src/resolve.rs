@@ -38,6 +38,9 @@ pub struct Resolved {
     pub control: control::ControlParams,
     /// Control (and log) period, s: the controller ticks every `round(period / dt)` steps.
     pub control_period: f64,
+    /// Whether the servo's position target ramps with the commanded speed through a control
+    /// tick (`sim.servo_target = "ramp"`) instead of being held (`"hold"`).
+    pub servo_ramp: bool,
 }
 
 /// Default moving window of the windowed torque and speed peaks, s: 10 ms averages out the
@@ -220,6 +223,11 @@ pub fn resolve(sc: &LoadedScenario) -> Result<Resolved, HarnessError> {
         peak_window_s,
         control,
         control_period: 1.0 / rate_hz,
+        servo_ramp: c.word(
+            "sim.servo_target",
+            &f.sim.servo_target,
+            &[("ramp", true), ("hold", false)],
+        )?,
     })
 }
 
@@ -240,6 +248,7 @@ fn resolve_control(
     let p = control::ControlParams {
         enabled: k.stabilizer.unwrap_or(d.enabled),
         foot_placement: k.foot_placement.unwrap_or(d.foot_placement),
+        landing_height: k.landing_height.unwrap_or(d.landing_height),
         feedforward: k.feedforward.unwrap_or(d.feedforward),
         k_dcm: c.num(
             "control.k_dcm",

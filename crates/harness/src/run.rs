@@ -213,6 +213,10 @@ struct Clock {
     total: f64,
     /// End of the plan, s (the reference holds its last sample after it).
     plan_end: f64,
+    /// Simulator step, s.
+    dt: f64,
+    /// The servo target ramps through a tick (`sim.servo_target = "ramp"`).
+    ramp: bool,
 }
 
 impl Clock {
@@ -228,6 +232,8 @@ impl Clock {
             n_ticks: (total / tick_dt).round() as u64,
             total,
             plan_end,
+            dt: r.sim.dt,
+            ramp: r.servo_ramp,
         }
     }
 }
@@ -269,11 +275,20 @@ fn step_loop(
         pattern.sample_into(t_tick.min(clock.plan_end), &mut scratch, &mut reference);
         let command = controller.update(model, &reference, simulation.state());
         let in_plan = t_tick <= clock.plan_end + 1e-12;
+        let mut step_command = command;
         for sub in 0..clock.substeps {
+            if clock.ramp {
+                // The target the tick's command would have at the end of this step, moving
+                // with the commanded speed: the tick's own target at the tick's last step.
+                let ahead = (sub + 1) as f64 * clock.dt - clock.tick_dt;
+                for i in 0..model::NUM_JOINTS {
+                    step_command.q[i] = command.q[i] + command.qd[i] * ahead;
+                }
+            }
             let state = match simulation.step(Command::Servo {
-                q: &command.q,
-                qd: &command.qd,
-                tau_ff: command.tau_ff.as_ref(),
+                q: &step_command.q,
+                qd: &step_command.qd,
+                tau_ff: step_command.tau_ff.as_ref(),
             }) {
                 Ok(state) => state,
                 Err(SimError::Fell { t, reason } | SimError::Diverged { t, reason }) => {
@@ -292,7 +307,7 @@ fn step_loop(
             let step = Step {
                 model,
                 reference: &reference,
-                command: &command,
+                command: &step_command,
                 state,
                 tick: n,
                 last_of_tick: sub + 1 == clock.substeps,
@@ -305,7 +320,7 @@ fn step_loop(
         let step = Step {
             model,
             reference: &reference,
-            command: &command,
+            command: &step_command,
             state: simulation.state(),
             tick: n,
             last_of_tick: true,

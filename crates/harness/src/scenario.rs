@@ -240,6 +240,10 @@ pub struct SimSection {
     /// of exactly that size) or `"report"` (the demanded torque is applied and the limit only
     /// counted: actuator sizing).
     pub effort_limit: Option<Spanned<String>>,
+    /// The servo's position target between control ticks: `"ramp"` (default: moved with the
+    /// commanded speed, reaching the tick's target at its end) or `"hold"` (the tick's target
+    /// held over its simulator steps).
+    pub servo_target: Option<Spanned<String>>,
 }
 
 /// `[control]`: the walking controller (see `docs/control.md`).
@@ -268,6 +272,8 @@ pub struct ControlSection {
     pub rate_feed: Num,
     /// Place the swing foot relative to the measured stance foot.
     pub foot_placement: Option<bool>,
+    /// `control.landing_height`.
+    pub landing_height: Option<bool>,
     /// Add quasi-static feed-forward torques to the servo.
     pub feedforward: Option<bool>,
     /// Swing-foot clearance guard, m (0: off).
