@@ -519,8 +519,9 @@ fn write_sweep_files(dir: &Path, base: &str, sweep: &str) {
     std::fs::write(dir.join("s.toml"), sweep).unwrap();
 }
 
-/// The largest touchdown speed into the ground of a run of `sc` with `sets` applied.
-fn hardest_touchdown(sc: &LoadedScenario, sets: &[&str], name: &str) -> (f64, usize) {
+/// The largest touchdown speed into the ground of a run of `sc` with `sets` applied, the number
+/// of touchdowns and the larger raw knee torque peak.
+fn hardest_touchdown(sc: &LoadedScenario, sets: &[&str], name: &str) -> (f64, usize, f64) {
     let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
     let sc = sc.with_overrides(&sets).unwrap();
     let dir = out_dir(name);
@@ -539,22 +540,26 @@ fn hardest_touchdown(sc: &LoadedScenario, sets: &[&str], name: &str) -> (f64, us
         .iter()
         .map(|t| t.normal_speed_m_s)
         .fold(0.0, f64::max);
-    (max, s.touchdowns.len())
+    let knee = s.joints["l_knee"]
+        .peak_torque_nm
+        .max(s.joints["r_knee"].peak_torque_nm);
+    (max, s.touchdowns.len(), knee)
 }
 
 /// Issue 13: the heel strikes are softened at their cause, the stance foot's real pose (sunk
 /// into the sole, tilted) that made the heel land early while still descending. With the
 /// landing-height correction and the ramped servo target (the defaults) the default walk lands
 /// below 0.16 m/s and the rough terrain below 0.25 m/s; without them (the old behaviour) the
-/// default walk hit at 0.227 m/s. Measured: 0.139 / 0.202 against 0.227 m/s
-/// (docs/control.md, *Landing height*).
+/// default walk hit at 0.227 m/s. Measured: 0.139 / 0.198 against 0.227 m/s
+/// (docs/control.md, *Landing height*). On the rough terrain the clearance guard's lift rises
+/// at a limited rate: its one-tick jumps at toe-off had clipped a knee at 400 N m (now 185).
 #[test]
 fn heels_land_softly_when_the_swing_height_follows_the_stance_foot() {
     let level = LoadedScenario::builtin_default();
-    let (soft, n) = hardest_touchdown(&level, &[], "land_soft");
+    let (soft, n, _) = hardest_touchdown(&level, &[], "land_soft");
     assert_eq!(n, 10);
     let old = ["control.landing_height=false", "sim.servo_target=\"hold\""];
-    let (hard, _) = hardest_touchdown(&level, &old, "land_hard");
+    let (hard, _, _) = hardest_touchdown(&level, &old, "land_hard");
     println!("default walk, hardest touchdown: {soft:.3} m/s (without: {hard:.3} m/s)");
     assert!(soft < 0.16 && hard > 0.2, "{soft} vs {hard}");
     let rough = LoadedScenario::from_file(std::path::Path::new(concat!(
@@ -562,7 +567,10 @@ fn heels_land_softly_when_the_swing_height_follows_the_stance_foot() {
         "/../scenarios/rough_terrain.toml"
     )))
     .unwrap();
-    let (rough_soft, n) = hardest_touchdown(&rough, &[], "land_rough");
-    println!("rough terrain, hardest touchdown: {rough_soft:.3} m/s over {n} touchdowns");
+    let (rough_soft, n, knee) = hardest_touchdown(&rough, &[], "land_rough");
+    println!(
+        "rough terrain, hardest touchdown: {rough_soft:.3} m/s over {n} touchdowns; knee peak {knee:.1} N m"
+    );
     assert!(rough_soft < 0.25 && n == 10, "{rough_soft} over {n}");
+    assert!(knee < 300.0, "knee peak {knee} N m");
 }

@@ -33,6 +33,9 @@ const ACC_TIME: f64 = 0.02;
 /// step, m.
 const EDGE_STEP: f64 = 0.002;
 
+/// Fastest rise of the clearance guard's lift, m/s.
+const LIFT_RATE: f64 = 0.5;
+
 /// Decay time of the clearance guard's lift, s.
 const LIFT_TIME: f64 = 0.05;
 
@@ -228,7 +231,9 @@ impl WalkController {
                 }
             }
             self.lift[i] = if need > self.lift[i] {
-                need
+                // Rising at most LIFT_RATE: a step change of the foot target is a step change
+                // of the servo torque (it was 678 N m commanded on the knee at a toe-off).
+                need.min(self.lift[i] + LIFT_RATE * self.dt)
             } else {
                 self.lift[i] + decay * (need - self.lift[i])
             };

@@ -45,7 +45,8 @@ pub(crate) struct Step<'a> {
     pub(crate) model: &'a RobotModel,
     /// The planned sample the controller tracked in this step's control tick.
     pub(crate) reference: &'a PatternSample,
-    /// The controller's command for this tick.
+    /// The servo command of this step: the tick's command, its target ramped to this step with
+    /// `sim.servo_target = "ramp"`.
     pub(crate) command: &'a ServoCommand,
     /// The state after the step.
     pub(crate) state: &'a SimState,
