@@ -12,7 +12,9 @@
 //! - trunk attitude feedback tilts the commanded trunk against the measured roll and pitch
 //!   error;
 //! - swing-foot placement: the swing foot's target is shifted so that it lands at its planned
-//!   place relative to the measured stance foot, not relative to the (slightly tilted) trunk.
+//!   place relative to the measured stance foot, not relative to the (slightly tilted) trunk,
+//!   and raised by how far the measured stance foot has sunk and tilted (landing height), so
+//!   that the heel meets the ground when planned; a clearance guard lifts it over ground steps;
 //!
 //! - quasi-static feed-forward torques: each leg joint holds the weight of its distal links
 //!   against the planned ground reaction on its foot.
@@ -202,8 +204,8 @@ impl WalkController {
     /// Swing-foot clearance guard: raises a swinging foot's target when one of its sole
     /// spheres would enter the ground under it, or come closer than `clearance` to a ground
     /// step (ground within one sphere radius ahead or behind that stands more than
-    /// [`EDGE_STEP`] above the ground under the sphere); the lift follows the need at once and
-    /// decays with [`LIFT_TIME`].
+    /// [`EDGE_STEP`] above the plane of the ground under the sphere); the lift rises with the
+    /// need at most [`LIFT_RATE`] and decays with [`LIFT_TIME`].
     fn guard_clearance(&mut self, model: &RobotModel, r: &PatternSample) {
         let Some(terrain) = &self.terrain else {
             return;
