@@ -159,9 +159,9 @@ fn same_inputs_same_bytes() {
 /// physics, planner, controller or log-format change), paste the printed values here and say
 /// why in the commit. (Floating point through the C library's sin / cos: a new toolchain or
 /// libm may change the last bits and so the digest; the determinism test above still holds.)
-const GOLDEN_MCAP_SHA256: &str = "2284d279479d613abca01455804dbdf5cf74a7e091b215c513d4d19164fdd7a5";
+const GOLDEN_MCAP_SHA256: &str = "af90d7040309a0c366d0aa8a62059480947a9a7ea876a089725152f95aca4299";
 const GOLDEN_SUMMARY_SHA256: &str =
-    "967964366775e36d3ffcf83673c3972d3a5131fcaf7f6ffdabd4769372c30820";
+    "20b039fec4c8036c4d666eca8b235e4c48f7c0e278044c79ed21f4fe48a1d187";
 
 #[test]
 fn golden_digest_of_a_short_default_walk() {

@@ -97,7 +97,7 @@ impl Default for ControlParams {
         ControlParams {
             enabled: true,
             k_dcm: 2.0,
-            k_zmp: 15.0,
+            k_zmp: 10.0,
             k_com: 0.0,
             leak_time: 2.0,
             max_offset: 0.08,
