@@ -291,15 +291,15 @@ fn step_loop(
                 tau_ff: step_command.tau_ff.as_ref(),
             }) {
                 Ok(state) => state,
-                Err(SimError::Fell { t, reason } | SimError::Diverged { t, reason }) => {
-                    return Ok(LoopEnd {
-                        fall: Some((t, reason)),
-                        interrupted: false,
-                    });
-                }
                 Err(e) => {
+                    let fall = match e {
+                        SimError::Fell { t, reason } | SimError::Diverged { t, reason } => {
+                            (t, reason)
+                        }
+                        e => (simulation.state().t, e.to_string()),
+                    };
                     return Ok(LoopEnd {
-                        fall: Some((simulation.state().t, e.to_string())),
+                        fall: Some(fall),
                         interrupted: false,
                     });
                 }
