@@ -550,9 +550,9 @@ fn hardest_touchdown(sc: &LoadedScenario, sets: &[&str], name: &str) -> (f64, us
 /// into the sole, tilted) that made the heel land early while still descending. With the
 /// landing-height correction and the ramped servo target (the defaults) the default walk lands
 /// below 0.16 m/s and the rough terrain below 0.25 m/s; without them (the old behaviour) the
-/// default walk hit at 0.227 m/s. Measured: 0.132 / 0.197 against 0.227 m/s
+/// default walk hits at 0.221 m/s. Measured: 0.132 / 0.197 against 0.221 m/s
 /// (docs/control.md, *Landing height*). On the rough terrain the clearance guard's lift rises
-/// at a limited rate: its one-tick jumps at toe-off had clipped a knee at 400 N m (now 185).
+/// at a limited rate: its one-tick jumps at toe-off had clipped a knee at 400 N m (now 183).
 #[test]
 fn heels_land_softly_when_the_swing_height_follows_the_stance_foot() {
     let level = LoadedScenario::builtin_default();
