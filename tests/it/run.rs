@@ -107,16 +107,18 @@ fn default_walk_completes_and_logs() {
         assert!(json.get(key).is_some(), "summary.json lacks {key}");
     }
     assert_eq!(json["joints"].as_object().unwrap().len(), 12);
-    // One touchdown per step (the last half step included), alternating feet, each before the
-    // planned heel strike of its step (the plan lands at T_c after the step's heel-off) and
-    // within 0.15 s of it, at a speed into the ground between 0 and 1 m/s.
+    // One touchdown per step (the last half step included), alternating feet, each within
+    // 0.15 s before and 5 ms after the planned heel strike of its step (the plan lands at T_c
+    // after the step's heel-off; with the swing height following the stance foot a heel can
+    // touch a step or two of 0.5 ms after the planned instant), at a speed into the ground
+    // between 0 and 1 m/s.
     let pattern = harness::plan(&sc, &harness::resolve(&sc).unwrap()).unwrap();
     let g = pattern.gait();
     assert_eq!(s.touchdowns.len(), 10, "{:?}", s.touchdowns);
     for (k, td) in s.touchdowns.iter().enumerate() {
         let strike = pattern.step_time(k) + g.tc;
         assert!(
-            td.t_s <= strike + 1e-9 && td.t_s > strike - 0.15,
+            td.t_s <= strike + 0.005 && td.t_s > strike - 0.15,
             "touchdown {k} at {} s, planned heel strike {strike} s",
             td.t_s
         );
@@ -159,9 +161,9 @@ fn same_inputs_same_bytes() {
 /// physics, planner, controller or log-format change), paste the printed values here and say
 /// why in the commit. (Floating point through the C library's sin / cos: a new toolchain or
 /// libm may change the last bits and so the digest; the determinism test above still holds.)
-const GOLDEN_MCAP_SHA256: &str = "af90d7040309a0c366d0aa8a62059480947a9a7ea876a089725152f95aca4299";
+const GOLDEN_MCAP_SHA256: &str = "5ffcb323bd9da3c6c9dc8db7fadcd4fbf4ce9fcc8e9f8a6f776461afaf7ae023";
 const GOLDEN_SUMMARY_SHA256: &str =
-    "20b039fec4c8036c4d666eca8b235e4c48f7c0e278044c79ed21f4fe48a1d187";
+    "aabc8ab6c55f9078b2c2825fd8ebe1a85fbc20b4995fef062a19e7c9eaa1b18d";
 
 #[test]
 fn golden_digest_of_a_short_default_walk() {

@@ -208,7 +208,7 @@ pub fn plan_to_files(
     }
     let h = pattern.optimum();
     Ok(format!(
-        "{}: {} steps, {:.2} s; hip parameters x_sd {:.4} m, x_ed {:.4} m, y_sd {:.4} m, y_ed {:.4} m; minimum stability margin {:.4} m; peak swing height {:.4} m. Wrote {}{}.",
+        "{}: {} steps, {:.2} s; hip parameters x_sd {:.4} m, x_ed {:.4} m, y_sd {:.4} m, y_ed {:.4} m{}; minimum stability margin {:.4} m; peak swing height {:.4} m. Wrote {}{}.",
         r.name,
         pattern.steps(),
         pattern.duration(),
@@ -216,6 +216,9 @@ pub fn plan_to_files(
         h.x_ed,
         h.y_sd,
         h.y_ed,
+        h.y_ms
+            .map(|y| format!(", y_ms {y:.4} m"))
+            .unwrap_or_default(),
         pattern.min_margin(),
         pattern.peak_swing_height(),
         csv.display(),

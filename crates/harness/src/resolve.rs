@@ -4,8 +4,8 @@ use std::f64::consts::FRAC_PI_2;
 
 use model::{Patch, RobotModel, Terrain};
 use planner::{
-    ApexHeight, FootAngle, GaitParams, HipHeight, MAX_FOOT_ANGLE_RAD, PivotMode, SearchMethod,
-    Stance,
+    ApexHeight, FootAngle, GaitParams, HipFamily, HipHeight, MAX_FOOT_ANGLE_RAD, PivotMode,
+    SearchMethod, Stance,
 };
 use toml::Spanned;
 
@@ -522,6 +522,14 @@ fn resolve_search(c: &Checker<'_>, p: &mut GaitParams) -> Result<(), HarnessErro
         &[
             ("refined", SearchMethod::CoarseToFine),
             ("exhaustive", SearchMethod::Exhaustive),
+        ],
+    )?;
+    p.search.family = c.word(
+        "search.family",
+        &s.family,
+        &[
+            ("paper", HipFamily::Paper),
+            ("lateral_mid_knot", HipFamily::LateralMidKnot),
         ],
     )?;
     // The grid spans (0, ds/2) per axis: bound its size so a typo cannot ask for 10^12 plans.

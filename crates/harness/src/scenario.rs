@@ -112,6 +112,8 @@ pub struct SearchSection {
     pub method: Option<Spanned<String>>,
     /// Grid resolution of the exhaustive search, m.
     pub resolution: Num,
+    /// `"paper"` (x_sd, x_ed, y_sd, y_ed) or `"lateral_mid_knot"` (plus y_ms).
+    pub family: Option<Spanned<String>>,
 }
 
 /// `[terrain]`.

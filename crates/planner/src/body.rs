@@ -249,10 +249,14 @@ impl<'m> Kin<'m> {
     }
 }
 
-/// Times in `[t0, t1]` just after a sole sphere stops touching the ground (where the support
-/// polygon shrinks). Contacts depend on the feet only; each swing's lift-off window
-/// `[kT_c, kT_c + T_d + 0.1 s]` is scanned at 1 ms and refined by bisection to 1 µs.
-pub(crate) fn contact_losses(
+/// The instants in `[t0, t1]` where the support polygon is smallest around a change of the
+/// contacts: just after a sole sphere stops touching the ground (lift-off) and just before one
+/// starts to (landing; the front toe coming down after a heel strike). Between the samples of a
+/// regular grid the margin can dip at either, and both the search and the whole-walk check
+/// must see the dip. Contacts depend on the feet only; each swing's lift-off window
+/// `[kT_c, kT_c + T_d + 0.1 s]` and landing window `[(k+1)T_c − 0.1 s, (k+1)T_c + T_d]` are
+/// scanned at 1 ms and each change refined by bisection to 1 µs.
+pub(crate) fn contact_changes(
     kin: &Kin<'_>,
     feet: &[FootTrajectory; 2],
     t0: f64,
@@ -270,28 +274,35 @@ pub(crate) fn contact_losses(
     let mut out = Vec::new();
     for (side, foot) in feet.iter().enumerate() {
         for s in &foot.swings {
-            let (a, b) = (s.t0.max(t0), (s.knots[1] + 0.1).min(t1));
-            if b <= a {
-                continue;
-            }
-            let n = ((b - a) / 1e-3).ceil() as usize;
-            let mut prev = mask(side, a);
-            for i in 1..=n {
-                let t = (a + i as f64 * 1e-3).min(b);
-                let m = mask(side, t);
-                if prev & !m != 0 {
-                    let (mut lo, mut hi) = (t - 1e-3, t);
-                    while hi - lo > 1e-6 {
-                        let mid = 0.5 * (lo + hi);
-                        if prev & !mask(side, mid) != 0 {
-                            hi = mid;
-                        } else {
-                            lo = mid;
-                        }
-                    }
-                    out.push(hi);
+            let windows = [(s.t0, s.knots[1] + 0.1), (s.knots[3] - 0.1, s.knots[4])];
+            for (a, b) in windows {
+                let (a, b) = (a.max(t0), b.min(t1));
+                if b <= a {
+                    continue;
                 }
-                prev = m;
+                let n = ((b - a) / 1e-3).ceil() as usize;
+                let mut prev = mask(side, a);
+                for i in 1..=n {
+                    let t = (a + i as f64 * 1e-3).min(b);
+                    let m = mask(side, t);
+                    // A contact lost: the first instant without it; gained: the last without.
+                    for (change, lost) in [(prev & !m, true), (m & !prev, false)] {
+                        if change == 0 {
+                            continue;
+                        }
+                        let (mut lo, mut hi) = (t - 1e-3, t);
+                        while hi - lo > 1e-6 {
+                            let mid = 0.5 * (lo + hi);
+                            if mask(side, mid) & change == prev & change {
+                                lo = mid;
+                            } else {
+                                hi = mid;
+                            }
+                        }
+                        out.push(if lost { hi } else { lo });
+                    }
+                    prev = m;
+                }
             }
         }
     }

@@ -27,6 +27,11 @@ pub struct HipParams {
     /// y_ed: lateral distance from the support ankle inward to the hip at the end of single
     /// support, m.
     pub y_ed: f64,
+    /// y_ms (not in the paper): lateral distance from the support ankle inward to the hip at
+    /// the middle of single support, a third lateral knot per step, m. `None`: the paper's
+    /// family, whose lateral spline has knots only at the ends of single support
+    /// ([`crate::HipFamily::LateralMidKnot`], `docs/planner.md`).
+    pub y_ms: Option<f64>,
 }
 
 /// Hip trajectory data of the steady phase.
@@ -71,22 +76,47 @@ impl SteadyHip {
         )
         .expect("T_d < T_c checked");
         let (yl, yr) = (spec.y_left, spec.y_right);
-        let gy = Spline::periodic(
-            &[
-                t_ref,
-                t_ref + td,
-                t_ref + tc,
-                t_ref + tc + td,
-                t_ref + 2.0 * tc,
-            ],
-            &[
-                yr + p.y_ed,
-                yl - p.y_sd,
-                yl - p.y_ed,
-                yr + p.y_sd,
-                yr + p.y_ed,
-            ],
-        )
+        let gy = match p.y_ms {
+            None => Spline::periodic(
+                &[
+                    t_ref,
+                    t_ref + td,
+                    t_ref + tc,
+                    t_ref + tc + td,
+                    t_ref + 2.0 * tc,
+                ],
+                &[
+                    yr + p.y_ed,
+                    yl - p.y_sd,
+                    yl - p.y_ed,
+                    yr + p.y_sd,
+                    yr + p.y_ed,
+                ],
+            ),
+            Some(y_ms) => {
+                let mid = 0.5 * (tc + td);
+                Spline::periodic(
+                    &[
+                        t_ref,
+                        t_ref + td,
+                        t_ref + mid,
+                        t_ref + tc,
+                        t_ref + tc + td,
+                        t_ref + tc + mid,
+                        t_ref + 2.0 * tc,
+                    ],
+                    &[
+                        yr + p.y_ed,
+                        yl - p.y_sd,
+                        yl - y_ms,
+                        yl - p.y_ed,
+                        yr + p.y_sd,
+                        yr + y_ms,
+                        yr + p.y_ed,
+                    ],
+                )
+            }
+        }
         .expect("T_d < T_c checked");
         let gz = Spline::periodic(
             &[
@@ -255,6 +285,7 @@ mod tests {
             x_ed: 0.12,
             y_sd: 0.03,
             y_ed: 0.03,
+            y_ms: None,
         };
         let h = SteadyHip::new(spec(), &p);
         let (ds, tc, td) = (0.5, 0.9, 0.18);
@@ -265,12 +296,46 @@ mod tests {
     }
 
     #[test]
+    fn a_mid_knot_on_the_paper_spline_is_the_paper_spline() {
+        // The mid-knot family contains the paper's: a knot placed where the paper's spline
+        // already passes gives the same periodic C² cubic (uniqueness of the interpolant).
+        let s = spec();
+        let mut p = HipParams {
+            x_sd: 0.16,
+            x_ed: 0.185,
+            y_sd: 0.06,
+            y_ed: 0.065,
+            y_ms: None,
+        };
+        let paper = SteadyHip::new(s, &p);
+        let y_mid = paper.eval(s.t_ref + 0.5 * (s.tc + s.td))[1][0];
+        p.y_ms = Some(s.y_left - y_mid);
+        let knot = SteadyHip::new(s, &p);
+        for i in 0..400 {
+            let t = s.t_ref + i as f64 * 2.0 * s.tc / 400.0;
+            let (a, b) = (paper.eval(t)[1], knot.eval(t)[1]);
+            for k in 0..3 {
+                assert!(
+                    (a[k] - b[k]).abs() < 1e-9,
+                    "t {t} order {k}: {a:?} vs {b:?}"
+                );
+            }
+        }
+        // And another value changes it.
+        p.y_ms = Some(s.y_left - y_mid + 0.01);
+        let other = SteadyHip::new(s, &p);
+        let t = s.t_ref + 0.5 * (s.tc + s.td);
+        assert!((other.eval(t)[1][0] - (y_mid - 0.01)).abs() < 1e-12);
+    }
+
+    #[test]
     fn steady_knots_eqs_7_to_9() {
         let p = HipParams {
             x_sd: 0.08,
             x_ed: 0.11,
             y_sd: 0.02,
             y_ed: 0.035,
+            y_ms: None,
         };
         let s = spec();
         let h = SteadyHip::new(s, &p);

@@ -22,8 +22,8 @@ pub use error::PlanError;
 pub use foot::Contact;
 pub use hip::HipParams;
 pub use params::{
-    ApexHeight, FootAngle, FootEnds, GaitParams, HipHeight, PivotMode, SearchMethod, SearchParams,
-    Stance,
+    ApexHeight, FootAngle, FootEnds, GaitParams, HipFamily, HipHeight, PivotMode, SearchMethod,
+    SearchParams, Stance,
 };
 pub use pattern::{
     FootPlan, FootSample, MAX_FOOT_ANGLE_RAD, PatternSample, Planner, SampleScratch, Support,

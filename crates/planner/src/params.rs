@@ -90,11 +90,25 @@ pub enum SearchMethod {
     CoarseToFine,
 }
 
+/// The family of steady hip motions the search chooses from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum HipFamily {
+    /// The paper's: two sagittal (x_sd, x_ed) and two lateral (y_sd, y_ed) parameters, the
+    /// lateral spline with knots only at the ends of single support (eqs. 8–9, 11–12).
+    Paper,
+    /// Not in the paper: the paper's four parameters plus a lateral knot at the middle of each
+    /// single support, y_ms ([`crate::HipParams::y_ms`]). The four-parameter optimum is found
+    /// first, then all five are refined together by a coordinate search.
+    LateralMidKnot,
+}
+
 /// Parameters of the search of eqs. (11)–(12).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SearchParams {
     /// Search method. Default [`SearchMethod::CoarseToFine`].
     pub method: SearchMethod,
+    /// Hip family. Default [`HipFamily::Paper`].
+    pub family: HipFamily,
     /// Grid resolution of x_sd and x_ed, m. Default 0.005.
     pub resolution_x: f64,
     /// Grid resolution of y_sd and y_ed, m. Default 0.005.
@@ -110,6 +124,7 @@ impl Default for SearchParams {
     fn default() -> Self {
         SearchParams {
             method: SearchMethod::CoarseToFine,
+            family: HipFamily::Paper,
             resolution_x: 0.005,
             resolution_y: 0.005,
             dt: 0.02,

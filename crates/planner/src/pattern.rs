@@ -4,7 +4,7 @@
 use model::{RobotModel, Side, Terrain};
 use nalgebra::{Isometry3, Vector3};
 
-use crate::body::{BodyState, Kin, SoleSpheres, body_at, contact_losses};
+use crate::body::{BodyState, Kin, SoleSpheres, body_at, contact_changes};
 use crate::error::PlanError;
 use crate::foot::{Contact, FootTrajectory};
 use crate::hip::{HipParams, HipTrajectory};
@@ -105,7 +105,7 @@ pub struct SampleScratch {
     hull_work: Vec<[f64; 2]>,
 }
 
-/// Sample step of the start / end knot tuning, s (contact losses are sampled exactly).
+/// Sample step of the start / end knot tuning, s (contact changes are sampled exactly).
 const TUNE_DT: f64 = 0.03;
 
 /// Step halvings of the start / end knot tuning.
@@ -393,19 +393,28 @@ fn plan_at(
             (0.0, w2),
             (-0.1, 0.1),
         ];
-        tune(
-            initial.end_vec(),
-            [0.04, 0.02, 0.02, 0.04],
-            bounds,
-            TUNE_LEVELS,
-            |v, bound| {
-                let hip = timeline.hip(&optimum, h_hmax, h_hmin, &initial.with_end(v));
-                let at_rest = rest.window_margin(&hip, bound + REST_LEAD)? - REST_LEAD;
-                let moving = eve.window_margin(&hip, bound)?;
-                Some(moving.min(at_rest))
-            },
-        )
-        .0
+        let mut objective = |v: &[f64], bound: f64| {
+            let hip = timeline.hip(&optimum, h_hmax, h_hmin, &initial.with_end(v));
+            let at_rest = rest.window_margin(&hip, bound + REST_LEAD)? - REST_LEAD;
+            let moving = eve.window_margin(&hip, bound)?;
+            Some(moving.min(at_rest))
+        };
+        let step = [0.04, 0.02, 0.02, 0.04];
+        if optimum.y_ms.is_some() {
+            let (s, b) = (step, bounds);
+            let step = [s[0], s[1], s[2], s[3], 0.02];
+            let bounds = [b[0], b[1], b[2], b[3], (0.0, w2)];
+            let v0 = initial.end_vec_mid_knot();
+            tune(v0, step, bounds, TUNE_LEVELS, |v, b| objective(v, b))
+                .0
+                .to_vec()
+        } else {
+            tune(initial.end_vec(), step, bounds, TUNE_LEVELS, |v, b| {
+                objective(v, b)
+            })
+            .0
+            .to_vec()
+        }
     };
     let (v_start, v_end) = std::thread::scope(|sc| {
         let start = sc.spawn(tune_start);
@@ -474,7 +483,7 @@ impl WalkingPattern {
         let (mut min, mut tmin) = if b.0 < a.0 { b } else { a };
         let mut poses = Vec::new();
         let mut pts = Vec::new();
-        for tc in contact_losses(kin, &self.feet, 0.0, t_end) {
+        for tc in contact_changes(kin, &self.feet, 0.0, t_end) {
             let mut fr: [Vec<LinkFrame>; 3] = Default::default();
             let mut bc = None;
             for (k, t) in [tc - dt, tc, tc + dt].into_iter().enumerate() {

@@ -46,6 +46,9 @@ pub(crate) struct PhaseShape {
     pub(crate) end_se_y: f64,
     /// Offset of the end rest x from its default, m.
     pub(crate) end_rest_dx: f64,
+    /// Hip y inside the stance ankle at each mid single support of the end phase, m (only the
+    /// mid-knot family, [`HipParams::y_ms`], has this knot).
+    pub(crate) end_ms_y: f64,
 }
 
 impl PhaseShape {
@@ -60,6 +63,7 @@ impl PhaseShape {
             end_ss_y: p.y_sd,
             end_se_y: p.y_sd,
             end_rest_dx: 0.0,
+            end_ms_y: p.y_ms.unwrap_or(0.0),
         }
     }
 
@@ -85,11 +89,23 @@ impl PhaseShape {
         self
     }
 
+    /// The end-phase values of the mid-knot family (the four of [`PhaseShape::end_vec`] and
+    /// `end_ms_y`).
+    pub(crate) fn end_vec_mid_knot(&self) -> [f64; 5] {
+        let v = self.end_vec();
+        [v[0], v[1], v[2], v[3], self.end_ms_y]
+    }
+
+    /// Sets the end-phase values from [`PhaseShape::end_vec`] or
+    /// [`PhaseShape::end_vec_mid_knot`].
     pub(crate) fn with_end(mut self, v: &[f64]) -> Self {
         self.end_ss_x = v[0];
         self.end_ss_y = v[1];
         self.end_se_y = v[2];
         self.end_rest_dx = v[3];
+        if let Some(&y) = v.get(4) {
+            self.end_ms_y = y;
+        }
         self
     }
 }
@@ -332,6 +348,8 @@ impl Timeline {
         for (k, s) in self.steps.iter().enumerate() {
             let stance = s.side.other();
             let t0 = s.t0;
+            // Mid single support: the lateral knot of the mid-knot family (the steady y_ms).
+            let t_ms = t0 + 0.5 * (g.tc + g.td);
             let zz = [
                 (t0 + 0.5 * g.td, h_hmin),
                 (t0 + 0.5 * (g.tc + g.td), h_hmax),
@@ -356,6 +374,9 @@ impl Timeline {
                 if k > 0 {
                     push(&mut start[1], t0, inside(s.side, p.y_ed), 0.0, t_a);
                 }
+                if let Some(y_ms) = p.y_ms {
+                    push(&mut start[1], t_ms, inside(stance, y_ms), 0.0, t_a);
+                }
                 for (t, f) in zz {
                     push(&mut start[2], t, f, 0.0, t_a);
                 }
@@ -375,6 +396,15 @@ impl Timeline {
                     t_b,
                     t_end,
                 );
+                if p.y_ms.is_some() {
+                    push(
+                        &mut end[1],
+                        t_ms,
+                        inside(stance, shape.end_ms_y),
+                        t_b,
+                        t_end,
+                    );
+                }
                 push(
                     &mut end[1],
                     t0 + g.tc,

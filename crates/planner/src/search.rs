@@ -18,11 +18,11 @@
 
 use model::{IkError, Side};
 
-use crate::body::{BodyState, HipSource, Kin, contact_losses};
+use crate::body::{BodyState, HipSource, Kin, contact_changes};
 use crate::error::ik_excess;
 use crate::foot::{FootState, FootTrajectory};
 use crate::hip::{HipParams, SteadyHip, SteadySpec};
-use crate::params::{SearchMethod, SearchParams};
+use crate::params::{HipFamily, SearchMethod, SearchParams};
 use crate::zmp::{LinkFrame, link_frames, zmp_from_frames};
 use model::polygon::{convex_hull, signed_margin};
 
@@ -70,7 +70,7 @@ pub(crate) struct Evaluator<'a> {
     spec: SteadySpec,
     dt: f64,
     instants: Vec<Instant>,
-    /// Contact-loss stencils first, then the regular grid in time order.
+    /// Contact-change stencils first, then the regular grid in time order.
     stencils: Vec<Stencil>,
     poses: Vec<nalgebra::Isometry3<f64>>,
     frames: Vec<Vec<LinkFrame>>,
@@ -91,7 +91,7 @@ impl std::fmt::Debug for Evaluator<'_> {
 
 impl<'a> Evaluator<'a> {
     /// Window `[t0, t0 + len]` sampled every `dt` (rounded to a whole number of samples), plus
-    /// every contact loss in it.
+    /// every contact change in it ([`contact_changes`]).
     pub(crate) fn new(
         kin: &'a Kin<'a>,
         feet: &'a [FootTrajectory; 2],
@@ -102,7 +102,7 @@ impl<'a> Evaluator<'a> {
     ) -> Self {
         let n = ((len / dt).round() as usize).max(4);
         let dt = len / n as f64;
-        let critical = contact_losses(kin, feet, t0, t0 + len);
+        let critical = contact_changes(kin, feet, t0, t0 + len);
         let mut instants: Vec<Instant> = Vec::new();
         let push = |instants: &mut Vec<Instant>, t: f64| {
             instants.push(Instant {
@@ -223,7 +223,7 @@ impl<'a> Evaluator<'a> {
         let mut min = f64::INFINITY;
         let mut worst = 0;
         // The incumbent's worst instant first, then the one that cut the last candidate, then
-        // the contact losses, then the grid. The order changes only how soon a candidate is
+        // the contact changes, then the grid. The order changes only how soon a candidate is
         // cut, not the result: it is cut iff its minimum is below the bound.
         let killer = self.killer;
         let first = [check_first, killer.filter(|&k| Some(k) != check_first)];
@@ -282,6 +282,7 @@ impl State {
             x_ed: axes[1][idx[1]],
             y_sd: axes[2][idx[2]],
             y_ed: axes[3][idx[3]],
+            y_ms: None,
         };
         // A point seen before needs no second look: the bound only rises.
         if !self.visited.insert(idx) {
@@ -446,10 +447,65 @@ pub(crate) fn search(
             }
         }
     }
+    let mut best = st.best.map(|b| (b.0, b.1));
+    if sp.family == HipFamily::LateralMidKnot
+        && let Some((p, m)) = best
+    {
+        let (p, m, n) = refine_mid_knot(ev, sp, p, m, x_upper, y_upper);
+        best = Some((p, m));
+        st.evals += n;
+    }
     SearchOutcome {
-        best: st.best.map(|b| (b.0, b.1)),
+        best,
         closest_failure: st.closest,
         evaluations: st.evals,
+    }
+}
+
+/// Levels of halving steps of the five-parameter refinement (4, 2, 1, 1/2 grid cells).
+const MID_KNOT_LEVELS: usize = 4;
+
+/// [`HipFamily::LateralMidKnot`]: from the paper's optimum `p` (margin `m`), with y_ms started
+/// where the paper's spline already passes at mid single support, all five parameters refined
+/// by [`tune`]. Never worse than `p`: the start point is the paper's hip, unchanged. Returns
+/// the optimum, its margin and the number of candidates evaluated.
+fn refine_mid_knot(
+    ev: &mut Evaluator<'_>,
+    sp: &SearchParams,
+    p: HipParams,
+    m: f64,
+    x_upper: f64,
+    y_upper: f64,
+) -> (HipParams, f64, usize) {
+    let spec = ev.spec;
+    let paper = SteadyHip::new(spec, &p);
+    // Mid single support over the left foot: t_ref + (T_c + T_d)/2.
+    let y_mid = paper.eval(spec.t_ref + 0.5 * (spec.tc + spec.td))[1][0];
+    let start = [p.x_sd, p.x_ed, p.y_sd, p.y_ed, spec.y_left - y_mid];
+    let (rx, ry) = (sp.resolution_x, sp.resolution_y);
+    let step = [4.0 * rx, 4.0 * rx, 4.0 * ry, 4.0 * ry, 4.0 * ry];
+    let (bx, by) = ((rx, x_upper - rx), (ry, y_upper - ry));
+    let params = |v: &[f64; 5]| HipParams {
+        x_sd: v[0],
+        x_ed: v[1],
+        y_sd: v[2],
+        y_ed: v[3],
+        y_ms: Some(v[4]),
+    };
+    let mut evals = 0;
+    let (v, best) = tune(
+        start,
+        step,
+        [bx, bx, by, by, by],
+        MID_KNOT_LEVELS,
+        |v, bound| {
+            evals += 1;
+            ev.window_margin(&SteadyHip::new(spec, &params(v)), bound)
+        },
+    );
+    match best {
+        Some(b) if b > m => (params(&v), b, evals),
+        _ => (p, m, evals),
     }
 }
 

@@ -2,7 +2,8 @@
 
 use model::{RobotModel, Side, Terrain};
 use planner::{
-    Contact, GaitParams, HipHeight, PivotMode, PlanError, Planner, SearchMethod, WalkingPattern,
+    Contact, GaitParams, HipFamily, HipHeight, PivotMode, PlanError, Planner, SearchMethod,
+    WalkingPattern,
 };
 use std::sync::OnceLock;
 
@@ -260,6 +261,57 @@ fn default_margin_positive_everywhere() {
     );
 }
 
+/// The smallest margin of the pattern sampled at `rate_hz`.
+fn scanned_minimum(p: &WalkingPattern, rate_hz: f64) -> (f64, f64) {
+    p.iter(rate_hz)
+        .map(|s| (s.margin, s.t))
+        .fold((f64::INFINITY, 0.0), |a, b| if b.0 < a.0 { b } else { a })
+}
+
+#[test]
+fn the_reported_minimum_margin_is_the_one_a_dense_scan_finds() {
+    // After each heel strike the margin dips until the front toe comes down and the polygon
+    // grows; the dip's bottom is the instant just before the toe's contact. The search and the
+    // whole-walk check sample it exactly (as they do the lift-offs): without it they reported
+    // 27.16 mm on a 10 ms grid while a 0.5 ms scan found 26.03 mm at t = 1.9345 s, and the
+    // search optimised a minimum that was not the walk's.
+    let p = default_plan();
+    let (worst, t) = scanned_minimum(p, 2000.0);
+    println!(
+        "reported {:.5} m at {:.4} s, 0.5 ms scan {worst:.5} m at {t:.4} s",
+        p.min_margin(),
+        p.min_margin_time()
+    );
+    assert!(
+        (p.min_margin() - worst).abs() < 2e-4,
+        "reported {} m, scan {worst} m at {t} s",
+        p.min_margin()
+    );
+}
+
+#[test]
+fn the_lateral_mid_knot_family_keeps_30_mm_over_the_whole_walk() {
+    // The paper's family tops out below 30 mm on the Fig. 5 gait: its lateral spline, with
+    // knots only at the ends of single support, lets the ZMP overshoot the stance ankle at mid
+    // single support (docs/planner.md). One more lateral knot there lifts the whole walk.
+    let mut g = GaitParams::paper_fig5();
+    g.search.family = HipFamily::LateralMidKnot;
+    let p = Planner::plan(model(), &g, &Terrain::flat()).expect("mid-knot plan");
+    let (worst, t) = scanned_minimum(&p, 1000.0);
+    let (paper, _) = scanned_minimum(default_plan(), 1000.0);
+    println!(
+        "mid knot {:?}: whole-walk min {worst:.5} m at {t:.3} s (paper family {paper:.5} m)",
+        p.optimum()
+    );
+    assert!(p.optimum().y_ms.is_some() && default_plan().optimum().y_ms.is_none());
+    assert!(worst >= 0.030, "{worst} m at {t} s");
+    assert!(worst > paper + 0.005, "{worst} vs {paper}");
+    for t in [0.0, p.duration()] {
+        let m = p.sample(t).margin;
+        assert!(m >= 0.080, "rest margin {m} m at t = {t} s");
+    }
+}
+
 #[test]
 fn the_walk_starts_and_ends_at_rest_over_the_middle_of_the_feet() {
     // At rest the ZMP is the mass centre's projection; both rest postures keep it well inside
@@ -391,6 +443,7 @@ fn infeasible_hip_height_names_step_leg_and_excess() {
         x_ed: 0.02,
         y_sd: 0.05,
         y_ed: 0.05,
+        y_ms: None,
     });
     match Planner::plan(model(), &g, &Terrain::flat()) {
         Err(e @ PlanError::Ik { .. }) => {
