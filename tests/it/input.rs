@@ -91,6 +91,25 @@ fn ranges_name_key_and_allowed_range() {
         &["search.resolution", "200 grid points"],
     );
     check(
+        "[search]\nx_sd = 0.1\nx_ed = 0.1\ny_sd = 0.05\n",
+        &[
+            "search.x_sd, search.x_ed, search.y_sd, search.y_ed",
+            "missing search.y_ed",
+        ],
+    );
+    check(
+        "[search]\nx_sd = 0.1\nx_ed = 0.3\ny_sd = 0.05\ny_ed = 0.05\n",
+        &["line 3", "search.x_ed = 0.3", "(0, 0.25)"],
+    );
+    check(
+        "[search]\ny_ms = 0.01\n",
+        &["line 2", "search.y_ms", "lateral_mid_knot"],
+    );
+    check(
+        "[search]\nfamily = \"cosine\"\n",
+        &["search.family", "\"paper\", \"lateral_mid_knot\""],
+    );
+    check(
         "[servo]\nkd = { hip_yaw = 1000.0 }\n",
         &["servo.kd.hip_yaw", "2 I / dt"],
     );
@@ -390,4 +409,31 @@ fn every_default_key_is_documented() {
     }
     assert!(seen > 40, "only {seen} keys read from the default scenario");
     assert!(missing.is_empty(), "undocumented keys: {missing:?}");
+}
+
+#[test]
+fn fixed_hip_keys_hold_the_searched_optimum() {
+    // `search.x_sd` … `y_ed` skip the search: given the default plan's own optimum they give
+    // the same walk, which is how a study holds the hip motion while another key changes.
+    let base = LoadedScenario::builtin_default();
+    let searched = harness::plan(&base, &harness::resolve(&base).unwrap()).unwrap();
+    let h = searched.optimum();
+    let sets = [
+        format!("search.x_sd={}", h.x_sd),
+        format!("search.x_ed={}", h.x_ed),
+        format!("search.y_sd={}", h.y_sd),
+        format!("search.y_ed={}", h.y_ed),
+    ];
+    let sc = base.with_overrides(&sets).unwrap();
+    let r = harness::resolve(&sc).unwrap();
+    assert_eq!(r.gait.search.fixed, Some(h));
+    let fixed = harness::plan(&sc, &r).unwrap();
+    assert_eq!(fixed.search_evaluations(), 1);
+    assert!(searched.search_evaluations() > 100);
+    for i in 0..=200 {
+        let t = fixed.duration() * i as f64 / 200.0;
+        let (a, b) = (searched.sample(t), fixed.sample(t));
+        assert_eq!(a.q, b.q, "t = {t}");
+        assert_eq!(a.margin, b.margin, "t = {t}");
+    }
 }

@@ -163,7 +163,7 @@ fn same_inputs_same_bytes() {
 /// libm may change the last bits and so the digest; the determinism test above still holds.)
 const GOLDEN_MCAP_SHA256: &str = "5ffcb323bd9da3c6c9dc8db7fadcd4fbf4ce9fcc8e9f8a6f776461afaf7ae023";
 const GOLDEN_SUMMARY_SHA256: &str =
-    "aabc8ab6c55f9078b2c2825fd8ebe1a85fbc20b4995fef062a19e7c9eaa1b18d";
+    "c8ae3a9ad84da3306bd4d34f58a78096aa79d1116d9af8d95c154335275185ab";
 
 #[test]
 fn golden_digest_of_a_short_default_walk() {

@@ -4,8 +4,8 @@ use std::f64::consts::FRAC_PI_2;
 
 use model::{Patch, RobotModel, Terrain};
 use planner::{
-    ApexHeight, FootAngle, GaitParams, HipFamily, HipHeight, MAX_FOOT_ANGLE_RAD, PivotMode,
-    SearchMethod, Stance,
+    ApexHeight, FootAngle, GaitParams, HipFamily, HipHeight, HipParams, MAX_FOOT_ANGLE_RAD,
+    PivotMode, SearchMethod, Stance,
 };
 use toml::Spanned;
 
@@ -544,6 +544,65 @@ fn resolve_search(c: &Checker<'_>, p: &mut GaitParams) -> Result<(), HarnessErro
     )?;
     p.search.resolution_x = r;
     p.search.resolution_y = r;
+    resolve_fixed_hip(c, p)
+}
+
+/// `search.x_sd`, `x_ed`, `y_sd`, `y_ed` (and `y_ms` with the mid-knot family): hip parameters
+/// given instead of searched, inside the ranges of eq. (11) and its lateral analogue.
+fn resolve_fixed_hip(c: &Checker<'_>, p: &mut GaitParams) -> Result<(), HarnessError> {
+    let s = &c.sc.file.search;
+    let mid_knot = p.search.family == HipFamily::LateralMidKnot;
+    let keys: [(&str, &Num, f64); 5] = [
+        ("search.x_sd", &s.x_sd, 0.5 * p.ds),
+        ("search.x_ed", &s.x_ed, 0.5 * p.ds),
+        ("search.y_sd", &s.y_sd, 0.5 * p.step_width),
+        ("search.y_ed", &s.y_ed, 0.5 * p.step_width),
+        ("search.y_ms", &s.y_ms, 0.5 * p.step_width),
+    ];
+    let needed = if mid_knot { 5 } else { 4 };
+    let given: Vec<&str> = keys.iter().filter(|k| k.1.is_some()).map(|k| k.0).collect();
+    if given.is_empty() {
+        return Ok(());
+    }
+    if let (false, Some(y)) = (mid_knot, &s.y_ms) {
+        return Err(HarnessError::input(format!(
+            "{}: search.y_ms is a parameter of the mid-knot family: set search.family = \"lateral_mid_knot\" or remove it",
+            c.at(y.span())
+        )));
+    }
+    if given.len() < needed {
+        let missing: Vec<&str> = keys[..needed]
+            .iter()
+            .filter(|k| k.1.is_none())
+            .map(|k| k.0)
+            .collect();
+        return Err(HarnessError::input(format!(
+            "{}: fixed hip parameters need all of {} (the search is skipped only when every one is given); missing {}",
+            c.sc.source_name,
+            keys[..needed]
+                .iter()
+                .map(|k| k.0)
+                .collect::<Vec<_>>()
+                .join(", "),
+            missing.join(", ")
+        )));
+    }
+    let mut v = [0.0; 5];
+    for (i, (key, num, upper)) in keys[..needed].iter().enumerate() {
+        let unit = if i < 2 {
+            "m (0 < x < ds/2, eq. 11)"
+        } else {
+            "m (0 < y < step_width/2)"
+        };
+        v[i] = c.num(key, num, 0.0, Bound::Open(0.0), Bound::Open(*upper), unit)?;
+    }
+    p.search.fixed = Some(HipParams {
+        x_sd: v[0],
+        x_ed: v[1],
+        y_sd: v[2],
+        y_ed: v[3],
+        y_ms: mid_knot.then_some(v[4]),
+    });
     Ok(())
 }
 

@@ -114,6 +114,16 @@ pub struct SearchSection {
     pub resolution: Num,
     /// `"paper"` (x_sd, x_ed, y_sd, y_ed) or `"lateral_mid_knot"` (plus y_ms).
     pub family: Option<Spanned<String>>,
+    /// Fixed hip parameters (all four, and y_ms with the mid-knot family): no search, m.
+    pub x_sd: Num,
+    /// See `x_sd`.
+    pub x_ed: Num,
+    /// See `x_sd`.
+    pub y_sd: Num,
+    /// See `x_sd`.
+    pub y_ed: Num,
+    /// See `x_sd`.
+    pub y_ms: Num,
 }
 
 /// `[terrain]`.
