@@ -437,3 +437,43 @@ fn fixed_hip_keys_hold_the_searched_optimum() {
         assert_eq!(a.margin, b.margin, "t = {t}");
     }
 }
+
+#[test]
+fn the_held_hip_studies_hold_what_their_files_say() {
+    // fig7_hip_held / fig9_hip_held run two cases with one hip motion (controlled experiments
+    // for docs/actuator-sizing.md). Fig. 7's is the search's choice for H_ao = 0.23 m, and both
+    // studies' plans must keep a positive margin, or the comparison is between a stable and an
+    // unstable plan. When the planner changes, this says the files need new values.
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let plan_of = |text: &str| {
+        let sc = LoadedScenario::from_str(text, "case.toml").unwrap();
+        let r = harness::resolve(&sc).unwrap();
+        (r.gait.search.fixed, harness::plan(&sc, &r).unwrap())
+    };
+    for name in ["fig7_hip_held", "fig9_hip_held"] {
+        let sweep =
+            harness::Sweep::from_file(&root.join(format!("scenarios/sweeps/{name}.toml"))).unwrap();
+        assert_eq!(sweep.cases.len(), 2);
+        let plans: Vec<_> = sweep
+            .cases
+            .iter()
+            .map(|c| {
+                // The case text's relative paths resolve from the sweeps folder; the cases here
+                // use the built-in robot, so the text alone is enough.
+                plan_of(&c.scenario_text)
+            })
+            .collect();
+        let held = plans[0].0.expect("hip held");
+        for (fixed, p) in &plans {
+            assert_eq!(*fixed, Some(held), "{name}: one hip for both cases");
+            assert!(p.min_margin() > 0.0, "{name}: margin {}", p.min_margin());
+        }
+        if name == "fig7_hip_held" {
+            let searched = LoadedScenario::builtin_default()
+                .with_overrides(&["gait.h_ao=0.23".into()])
+                .unwrap();
+            let p = harness::plan(&searched, &harness::resolve(&searched).unwrap()).unwrap();
+            assert_eq!(p.optimum(), held, "the 0.23 m case's searched hip");
+        }
+    }
+}

@@ -589,12 +589,15 @@ fn resolve_fixed_hip(c: &Checker<'_>, p: &mut GaitParams) -> Result<(), HarnessE
     }
     let mut v = [0.0; 5];
     for (i, (key, num, upper)) in keys[..needed].iter().enumerate() {
-        let unit = if i < 2 {
-            "m (0 < x < ds/2, eq. 11)"
-        } else {
-            "m (0 < y < step_width/2)"
+        let (lower, unit) = match i {
+            0 | 1 => (0.0, "m (0 < x < ds/2, eq. 11)"),
+            2 | 3 => (0.0, "m (0 < y < step_width/2)"),
+            _ => (
+                -upper,
+                "m (|y_ms| < step_width/2; negative: outside the ankle)",
+            ),
         };
-        v[i] = c.num(key, num, 0.0, Bound::Open(0.0), Bound::Open(*upper), unit)?;
+        v[i] = c.num(key, num, 0.0, Bound::Open(lower), Bound::Open(*upper), unit)?;
     }
     p.search.fixed = Some(HipParams {
         x_sd: v[0],

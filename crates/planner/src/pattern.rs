@@ -403,7 +403,7 @@ fn plan_at(
         if optimum.y_ms.is_some() {
             let (s, b) = (step, bounds);
             let step = [s[0], s[1], s[2], s[3], 0.02];
-            let bounds = [b[0], b[1], b[2], b[3], (0.0, w2)];
+            let bounds = [b[0], b[1], b[2], b[3], (-w2, w2)];
             let v0 = initial.end_vec_mid_knot();
             tune(v0, step, bounds, TUNE_LEVELS, |v, b| objective(v, b))
                 .0

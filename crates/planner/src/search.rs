@@ -485,6 +485,9 @@ fn refine_mid_knot(
     let (rx, ry) = (sp.resolution_x, sp.resolution_y);
     let step = [4.0 * rx, 4.0 * rx, 4.0 * ry, 4.0 * ry, 4.0 * ry];
     let (bx, by) = ((rx, x_upper - rx), (ry, y_upper - ry));
+    // y_ms may be negative (the hip outside the ankle's line at mid single support), which is
+    // where the paper's spline can pass.
+    let bm = (-(y_upper - ry), y_upper - ry);
     let params = |v: &[f64; 5]| HipParams {
         x_sd: v[0],
         x_ed: v[1],
@@ -496,7 +499,7 @@ fn refine_mid_knot(
     let (v, best) = tune(
         start,
         step,
-        [bx, bx, by, by, by],
+        [bx, bx, by, by, bm],
         MID_KNOT_LEVELS,
         |v, bound| {
             evals += 1;
