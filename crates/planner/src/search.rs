@@ -36,6 +36,7 @@ pub(crate) struct Failure {
     pub(crate) source: IkError,
 }
 
+#[derive(Debug)]
 enum Eval {
     Feasible { margin: f64, worst: usize },
     Pruned,
@@ -51,12 +52,14 @@ pub(crate) struct SearchOutcome {
 }
 
 /// One instant of the window: the feet do not depend on the hip, so they are computed once.
+#[derive(Clone)]
 struct Instant {
     t: f64,
     feet: [FootState; 2],
 }
 
 /// A margin evaluation: instants (t − h, t, t + h) and the support polygon at t.
+#[derive(Clone)]
 struct Stencil {
     idx: [usize; 3],
     hull: Vec<[f64; 2]>,
@@ -65,6 +68,7 @@ struct Stencil {
 
 /// Evaluates candidates over a window; the hip-independent parts (feet, support polygons)
 /// are computed once, the link frames once per candidate and instant.
+#[derive(Clone)]
 pub(crate) struct Evaluator<'a> {
     kin: &'a Kin<'a>,
     spec: SteadySpec,
@@ -275,25 +279,100 @@ struct State {
     evals: usize,
 }
 
+/// A batch of candidates for the second thread: parameters, the incumbent's margin and its
+/// worst stencil.
+type Job = (Vec<HipParams>, f64, Option<usize>);
+
+/// Evaluates candidates in order, cutting each at the best margin seen so far in this run
+/// (starting from `bound`). The result of each is the one the sequential search would use: a
+/// cut candidate is below a margin that some candidate reaches, so it is never the optimum.
+fn evaluate_run(
+    ev: &mut Evaluator<'_>,
+    params: &[HipParams],
+    mut bound: f64,
+    mut first: Option<usize>,
+) -> Vec<Eval> {
+    params
+        .iter()
+        .map(|p| {
+            let e = ev.evaluate(p, bound, first);
+            if let Eval::Feasible { margin, worst } = e
+                && margin > bound
+            {
+                bound = margin;
+                first = Some(worst);
+            }
+            e
+        })
+        .collect()
+}
+
+/// The search's evaluators: this thread's, and a channel to a second thread's copy.
+struct Pool<'e, 'a> {
+    ev: &'e mut Evaluator<'a>,
+    worker: Option<(
+        std::sync::mpsc::Sender<Job>,
+        std::sync::mpsc::Receiver<Vec<Eval>>,
+    )>,
+}
+
 impl State {
-    fn try_point(&mut self, ev: &mut Evaluator<'_>, axes: &[Vec<f64>; 4], idx: [usize; 4]) {
-        let p = HipParams {
-            x_sd: axes[0][idx[0]],
-            x_ed: axes[1][idx[1]],
-            y_sd: axes[2][idx[2]],
-            y_ed: axes[3][idx[3]],
-            y_ms: None,
-        };
+    /// Evaluates the points not seen before, split between the two threads (every other one
+    /// to the second), and takes the best with ties to the smaller grid index. The outcome
+    /// does not depend on the split: the best of a batch is its largest margin, and a candidate
+    /// cut by a thread's rising bound is below it.
+    fn run(&mut self, pool: &mut Pool<'_, '_>, axes: &[Vec<f64>; 4], points: &[[usize; 4]]) {
         // A point seen before needs no second look: the bound only rises.
-        if !self.visited.insert(idx) {
-            return;
-        }
-        self.evals += 1;
+        let fresh: Vec<[usize; 4]> = points
+            .iter()
+            .copied()
+            .filter(|idx| self.visited.insert(*idx))
+            .collect();
+        self.evals += fresh.len();
+        let params: Vec<HipParams> = fresh
+            .iter()
+            .map(|idx| HipParams {
+                x_sd: axes[0][idx[0]],
+                x_ed: axes[1][idx[1]],
+                y_sd: axes[2][idx[2]],
+                y_ed: axes[3][idx[3]],
+                y_ms: None,
+            })
+            .collect();
         let (bound, first) = match &self.best {
             Some((_, m, w, _)) => (*m, Some(*w)),
             None => (f64::NEG_INFINITY, None),
         };
-        match ev.evaluate(&p, bound, first) {
+        let evals: Vec<Eval> = match &pool.worker {
+            Some((tx, rx)) if params.len() >= 2 => {
+                let odd: Vec<HipParams> = params.iter().skip(1).step_by(2).copied().collect();
+                let even: Vec<HipParams> = params.iter().step_by(2).copied().collect();
+                tx.send((odd, bound, first))
+                    .expect("search worker alive while the search runs");
+                let mine = evaluate_run(pool.ev, &even, bound, first);
+                let theirs = rx.recv().expect("search worker answers every batch");
+                let mut mine = mine.into_iter();
+                let mut theirs = theirs.into_iter();
+                (0..params.len())
+                    .map(|i| {
+                        if i % 2 == 0 {
+                            mine.next()
+                        } else {
+                            theirs.next()
+                        }
+                        .expect("one result per candidate")
+                    })
+                    .collect()
+            }
+            _ => evaluate_run(pool.ev, &params, bound, first),
+        };
+        for ((idx, p), e) in fresh.into_iter().zip(params).zip(evals) {
+            self.record(idx, p, e);
+        }
+    }
+
+    fn record(&mut self, idx: [usize; 4], p: HipParams, e: Eval) {
+        match e {
             Eval::Feasible { margin, worst } => {
                 let better = match &self.best {
                     None => true,
@@ -313,13 +392,42 @@ impl State {
     }
 }
 
-/// Runs the search of eq. (12) on the evaluator's window.
+/// Candidates per batch of the exhaustive grid.
+const EXHAUSTIVE_BATCH: usize = 4096;
+
+/// Runs the search of eq. (12) on the evaluator's window, on two threads (the second with a
+/// copy of the evaluator); the result is the one a single thread gives.
 pub(crate) fn search(
     ev: &mut Evaluator<'_>,
     sp: &SearchParams,
     x_upper: f64,
     y_upper: f64,
 ) -> SearchOutcome {
+    let copy = ev.clone();
+    std::thread::scope(|sc| {
+        let (tx_job, rx_job) = std::sync::mpsc::channel::<Job>();
+        let (tx_res, rx_res) = std::sync::mpsc::channel::<Vec<Eval>>();
+        sc.spawn(move || {
+            let mut ev2 = copy;
+            for (params, bound, first) in rx_job {
+                if tx_res
+                    .send(evaluate_run(&mut ev2, &params, bound, first))
+                    .is_err()
+                {
+                    break;
+                }
+            }
+        });
+        let mut pool = Pool {
+            ev,
+            worker: Some((tx_job, rx_res)),
+        };
+        // Dropping the pool closes the job channel and ends the worker.
+        search_on(&mut pool, sp, x_upper, y_upper)
+    })
+}
+
+fn search_on(pool: &mut Pool<'_, '_>, sp: &SearchParams, x_upper: f64, y_upper: f64) -> SearchOutcome {
     let axes = [
         grid(x_upper, sp.resolution_x),
         grid(x_upper, sp.resolution_x),
@@ -342,15 +450,21 @@ pub(crate) fn search(
     let len = [axes[0].len(), axes[1].len(), axes[2].len(), axes[3].len()];
     match sp.method {
         SearchMethod::Exhaustive => {
+            let mut batch = Vec::with_capacity(EXHAUSTIVE_BATCH);
             for a in 0..len[0] {
                 for b in 0..len[1] {
                     for c in 0..len[2] {
                         for d in 0..len[3] {
-                            st.try_point(ev, &axes, [a, b, c, d]);
+                            batch.push([a, b, c, d]);
+                            if batch.len() == EXHAUSTIVE_BATCH {
+                                st.run(pool, &axes, &batch);
+                                batch.clear();
+                            }
                         }
                     }
                 }
             }
+            st.run(pool, &axes, &batch);
         }
         SearchMethod::CoarseToFine => {
             let coarse = |n: usize, k: usize| -> Vec<usize> {
@@ -364,32 +478,34 @@ pub(crate) fn search(
             let cx = coarse(len[0], 7);
             let cy = coarse(len[2], 5);
             let mid = [len[0] / 2, len[1] / 2, len[2] / 2, len[3] / 2];
-            for &a in &cx {
-                for &b in &cx {
-                    st.try_point(ev, &axes, [a, b, mid[2], mid[3]]);
-                }
-            }
+            let pts: Vec<[usize; 4]> = cx
+                .iter()
+                .flat_map(|&a| cx.iter().map(move |&b| [a, b, mid[2], mid[3]]))
+                .collect();
+            st.run(pool, &axes, &pts);
             let bx = st
                 .best
                 .as_ref()
                 .map_or([mid[0], mid[1]], |b| [b.3[0], b.3[1]]);
-            for &c in &cy {
-                for &d in &cy {
-                    st.try_point(ev, &axes, [bx[0], bx[1], c, d]);
-                }
-            }
+            let pts: Vec<[usize; 4]> = cy
+                .iter()
+                .flat_map(|&c| cy.iter().map(move |&d| [bx[0], bx[1], c, d]))
+                .collect();
+            st.run(pool, &axes, &pts);
             if st.best.is_none() {
                 // Nothing feasible on the coarse grids: try a 4-D grid of 9 × 9 × 5 × 5.
                 let (gx, gy) = (coarse(len[0], 9), coarse(len[2], 5));
+                let mut pts = Vec::new();
                 for &a in &gx {
                     for &b in &gx {
                         for &c in &gy {
                             for &d in &gy {
-                                st.try_point(ev, &axes, [a, b, c, d]);
+                                pts.push([a, b, c, d]);
                             }
                         }
                     }
                 }
+                st.run(pool, &axes, &pts);
             }
             let pow2_below = |n: usize| {
                 let mut s = 1;
@@ -416,21 +532,21 @@ pub(crate) fn search(
             while let Some(centre) = st.best.as_ref().map(|b| b.3) {
                 let mut moved = false;
                 for moves in [&axis_moves, &diagonal_moves] {
-                    for d in moves {
-                        let mut idx = [0usize; 4];
-                        let mut ok = true;
-                        for k in 0..4 {
-                            let v = centre[k] as isize + d[k] * step[k] as isize;
-                            if v < 0 || v >= len[k] as isize {
-                                ok = false;
-                                break;
+                    let pts: Vec<[usize; 4]> = moves
+                        .iter()
+                        .filter_map(|d| {
+                            let mut idx = [0usize; 4];
+                            for k in 0..4 {
+                                let v = centre[k] as isize + d[k] * step[k] as isize;
+                                if v < 0 || v >= len[k] as isize {
+                                    return None;
+                                }
+                                idx[k] = v as usize;
                             }
-                            idx[k] = v as usize;
-                        }
-                        if ok {
-                            st.try_point(ev, &axes, idx);
-                        }
-                    }
+                            Some(idx)
+                        })
+                        .collect();
+                    st.run(pool, &axes, &pts);
                     if st.best.as_ref().map(|b| b.3) != Some(centre) {
                         moved = true;
                         break;
@@ -451,7 +567,7 @@ pub(crate) fn search(
     if sp.family == HipFamily::LateralMidKnot
         && let Some((p, m)) = best
     {
-        let (p, m, n) = refine_mid_knot(ev, sp, p, m, x_upper, y_upper);
+        let (p, m, n) = refine_mid_knot(pool.ev, sp, p, m, x_upper, y_upper);
         best = Some((p, m));
         st.evals += n;
     }
