@@ -186,26 +186,32 @@ impl<'m> Kin<'m> {
     fn touching(&self, b: &BodyState, mut visit: impl FnMut(usize, [f64; 3])) -> u32 {
         let mut mask = 0;
         for side in Side::BOTH {
-            let f = &b.feet[side.index()];
-            if f.contact == Contact::Air {
-                continue;
-            }
-            let pose = Self::world_from_foot(f);
-            for (k, (c, r)) in self.spheres[side.index()].all.iter().enumerate() {
-                let w = pose * Point3::from(*c);
-                let low = [w.x, w.y, w.z - r];
-                if low[2] - self.terrain.height(low[0], low[1]) <= self.tolerance {
-                    mask |= 1 << (4 * side.index() + k);
-                    visit(side.index(), low);
-                }
-            }
+            mask |= self.foot_touching(side, &b.feet[side.index()], &mut visit);
         }
         mask
     }
 
-    /// Mask of touching spheres (see [`Kin::contact_points`]).
-    pub(crate) fn contact_mask(&self, b: &BodyState) -> u32 {
-        self.touching(b, |_, _| {})
+    /// [`Kin::touching`] for one foot: its bits (4 side + sphere) of the mask.
+    fn foot_touching(
+        &self,
+        side: Side,
+        f: &FootState,
+        mut visit: impl FnMut(usize, [f64; 3]),
+    ) -> u32 {
+        let mut mask = 0;
+        if f.contact == Contact::Air {
+            return mask;
+        }
+        let pose = Self::world_from_foot(f);
+        for (k, (c, r)) in self.spheres[side.index()].all.iter().enumerate() {
+            let w = pose * Point3::from(*c);
+            let low = [w.x, w.y, w.z - r];
+            if low[2] - self.terrain.height(low[0], low[1]) <= self.tolerance {
+                mask |= 1 << (4 * side.index() + k);
+                visit(side.index(), low);
+            }
+        }
+        mask
     }
 
     /// Ground contact points: the lowest points of the sole spheres within the tolerance of
@@ -262,15 +268,8 @@ pub(crate) fn contact_changes(
     t0: f64,
     t1: f64,
 ) -> Vec<f64> {
-    let mask = |side: usize, t: f64| {
-        let f = feet[side].eval(t);
-        let b = BodyState {
-            hip: [[0.0; 3]; 3],
-            feet: [f, f],
-        };
-        // Both slots hold the same foot: keep the bits of one side.
-        kin.contact_mask(&b) & (0xf << (4 * side))
-    };
+    let mask =
+        |side: usize, t: f64| kin.foot_touching(Side::BOTH[side], &feet[side].eval(t), |_, _| {});
     let mut out = Vec::new();
     for (side, foot) in feet.iter().enumerate() {
         for s in &foot.swings {

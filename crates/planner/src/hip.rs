@@ -180,6 +180,33 @@ const REST: End = End::ClampedC2 {
     accel: 0.0,
 };
 
+/// Start splines per axis: from rest at the first knot through `knots` to the steady hip at
+/// `t_a`, joined C².
+fn start_splines(steady: &SteadyHip, t_a: f64, knots: &[PhaseKnots; 3]) -> [Spline; 3] {
+    let pa = steady.eval(t_a);
+    std::array::from_fn(|axis| {
+        let k = &knots[axis];
+        let mut t = k.t.clone();
+        let mut f = k.f.clone();
+        t.push(t_a);
+        f.push(pa[axis][0]);
+        Spline::new(&t, &f, REST, join(pa[axis])).expect("start knots increasing")
+    })
+}
+
+/// End splines per axis: from the steady hip at `t_b`, joined C², through `knots` to rest.
+fn end_splines(steady: &SteadyHip, t_b: f64, knots: &[PhaseKnots; 3]) -> [Spline; 3] {
+    let pb = steady.eval(t_b);
+    std::array::from_fn(|axis| {
+        let k = &knots[axis];
+        let mut t = vec![t_b];
+        let mut f = vec![pb[axis][0]];
+        t.extend(&k.t);
+        f.extend(&k.f);
+        Spline::new(&t, &f, join(pb[axis]), REST).expect("end knots increasing")
+    })
+}
+
 impl HipTrajectory {
     /// `start[axis]`: knots from t = 0 (rest) up to but excluding `t_a`; `end[axis]`: knots
     /// after `t_b` up to the final rest. `ground`: (t, height) knots of the z offset.
@@ -191,36 +218,42 @@ impl HipTrajectory {
         end: [PhaseKnots; 3],
         ground: &PhaseKnots,
     ) -> HipTrajectory {
-        let pa = steady.eval(t_a);
-        let pb = steady.eval(t_b);
-        let mk_start = |axis: usize| {
-            let k = &start[axis];
-            let mut t = k.t.clone();
-            let mut f = k.f.clone();
-            t.push(t_a);
-            f.push(pa[axis][0]);
-            Spline::new(&t, &f, REST, join(pa[axis])).expect("start knots increasing")
-        };
-        let mk_end = |axis: usize| {
-            let k = &end[axis];
-            let mut t = vec![t_b];
-            let mut f = vec![pb[axis][0]];
-            t.extend(&k.t);
-            f.extend(&k.f);
-            Spline::new(&t, &f, join(pb[axis]), REST).expect("end knots increasing")
-        };
         let ground = if ground.t.len() >= 2 {
             Spline::new(&ground.t, &ground.f, REST, REST).expect("ground knots increasing")
         } else {
             Spline::new(&[0.0, 1.0], &[0.0, 0.0], REST, REST).expect("two knots")
         };
+        let start = start_splines(&steady, t_a, &start);
+        let end = end_splines(&steady, t_b, &end);
         HipTrajectory {
             steady,
             t_a,
             t_b,
-            start: [mk_start(0), mk_start(1), mk_start(2)],
-            end: [mk_end(0), mk_end(1), mk_end(2)],
+            start,
+            end,
             ground,
+        }
+    }
+
+    /// The steady hip the trajectory joins.
+    pub(crate) fn steady(&self) -> &SteadyHip {
+        &self.steady
+    }
+
+    /// This trajectory with other start knots (the same splines as [`HipTrajectory::new`]
+    /// would build from them).
+    pub(crate) fn with_start(&self, start: &[PhaseKnots; 3]) -> HipTrajectory {
+        HipTrajectory {
+            start: start_splines(&self.steady, self.t_a, start),
+            ..self.clone()
+        }
+    }
+
+    /// This trajectory with other end knots.
+    pub(crate) fn with_end(&self, end: &[PhaseKnots; 3]) -> HipTrajectory {
+        HipTrajectory {
+            end: end_splines(&self.steady, self.t_b, end),
+            ..self.clone()
         }
     }
 

@@ -362,6 +362,10 @@ fn plan_at(
     // independent (each phase's knots join the steady hip at t_a or t_b and nothing else),
     // so they run on two threads; the result is the same as one after the other.
     let initial = PhaseShape::initial(&optimum);
+    // Each candidate rebuilds only the splines of the phase being tuned.
+    let base = timeline.hip(&optimum, h_hmax, h_hmin, &initial);
+    let knots =
+        |shape: &PhaseShape| timeline.hip_knots(base.steady(), &optimum, h_hmax, h_hmin, shape);
     let dt = TUNE_DT;
     let w2 = 0.5 * gait.step_width;
     let tune_start = || {
@@ -376,7 +380,7 @@ fn plan_at(
             bounds,
             TUNE_LEVELS,
             |v, bound| {
-                let hip = timeline.hip(&optimum, h_hmax, h_hmin, &initial.with_start(v));
+                let hip = base.with_start(&knots(&initial.with_start(v)).0);
                 evs.window_margin(&hip, bound)
             },
         )
@@ -394,7 +398,7 @@ fn plan_at(
             (-0.1, 0.1),
         ];
         let mut objective = |v: &[f64], bound: f64| {
-            let hip = timeline.hip(&optimum, h_hmax, h_hmin, &initial.with_end(v));
+            let hip = base.with_end(&knots(&initial.with_end(v)).1);
             let at_rest = rest.window_margin(&hip, bound + REST_LEAD)? - REST_LEAD;
             let moving = eve.window_margin(&hip, bound)?;
             Some(moving.min(at_rest))

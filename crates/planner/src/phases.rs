@@ -286,8 +286,23 @@ impl Timeline {
         h_hmin: f64,
         shape: &PhaseShape,
     ) -> HipTrajectory {
-        let g = &self.gait;
         let steady = SteadyHip::new(self.steady_spec(h_hmax, h_hmin), p);
+        let (start, end, ground) = self.hip_knots(&steady, p, h_hmax, h_hmin, shape);
+        HipTrajectory::new(steady, self.t_a, self.t_b, start, end, &ground)
+    }
+
+    /// The knots of [`Timeline::hip`]'s start and end splines and of its ground offset, for
+    /// the given steady hip (the phase tuners rebuild only the phase they tune,
+    /// [`HipTrajectory::with_start`], [`HipTrajectory::with_end`]).
+    pub(crate) fn hip_knots(
+        &self,
+        steady: &SteadyHip,
+        p: &HipParams,
+        h_hmax: f64,
+        h_hmin: f64,
+        shape: &PhaseShape,
+    ) -> ([PhaseKnots; 3], [PhaseKnots; 3], PhaseKnots) {
+        let g = &self.gait;
         let (t_a, t_b, t_end) = (self.t_a, self.t_b, self.t_end);
         let sole = &self.sole;
         // Start / end rest x: behind (ahead of) the steady join point by a third of the
@@ -439,7 +454,7 @@ impl Timeline {
         ground
             .f
             .push(0.5 * (self.end_hold[0].ground_z + self.end_hold[1].ground_z));
-        HipTrajectory::new(steady, t_a, t_b, start, end, &ground)
+        (start, end, ground)
     }
 
     fn stance_ground(&self, s: &StepPlan) -> f64 {

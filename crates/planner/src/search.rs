@@ -427,7 +427,12 @@ pub(crate) fn search(
     })
 }
 
-fn search_on(pool: &mut Pool<'_, '_>, sp: &SearchParams, x_upper: f64, y_upper: f64) -> SearchOutcome {
+fn search_on(
+    pool: &mut Pool<'_, '_>,
+    sp: &SearchParams,
+    x_upper: f64,
+    y_upper: f64,
+) -> SearchOutcome {
     let axes = [
         grid(x_upper, sp.resolution_x),
         grid(x_upper, sp.resolution_x),
