@@ -161,9 +161,9 @@ fn same_inputs_same_bytes() {
 /// physics, planner, controller or log-format change), paste the printed values here and say
 /// why in the commit. (Floating point through the C library's sin / cos: a new toolchain or
 /// libm may change the last bits and so the digest; the determinism test above still holds.)
-const GOLDEN_MCAP_SHA256: &str = "5ffcb323bd9da3c6c9dc8db7fadcd4fbf4ce9fcc8e9f8a6f776461afaf7ae023";
+const GOLDEN_MCAP_SHA256: &str = "ee47b696ff4cc84b829050e6977f74c90dd532298ef39a4dfe741d8d6c0b3a7b";
 const GOLDEN_SUMMARY_SHA256: &str =
-    "c8ae3a9ad84da3306bd4d34f58a78096aa79d1116d9af8d95c154335275185ab";
+    "cc98f826ec3dd20b9652d83fb036ae138b4cbb422124c4b30292676d4c9beb53";
 
 #[test]
 fn golden_digest_of_a_short_default_walk() {
@@ -575,4 +575,40 @@ fn heels_land_softly_when_the_swing_height_follows_the_stance_foot() {
     );
     assert!(rough_soft < 0.25 && n == 10, "{rough_soft} over {n}");
     assert!(knee < 300.0, "knee peak {knee} N m");
+}
+
+/// The measured margin at the first toe-off from feet together (t ≈ 1.08 s) was set by the
+/// paper's splined toe pivot pressing the rear toe up to 2 mm into the ground: the stiff servo
+/// pushed the toe down, the rear foot kept 165–250 N on its toe, ahead of the planned ZMP, and
+/// the robot rolled back onto the stance heel (docs/control.md, *Pivot guard*). Keeping the
+/// planned pivot on the ground removes it. Measured: default walk 15.4 mm (9.7 without the
+/// guard), stairs 7.7 mm (0.0, the ZMP on the polygon's edge, without).
+#[test]
+fn the_first_toe_off_keeps_its_margin_when_the_pivot_stays_on_the_ground() {
+    let margin = |sc: &LoadedScenario, sets: &[&str], name: &str| {
+        let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+        let sc = sc.with_overrides(&sets).unwrap();
+        let opts = RunOptions {
+            summary: Some(out_dir(name).join("summary.json")),
+            ..RunOptions::default()
+        };
+        let s = harness::run(&sc, &opts).unwrap().summary;
+        assert!(!s.fell && s.steps_completed == s.steps_planned, "{name}");
+        s.min_margin_measured_m
+            .expect("the feet touched the ground")
+    };
+    let level = LoadedScenario::builtin_default();
+    let with = margin(&level, &[], "pivot_on");
+    let without = margin(&level, &["control.pivot_guard=false"], "pivot_off");
+    let stairs = LoadedScenario::from_file(std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../scenarios/stairs_up.toml"
+    )))
+    .unwrap();
+    let stairs_with = margin(&stairs, &[], "pivot_stairs");
+    println!(
+        "measured minimum margin: default walk {with:.4} m (without the guard {without:.4} m), stairs {stairs_with:.4} m"
+    );
+    assert!(with > 0.013 && without < 0.012, "{with} vs {without}");
+    assert!(stairs_with > 0.005, "stairs {stairs_with}");
 }

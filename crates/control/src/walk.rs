@@ -90,6 +90,10 @@ pub struct ControlParams {
     /// Swing-foot clearance guard: smallest gap kept between a swinging sole sphere and the
     /// ground, m (0: off).
     pub clearance: f64,
+    /// Pivot guard: while a foot is planned to pivot on its toe or heel, lift its target so no
+    /// sole sphere is planned below the ground (the paper's splined pivot presses it up to
+    /// 2 mm in between its knots, and the stiff servo then loads the pivot).
+    pub pivot_guard: bool,
 }
 
 impl Default for ControlParams {
@@ -108,6 +112,7 @@ impl Default for ControlParams {
             landing_height: true,
             feedforward: true,
             clearance: 0.01,
+            pivot_guard: true,
         }
     }
 }
@@ -204,8 +209,10 @@ impl WalkController {
     /// Swing-foot clearance guard: raises a swinging foot's target when one of its sole
     /// spheres would enter the ground under it, or come closer than `clearance` to a ground
     /// step (ground within one sphere radius ahead or behind that stands more than
-    /// [`EDGE_STEP`] above the plane of the ground under the sphere); the lift rises with the
-    /// need at most [`LIFT_RATE`] and decays with [`LIFT_TIME`].
+    /// [`EDGE_STEP`] above the plane of the ground under the sphere); with
+    /// [`ControlParams::pivot_guard`] also a foot pivoting on its toe or heel whose planned
+    /// spheres dip below the ground. The lift rises with the need at most [`LIFT_RATE`] and
+    /// decays with [`LIFT_TIME`].
     fn guard_clearance(&mut self, model: &RobotModel, r: &PatternSample) {
         let Some(terrain) = &self.terrain else {
             return;
@@ -214,6 +221,17 @@ impl WalkController {
         let decay = (self.dt / LIFT_TIME).min(1.0);
         for i in 0..2 {
             let mut need = 0.0f64;
+            if self.params.pivot_guard && matches!(r.feet[i].contact, Contact::Toe | Contact::Heel)
+            {
+                // A foot pivoting on its toe or heel: the paper's splined path presses the
+                // pivot up to 2 mm into the ground between its knots (`docs/planner.md`
+                // *pivot drift*); the servo would push it there and load the pivot.
+                let pose = shifted(&r.feet[i].world_from_foot, &self.place[i]);
+                for sphere in &model.links[model.feet[i]].contacts {
+                    let p = pose * nalgebra::Point3::from(sphere.center);
+                    need = need.max(terrain.surface(p.x, p.y).z - (p.z - sphere.radius));
+                }
+            }
             if r.feet[i].contact == Contact::Air && c > 0.0 {
                 let pose = shifted(&r.feet[i].world_from_foot, &self.place[i]);
                 for sphere in &model.links[model.feet[i]].contacts {

@@ -249,6 +249,7 @@ fn resolve_control(
         enabled: k.stabilizer.unwrap_or(d.enabled),
         foot_placement: k.foot_placement.unwrap_or(d.foot_placement),
         landing_height: k.landing_height.unwrap_or(d.landing_height),
+        pivot_guard: k.pivot_guard.unwrap_or(d.pivot_guard),
         feedforward: k.feedforward.unwrap_or(d.feedforward),
         k_dcm: c.num(
             "control.k_dcm",

@@ -286,6 +286,8 @@ pub struct ControlSection {
     pub foot_placement: Option<bool>,
     /// `control.landing_height`.
     pub landing_height: Option<bool>,
+    /// `control.pivot_guard`.
+    pub pivot_guard: Option<bool>,
     /// Add quasi-static feed-forward torques to the servo.
     pub feedforward: Option<bool>,
     /// Swing-foot clearance guard, m (0: off).
