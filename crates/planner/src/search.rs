@@ -15,6 +15,12 @@
 //!   Fig. 5); a test checks it against the exhaustive grid. Candidates are cut as soon as their running minimum falls below the
 //!   incumbent's (checked first at the incumbent's worst instant), which gives the same
 //!   optimum as evaluating them fully.
+//! * Both run on two threads: each batch of candidates (a grid, a set of neighbours) is split
+//!   between this thread and a worker holding a copy of the evaluator, each cutting at its own
+//!   rising bound, and merged by the sequential rule (largest margin, ties to the smaller grid
+//!   index). The optimum and the number of candidates are those of one thread.
+//! * [`HipFamily::LateralMidKnot`] refines the paper's optimum in five parameters (y_ms added)
+//!   with [`tune`].
 
 use model::{IkError, Side};
 
