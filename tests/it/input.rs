@@ -477,3 +477,29 @@ fn the_held_hip_studies_hold_what_their_files_say() {
         }
     }
 }
+
+#[test]
+fn the_flat_toe_off_keeps_a_lower_hip_in_the_auto_height_study() {
+    // fig9_hip_auto tests the paper's explanation of Fig. 9(a): the flat toe-off (q_b = 0)
+    // cannot keep the hip as high as q_b = -0.2. The planner's highest feasible heights must
+    // show it, or the study compares nothing.
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let sweep =
+        harness::Sweep::from_file(&root.join("scenarios/sweeps/fig9_hip_auto.toml")).unwrap();
+    let heights: Vec<(f64, f64)> = sweep
+        .cases
+        .iter()
+        .map(|c| {
+            let sc = LoadedScenario::from_str(&c.scenario_text, "case.toml").unwrap();
+            let p = harness::plan(&sc, &harness::resolve(&sc).unwrap()).unwrap();
+            assert!(p.min_margin() > 0.0);
+            p.hip_heights()
+        })
+        .collect();
+    println!(
+        "auto hip heights: q_b = 0 {:?}, q_b = -0.2 {:?}",
+        heights[0], heights[1]
+    );
+    assert!(heights[0].0 + 0.005 < heights[1].0, "{heights:?}");
+    assert!(heights[1].0 < 0.9 && heights[0].0 > 0.83, "{heights:?}");
+}
