@@ -210,7 +210,7 @@ fn validate(g: &GaitParams) -> Result<(), PlanError> {
 impl Planner {
     /// Plans the walk: foot trajectories, the search of eq. (12) for the hip parameters, the
     /// start / steady / end hip trajectory, and a check of the IK and the margin over the
-    /// whole walk (`margin_dt` grid and every instant the support polygon shrinks).
+    /// whole walk (`margin_dt` grid and every instant just after a contact is lost or just before one is gained).
     pub fn plan(
         model: &RobotModel,
         gait: &GaitParams,
@@ -463,7 +463,7 @@ impl WalkingPattern {
         }
     }
 
-    /// IK and margin on the `margin_dt` grid plus the instants the support polygon shrinks.
+    /// IK and margin on the `margin_dt` grid plus the contact changes ([`contact_changes`]).
     ///
     /// The grid is scanned in two halves on two threads; the result is the one a single scan
     /// gives: the first IK failure in time, the smallest margin and the earliest instant of
