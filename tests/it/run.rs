@@ -107,6 +107,18 @@ fn default_walk_completes_and_logs() {
         assert!(json.get(key).is_some(), "summary.json lacks {key}");
     }
     assert_eq!(json["joints"].as_object().unwrap().len(), 12);
+    // The steady steps' windowed peaks: inside the whole run's, and there (the start from rest
+    // sets the left knee's whole-run peak, so for it the two differ).
+    for (name, j) in &s.joints {
+        let (steady, all) = (j.peak_torque_window_steady_nm, j.peak_torque_window_nm);
+        assert!(steady > 0.0 && steady <= all, "{name}: {steady} vs {all}");
+        assert!(j.peak_speed_window_steady_rad_s > 0.0, "{name}");
+    }
+    let knee = &s.joints["l_knee"];
+    assert!(
+        knee.peak_torque_window_steady_nm < knee.peak_torque_window_nm - 5.0,
+        "{knee:?}"
+    );
     // One touchdown per step (the last half step included), alternating feet, each within
     // 0.15 s before and 5 ms after the planned heel strike of its step (the plan lands at T_c
     // after the step's heel-off; with the swing height following the stance foot a heel can
@@ -163,7 +175,7 @@ fn same_inputs_same_bytes() {
 /// libm may change the last bits and so the digest; the determinism test above still holds.)
 const GOLDEN_MCAP_SHA256: &str = "ee47b696ff4cc84b829050e6977f74c90dd532298ef39a4dfe741d8d6c0b3a7b";
 const GOLDEN_SUMMARY_SHA256: &str =
-    "cc98f826ec3dd20b9652d83fb036ae138b4cbb422124c4b30292676d4c9beb53";
+    "8cda4aa75c538ab5d8f81e8447eaa84985e0cb2ed4d5988a62cab90842bff45a";
 
 #[test]
 fn golden_digest_of_a_short_default_walk() {

@@ -46,6 +46,14 @@ pub struct JointSummary {
     /// |τ| at the step of the peak speed (a point of the torque–speed curve), N m.
     #[serde(default)]
     pub torque_at_peak_speed_nm: f64,
+    /// [`JointSummary::peak_torque_window_nm`] over the steady steps only (the plan's periodic
+    /// phase, the walking the paper's figures show; the start from rest and the stop often set
+    /// the whole-run peak), N m. 0 when the plan has no steady phase.
+    #[serde(default)]
+    pub peak_torque_window_steady_nm: f64,
+    /// [`JointSummary::peak_speed_window_rad_s`] over the steady steps only, rad/s.
+    #[serde(default)]
+    pub peak_speed_window_steady_rad_s: f64,
     /// The URDF effort limit the figures are compared with, N m.
     #[serde(default)]
     pub effort_limit_nm: f64,
@@ -136,6 +144,8 @@ pub struct JointStats {
     sum_qd: [f64; NUM_JOINTS],
     peak_tau_window: [f64; NUM_JOINTS],
     peak_qd_window: [f64; NUM_JOINTS],
+    peak_tau_window_steady: [f64; NUM_JOINTS],
+    peak_qd_window_steady: [f64; NUM_JOINTS],
     /// Every |τ| and |q̇|, for the percentiles.
     abs_tau: Vec<[f32; NUM_JOINTS]>,
     abs_qd: Vec<[f32; NUM_JOINTS]>,
@@ -173,6 +183,8 @@ impl JointStats {
             sum_qd: [0.0; NUM_JOINTS],
             peak_tau_window: [0.0; NUM_JOINTS],
             peak_qd_window: [0.0; NUM_JOINTS],
+            peak_tau_window_steady: [0.0; NUM_JOINTS],
+            peak_qd_window_steady: [0.0; NUM_JOINTS],
             abs_tau: Vec::new(),
             abs_qd: Vec::new(),
         }
@@ -192,6 +204,7 @@ impl JointStats {
         qd: &[f64; NUM_JOINTS],
         err: &[f64; NUM_JOINTS],
         saturated: &[bool; NUM_JOINTS],
+        steady: bool,
     ) {
         let window = self.ring.len();
         let (old_tau, old_qd) = self.ring[self.ring_pos];
@@ -217,6 +230,11 @@ impl JointStats {
             self.sum_qd[i] += qd[i] - old_qd[i];
             self.peak_tau_window[i] = self.peak_tau_window[i].max((self.sum_tau[i] / n).abs());
             self.peak_qd_window[i] = self.peak_qd_window[i].max((self.sum_qd[i] / n).abs());
+            if steady {
+                let (t, q) = ((self.sum_tau[i] / n).abs(), (self.sum_qd[i] / n).abs());
+                self.peak_tau_window_steady[i] = self.peak_tau_window_steady[i].max(t);
+                self.peak_qd_window_steady[i] = self.peak_qd_window_steady[i].max(q);
+            }
         }
         self.ring[self.ring_pos] = (*tau, *qd);
         self.ring_pos = (self.ring_pos + 1) % window;
@@ -256,6 +274,8 @@ impl JointStats {
                         worst_effort_excess_nm: self.worst_excess[i],
                         time_above_velocity_s: self.above_velocity[i] as f64 * self.dt,
                         torque_at_peak_speed_nm: self.torque_at_peak_speed[i],
+                        peak_torque_window_steady_nm: self.peak_tau_window_steady[i],
+                        peak_speed_window_steady_rad_s: self.peak_qd_window_steady[i],
                         effort_limit_nm: self.effort[i],
                         velocity_limit_rad_s: self.velocity[i],
                         servo_kp: 0.0,
@@ -284,7 +304,14 @@ mod tests {
                 tau[3] = -100.0;
             }
             let qd = [k as f64 / 1000.0; NUM_JOINTS];
-            st.add(&tau, &qd, &[0.0; NUM_JOINTS], &[false; NUM_JOINTS]);
+            // Steps 400..600 are "steady": the spike at 500 counts there too.
+            st.add(
+                &tau,
+                &qd,
+                &[0.0; NUM_JOINTS],
+                &[false; NUM_JOINTS],
+                (400..600).contains(&k),
+            );
         }
         let j = st.finish()["l_knee"];
         assert_eq!(j.peak_torque_nm, 100.0);
@@ -296,6 +323,15 @@ mod tests {
         assert!((j.time_above_velocity_s - 0.499).abs() < 1e-9, "{j:?}");
         assert_eq!(j.torque_at_peak_speed_nm, 0.0);
         assert!((j.peak_speed_window_rad_s - 0.9945).abs() < 1e-9, "{j:?}");
+        // Over the steady steps only: the same windowed spike, the speed of step 599.
+        assert!(
+            (j.peak_torque_window_steady_nm - 10.0).abs() < 1e-12,
+            "{j:?}"
+        );
+        assert!(
+            (j.peak_speed_window_steady_rad_s - 0.5945).abs() < 1e-9,
+            "{j:?}"
+        );
         // The other joints saw no torque at all.
         assert_eq!(st.finish()["l_hip_yaw"].peak_torque_window_nm, 0.0);
     }

@@ -863,12 +863,17 @@ fn sizing_report(
     label: &dyn Fn(&CaseData) -> String,
 ) -> (String, String) {
     type Pick = fn(&crate::summary::JointSummary) -> f64;
-    let figures: [(&str, &str, Pick); 6] = [
+    let figures: [(&str, &str, Pick); 7] = [
         ("peak_torque_nm", "peak torque N m", |j| j.peak_torque_nm),
         (
             "peak_torque_window_nm",
             "peak torque over the window N m",
             |j| j.peak_torque_window_nm,
+        ),
+        (
+            "peak_torque_window_steady_nm",
+            "the same in the steady steps N m",
+            |j| j.peak_torque_window_steady_nm,
         ),
         ("peak_speed_rad_s", "peak speed rad/s", |j| {
             j.peak_speed_rad_s
@@ -933,9 +938,10 @@ fn sizing_report(
                 .map(|c| label(c))
                 .unwrap_or_default();
             let limit = match *key {
-                "peak_torque_nm" | "peak_torque_window_nm" | "torque_at_peak_speed_nm" => {
-                    Some(effort)
-                }
+                "peak_torque_nm"
+                | "peak_torque_window_nm"
+                | "peak_torque_window_steady_nm"
+                | "torque_at_peak_speed_nm" => Some(effort),
                 "peak_speed_rad_s" => Some(velocity),
                 _ => None,
             };
@@ -975,7 +981,7 @@ fn summary_csv(keys: &[String], cases: &[CaseData]) -> String {
     for k in keys {
         let _ = write!(csv, ",{k}");
     }
-    csv.push_str(",joint,peak_torque_nm,peak_speed_rad_s,peak_power_w,rms_torque_nm,max_tracking_error_rad,saturations,peak_torque_window_nm,peak_speed_window_rad_s,p99_torque_nm,p99_speed_rad_s,time_above_effort_s,worst_effort_excess_nm,time_above_velocity_s,torque_at_peak_speed_nm,effort_limit,fell,reason\n");
+    csv.push_str(",joint,peak_torque_nm,peak_speed_rad_s,peak_power_w,rms_torque_nm,max_tracking_error_rad,saturations,peak_torque_window_nm,peak_speed_window_rad_s,p99_torque_nm,p99_speed_rad_s,time_above_effort_s,worst_effort_excess_nm,time_above_velocity_s,torque_at_peak_speed_nm,peak_torque_window_steady_nm,peak_speed_window_steady_rad_s,effort_limit,fell,reason\n");
     for c in cases {
         let prefix = std::iter::once(c.id.clone())
             .chain(c.values.iter().map(|v| csv_field(v)))
@@ -985,7 +991,7 @@ fn summary_csv(keys: &[String], cases: &[CaseData]) -> String {
             None => {
                 let _ = writeln!(
                     csv,
-                    "{prefix},,,,,,,,,,,,,,,,,,{}",
+                    "{prefix},,,,,,,,,,,,,,,,,,,,{}",
                     csv_field(c.error.as_deref().unwrap_or(""))
                 );
             }
@@ -994,7 +1000,7 @@ fn summary_csv(keys: &[String], cases: &[CaseData]) -> String {
                     let j = &s.joints[n];
                     let _ = writeln!(
                         csv,
-                        "{prefix},{n},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                        "{prefix},{n},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
                         j.peak_torque_nm,
                         j.peak_speed_rad_s,
                         j.peak_power_w,
@@ -1009,6 +1015,8 @@ fn summary_csv(keys: &[String], cases: &[CaseData]) -> String {
                         j.worst_effort_excess_nm,
                         j.time_above_velocity_s,
                         j.torque_at_peak_speed_nm,
+                        j.peak_torque_window_steady_nm,
+                        j.peak_speed_window_steady_rad_s,
                         s.effort_limit,
                         s.fell,
                         csv_field(s.fall_reason.as_deref().unwrap_or(""))

@@ -12,7 +12,8 @@ impl Observer for JointStats {
         // Servo tracking error: measured minus commanded (the planned angles corrected by the
         // stabiliser).
         let err: [f64; NUM_JOINTS] = std::array::from_fn(|i| st.q[i] - step.command.q[i]);
-        self.add(&st.tau, &st.qd, &err, &st.saturated);
+        let steady = step.in_plan && step.reference.phase == planner::Phase::Steady;
+        self.add(&st.tau, &st.qd, &err, &st.saturated, steady);
         Ok(())
     }
 }
