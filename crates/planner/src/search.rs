@@ -699,3 +699,50 @@ impl Evaluator<'_> {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::GaitParams;
+    use crate::phases::Timeline;
+    use model::{RobotModel, Terrain};
+
+    /// The two-thread search returns what one thread returns: the same optimum to the bit, the
+    /// same margin and the same number of candidates, for both methods.
+    #[test]
+    fn two_threads_give_the_one_thread_optimum() {
+        let model = RobotModel::default_biped();
+        let terrain = Terrain::flat();
+        let mut gait = GaitParams::paper_fig5();
+        let timeline = Timeline::new(&model, &gait, &terrain);
+        let feet = timeline.feet();
+        let mut kin = Kin::new(&model, &terrain, gait.contact_tolerance);
+        kin.slack = (crate::body::IK_SLACK_RAD, crate::body::IK_SLACK_M);
+        let spec = timeline.steady_spec(gait.h_hmax, gait.h_hmin);
+        let t0 = timeline.t_a + gait.tc;
+        let ev = Evaluator::new(&kin, &feet, spec, t0, 2.0 * gait.tc, gait.search.dt);
+        for (method, res) in [
+            (SearchMethod::CoarseToFine, 0.005),
+            (SearchMethod::Exhaustive, 0.02),
+        ] {
+            gait.search.method = method;
+            gait.search.resolution_x = res;
+            gait.search.resolution_y = res;
+            let (x_up, y_up) = (0.5 * gait.ds, 0.5 * gait.step_width);
+            let mut one = ev.clone();
+            let mut pool = Pool {
+                ev: &mut one,
+                worker: None,
+            };
+            let a = search_on(&mut pool, &gait.search, x_up, y_up);
+            let mut two = ev.clone();
+            let b = search(&mut two, &gait.search, x_up, y_up);
+            let (pa, ma) = a.best.expect("one thread finds a hip");
+            let (pb, mb) = b.best.expect("two threads find a hip");
+            assert_eq!(pa, pb, "{method:?}");
+            assert_eq!(ma.to_bits(), mb.to_bits(), "{method:?}");
+            assert_eq!(a.evaluations, b.evaluations, "{method:?}");
+            assert!(a.evaluations > 40, "{method:?}: {}", a.evaluations);
+        }
+    }
+}
