@@ -221,18 +221,14 @@ impl WalkController {
         let decay = (self.dt / LIFT_TIME).min(1.0);
         for i in 0..2 {
             let mut need = 0.0f64;
-            if self.params.pivot_guard && matches!(r.feet[i].contact, Contact::Toe | Contact::Heel)
-            {
-                // A foot pivoting on its toe or heel: the paper's splined path presses the
-                // pivot up to 2 mm into the ground between its knots (`docs/planner.md`
-                // *pivot drift*); the servo would push it there and load the pivot.
-                let pose = shifted(&r.feet[i].world_from_foot, &self.place[i]);
-                for sphere in &model.links[model.feet[i]].contacts {
-                    let p = pose * nalgebra::Point3::from(sphere.center);
-                    need = need.max(terrain.surface(p.x, p.y).z - (p.z - sphere.radius));
-                }
-            }
-            if r.feet[i].contact == Contact::Air && c > 0.0 {
+            // A foot pivoting on its toe or heel: the paper's splined path presses the pivot
+            // up to 2 mm into the ground between its knots (`docs/control.md` *Pivot guard*);
+            // the servo would push it there and load the pivot. A swinging foot: also kept
+            // `c` above ground steps.
+            let pivoting = self.params.pivot_guard
+                && matches!(r.feet[i].contact, Contact::Toe | Contact::Heel);
+            let swinging = r.feet[i].contact == Contact::Air && c > 0.0;
+            if pivoting || swinging {
                 let pose = shifted(&r.feet[i].world_from_foot, &self.place[i]);
                 for sphere in &model.links[model.feet[i]].contacts {
                     let p = pose * nalgebra::Point3::from(sphere.center);
@@ -240,6 +236,9 @@ impl WalkController {
                     let ground = terrain.surface(p.x, p.y);
                     let under = ground.z;
                     need = need.max(under - low);
+                    if !swinging {
+                        continue;
+                    }
                     for dx in [-sphere.radius, sphere.radius] {
                         // A ground step within the sphere's reach (ground above the plane
                         // under the sphere: a slope is no step): keep `c` above its top.
