@@ -76,48 +76,24 @@ impl SteadyHip {
         )
         .expect("T_d < T_c checked");
         let (yl, yr) = (spec.y_left, spec.y_right);
-        let gy = match p.y_ms {
-            None => Spline::periodic(
-                &[
-                    t_ref,
-                    t_ref + td,
-                    t_ref + tc,
-                    t_ref + tc + td,
-                    t_ref + 2.0 * tc,
-                ],
-                &[
-                    yr + p.y_ed,
-                    yl - p.y_sd,
-                    yl - p.y_ed,
-                    yr + p.y_sd,
-                    yr + p.y_ed,
-                ],
-            ),
-            Some(y_ms) => {
-                let mid = 0.5 * (tc + td);
-                Spline::periodic(
-                    &[
-                        t_ref,
-                        t_ref + td,
-                        t_ref + mid,
-                        t_ref + tc,
-                        t_ref + tc + td,
-                        t_ref + tc + mid,
-                        t_ref + 2.0 * tc,
-                    ],
-                    &[
-                        yr + p.y_ed,
-                        yl - p.y_sd,
-                        yl - y_ms,
-                        yl - p.y_ed,
-                        yr + p.y_sd,
-                        yr + y_ms,
-                        yr + p.y_ed,
-                    ],
-                )
-            }
+        // Lateral knots over one period (2 T_c): the ends of each single support, and with the
+        // mid-knot family its middle too.
+        let mid = p.y_ms.map(|y| (0.5 * (tc + td), y));
+        let mut kt = vec![t_ref, t_ref + td];
+        let mut kf = vec![yr + p.y_ed, yl - p.y_sd];
+        if let Some((m, y)) = mid {
+            kt.push(t_ref + m);
+            kf.push(yl - y);
         }
-        .expect("T_d < T_c checked");
+        kt.extend([t_ref + tc, t_ref + tc + td]);
+        kf.extend([yl - p.y_ed, yr + p.y_sd]);
+        if let Some((m, y)) = mid {
+            kt.push(t_ref + tc + m);
+            kf.push(yr + y);
+        }
+        kt.push(t_ref + 2.0 * tc);
+        kf.push(yr + p.y_ed);
+        let gy = Spline::periodic(&kt, &kf).expect("T_d < T_c checked");
         let gz = Spline::periodic(
             &[
                 t_ref + 0.5 * td,
