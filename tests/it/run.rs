@@ -120,17 +120,17 @@ fn default_walk_completes_and_logs() {
         "{knee:?}"
     );
     // One touchdown per step (the last half step included), alternating feet, each within
-    // 0.15 s before and 5 ms after the planned heel strike of its step (the plan lands at T_c
-    // after the step's heel-off; with the swing height following the stance foot a heel can
-    // touch a step or two of 0.5 ms after the planned instant), at a speed into the ground
-    // between 0 and 1 m/s.
+    // 0.15 s before and 2 ms after the planned heel strike of its step (the plan lands at T_c
+    // after the step's heel-off; the swing height follows the stance foot so that the heel
+    // meets the ground at the planned instant, and the last one touches one 0.5 ms step after
+    // it), at a speed into the ground between 0 and 1 m/s.
     let pattern = harness::plan(&sc, &harness::resolve(&sc).unwrap()).unwrap();
     let g = pattern.gait();
     assert_eq!(s.touchdowns.len(), 10, "{:?}", s.touchdowns);
     for (k, td) in s.touchdowns.iter().enumerate() {
         let strike = pattern.step_time(k) + g.tc;
         assert!(
-            td.t_s <= strike + 0.005 && td.t_s > strike - 0.15,
+            td.t_s <= strike + 0.002 && td.t_s > strike - 0.15,
             "touchdown {k} at {} s, planned heel strike {strike} s",
             td.t_s
         );

@@ -561,8 +561,8 @@ fn resolve_fixed_hip(c: &Checker<'_>, p: &mut GaitParams) -> Result<(), HarnessE
         ("search.y_ms", &s.y_ms, 0.5 * p.step_width),
     ];
     let needed = if mid_knot { 5 } else { 4 };
-    let given: Vec<&str> = keys.iter().filter(|k| k.1.is_some()).map(|k| k.0).collect();
-    if given.is_empty() {
+    let given = keys.iter().filter(|k| k.1.is_some()).count();
+    if given == 0 {
         return Ok(());
     }
     if let (false, Some(y)) = (mid_knot, &s.y_ms) {
@@ -571,7 +571,7 @@ fn resolve_fixed_hip(c: &Checker<'_>, p: &mut GaitParams) -> Result<(), HarnessE
             c.at(y.span())
         )));
     }
-    if given.len() < needed {
+    if given < needed {
         let missing: Vec<&str> = keys[..needed]
             .iter()
             .filter(|k| k.1.is_none())
