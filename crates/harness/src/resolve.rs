@@ -833,6 +833,11 @@ fn resolve_sim(c: &Checker<'_>, model: &RobotModel) -> Result<sim::SimConfig, Ha
             ("report", sim::EffortLimit::Report),
         ],
     )?;
+    cfg.engine = c.word(
+        "sim.engine",
+        &f.sim.engine,
+        &[("rapier", sim::Engine::Rapier), ("tree", sim::Engine::Tree)],
+    )?;
     let k = &f.contact;
     let d = cfg.contact;
     cfg.contact.e_m = c.num(

@@ -256,6 +256,9 @@ pub struct SimSection {
     /// commanded speed, reaching the tick's target at its end) or `"hold"` (the tick's target
     /// held over its simulator steps).
     pub servo_target: Option<Spanned<String>>,
+    /// The dynamics engine: `"rapier"` (default: rapier3d-f64's multibody) or `"tree"`
+    /// (gaitlab's own tree dynamics, `crates/sim/src/tree.rs`).
+    pub engine: Option<Spanned<String>>,
 }
 
 /// `[control]`: the walking controller (see `docs/control.md`).

@@ -53,6 +53,18 @@ pub enum ServoMode {
     Implicit,
 }
 
+/// The engine that steps the equations of motion of the body tree (scenario key `sim.engine`).
+/// Both apply the same contact law, joint torques and implicit servo springs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Engine {
+    /// rapier3d-f64's reduced-coordinate multibody (`vendor/rapier3d-f64`).
+    #[default]
+    Rapier,
+    /// gaitlab's own tree dynamics (`crates/sim/src/tree.rs`): the same equations with the
+    /// Coriolis terms explicit, semi-implicit Euler.
+    Tree,
+}
+
 /// What the URDF effort limit does to the servo's torque.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum EffortLimit {
@@ -86,6 +98,8 @@ pub struct SimConfig {
     /// Clip the torque at the URDF effort limit or only report it (default
     /// [`EffortLimit::Clip`]).
     pub effort_limit: EffortLimit,
+    /// The dynamics engine (default [`Engine::default`]).
+    pub engine: Engine,
 }
 
 impl SimConfig {
@@ -101,6 +115,7 @@ impl SimConfig {
             fixed_base: false,
             servo: ServoMode::Explicit,
             effort_limit: EffortLimit::Clip,
+            engine: Engine::default(),
         }
     }
 }

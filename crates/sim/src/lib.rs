@@ -14,9 +14,12 @@ mod mechanism;
 mod servo;
 mod simulation;
 mod state;
+mod tree;
 mod world;
 
-pub use config::{DEFAULT_DT, EffortLimit, FallLimits, STANDARD_GRAVITY, ServoMode, SimConfig};
+pub use config::{
+    DEFAULT_DT, EffortLimit, Engine, FallLimits, STANDARD_GRAVITY, ServoMode, SimConfig,
+};
 pub use servo::{Command, ServoGains, joint_inertia};
 pub use simulation::{Simulation, foot_contacts};
 pub use state::SimState;

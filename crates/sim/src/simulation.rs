@@ -79,7 +79,8 @@ impl Simulation {
         } else {
             static_placement(model, terrain, &cfg, &world_from_trunk, q0)
         };
-        let world = World::new(
+        let world = World::new_with(
+            cfg.engine,
             &mech,
             terrain,
             cfg.contact,

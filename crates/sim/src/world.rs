@@ -13,11 +13,13 @@ use rapier3d_f64::prelude::{
     RigidBodyBuilder, RigidBodyHandle,
 };
 
+use crate::config::Engine;
 use crate::contact::{ContactParams, ContactPoint, NormalLaw};
 use crate::convert::{mat_to_g, pose_to_g, pose_to_na, rot_to_g, to_g, to_na};
 use crate::dense::{lu_factor, lu_solve};
 use crate::error::SimError;
 use crate::mechanism::{JointSpec, Mechanism};
+use crate::tree::Tree;
 
 /// A revolute joint as the world drives it.
 #[derive(Debug, Clone, Copy)]
@@ -99,15 +101,34 @@ struct Scratch {
     prev_damp: Vec<Option<Vector3<f64>>>,
 }
 
-/// A simulated [`Mechanism`] standing on a [`Terrain`].
-pub struct World {
+/// The rapier side of a [`World`] ([`Engine::Rapier`]).
+struct RapierDyn {
     pw: PhysicsWorld,
     handles: Vec<RigidBodyHandle>,
     /// Multibody link id of every body (None: standalone body).
     link_ids: Vec<Option<usize>>,
     mb: Option<MultibodyIndex>,
-    ndofs: usize,
     joints: Vec<RevJoint>,
+}
+
+impl RapierDyn {
+    fn multibody(&self) -> Option<&rapier3d_f64::prelude::Multibody> {
+        self.mb.map(|i| &self.pw.multibody_joints[i])
+    }
+}
+
+/// The equations of motion a [`World`] steps.
+enum Dynamics {
+    Rapier(Box<RapierDyn>),
+    Tree(Box<Tree>),
+}
+
+/// A simulated [`Mechanism`] standing on a [`Terrain`].
+pub struct World {
+    dynamics: Dynamics,
+    nbodies: usize,
+    njoints: usize,
+    ndofs: usize,
     spheres: Vec<SphereRef>,
     anchors: Vec<Option<Vector3<f64>>>,
     contacts: Vec<ContactPoint>,
@@ -115,6 +136,7 @@ pub struct World {
     coms: Vec<Vector3<f64>>,
     inertias: Vec<Matrix3<f64>>,
     fixed_root: bool,
+    gravity: Vector3<f64>,
     terrain: Terrain,
     params: ContactParams,
     dt: f64,
@@ -128,8 +150,9 @@ pub struct World {
 impl std::fmt::Debug for World {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("World")
-            .field("bodies", &self.handles.len())
-            .field("joints", &self.joints.len())
+            .field("engine", &self.engine())
+            .field("bodies", &self.nbodies)
+            .field("joints", &self.njoints)
             .field("spheres", &self.spheres.len())
             .field("ndofs", &self.ndofs)
             .field("dt", &self.dt)
@@ -157,10 +180,34 @@ fn revolute_transform(
 }
 
 impl World {
-    /// Builds the world. `q0[k]` is the angle of the `k`-th revolute joint in body order
-    /// ([`Mechanism::revolute_bodies`]); the root is placed at `world_from_root`; all velocities
-    /// start at zero.
+    /// Builds the world on the default engine ([`Engine::default`]); see [`World::new_with`].
     pub fn new(
+        mech: &Mechanism,
+        terrain: &Terrain,
+        params: ContactParams,
+        dt: f64,
+        gravity: f64,
+        world_from_root: &Isometry3<f64>,
+        q0: &[f64],
+    ) -> Result<World, SimError> {
+        World::new_with(
+            Engine::default(),
+            mech,
+            terrain,
+            params,
+            dt,
+            gravity,
+            world_from_root,
+            q0,
+        )
+    }
+
+    /// Builds the world on `engine`. `q0[k]` is the angle of the `k`-th revolute joint in body
+    /// order ([`Mechanism::revolute_bodies`]); the root is placed at `world_from_root`; all
+    /// velocities start at zero.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new_with(
+        engine: Engine,
         mech: &Mechanism,
         terrain: &Terrain,
         params: ContactParams,
@@ -185,147 +232,19 @@ impl World {
                 message: format!("the mechanism has {} revolute joints", revs.len()),
             });
         }
-        let mut pw = PhysicsWorld::new();
-        pw.gravity = Vector::new(0.0, 0.0, -gravity);
-        pw.integration_parameters.dt = dt;
-        pw.integration_parameters.num_solver_iterations = 1;
-
-        // Body poses by forward kinematics.
         let n = mech.bodies.len();
-        let mut poses = vec![Isometry3::identity(); n];
-        let mut qk = 0;
-        for (b, spec) in mech.bodies.iter().enumerate() {
-            poses[b] = match &spec.joint {
-                JointSpec::Root { .. } => *world_from_root,
-                JointSpec::Revolute {
-                    parent,
-                    parent_from_joint,
-                    axis,
-                } => {
-                    let q = q0[qk];
-                    qk += 1;
-                    poses[*parent] * revolute_transform(parent_from_joint, axis, q)
-                }
-                JointSpec::Fixed {
-                    parent,
-                    parent_from_joint,
-                } => poses[*parent] * parent_from_joint,
-            };
-        }
         let fixed_root = matches!(mech.bodies[0].joint, JointSpec::Root { fixed: true });
-        let mut handles = Vec::with_capacity(n);
-        for (b, spec) in mech.bodies.iter().enumerate() {
-            let builder = if b == 0 && fixed_root {
-                RigidBodyBuilder::fixed()
-            } else {
-                RigidBodyBuilder::dynamic()
-            };
-            let rb = builder
-                .pose(pose_to_g(&poses[b]))
-                .can_sleep(false)
-                .additional_mass_properties(MassProperties::with_inertia_matrix(
-                    to_g(&spec.com),
-                    spec.mass,
-                    mat_to_g(&spec.inertia),
-                ))
-                .build();
-            handles.push(pw.bodies.insert(rb));
-        }
-        // Joints.
-        let mut joint_specs = Vec::new();
-        for (b, spec) in mech.bodies.iter().enumerate() {
-            let (parent, data) = match &spec.joint {
-                JointSpec::Root { .. } => continue,
-                JointSpec::Revolute {
-                    parent,
-                    parent_from_joint,
-                    axis,
-                } => {
-                    let q_axis = UnitQuaternion::rotation_between(&Vector3::x(), axis)
-                        .unwrap_or_else(|| {
-                            UnitQuaternion::from_axis_angle(
-                                &Vector3::z_axis(),
-                                std::f64::consts::PI,
-                            )
-                        });
-                    let f1 = Isometry3::from_parts(
-                        parent_from_joint.translation,
-                        parent_from_joint.rotation * q_axis,
-                    );
-                    let f2 = Isometry3::from_parts(Translation3::identity(), q_axis);
-                    joint_specs.push((b, *parent, rot_to_g(&f1.rotation)));
-                    let data = GenericJointBuilder::new(JointAxesMask::LOCKED_REVOLUTE_AXES)
-                        .local_frame1(pose_to_g(&f1))
-                        .local_frame2(pose_to_g(&f2))
-                        .build();
-                    (*parent, data)
-                }
-                JointSpec::Fixed {
-                    parent,
-                    parent_from_joint,
-                } => {
-                    let data = GenericJointBuilder::new(JointAxesMask::LOCKED_FIXED_AXES)
-                        .local_frame1(pose_to_g(parent_from_joint))
-                        .local_frame2(Pose::IDENTITY)
-                        .build();
-                    (*parent, data)
-                }
-            };
-            if pw
-                .multibody_joints
-                .insert(handles[parent], handles[b], data, true)
-                .is_none()
-            {
-                return Err(SimError::Mechanism {
-                    body: b,
-                    message: "rapier refused the joint".into(),
-                });
+        let (dynamics, ndofs) = match engine {
+            Engine::Rapier => {
+                let (r, nd) = build_rapier(mech, dt, gravity, world_from_root, q0)?;
+                (Dynamics::Rapier(Box::new(r)), nd)
             }
-        }
-        let mb = pw
-            .multibody_joints
-            .rigid_body_link(handles[0])
-            .map(|l| l.multibody);
-        let link_ids: Vec<Option<usize>> = handles
-            .iter()
-            .map(|h| pw.multibody_joints.rigid_body_link(*h).map(|l| l.id))
-            .collect();
-        let mut ndofs = 0;
-        let mut joints = Vec::with_capacity(joint_specs.len());
-        for (b, parent, frame1_rot) in joint_specs {
-            joints.push(RevJoint {
-                body: b,
-                parent,
-                frame1_rot,
-                link: link_ids[b].unwrap_or(usize::MAX),
-            });
-        }
-        if let Some(mbi) = mb {
-            let bodies = &pw.bodies;
-            let Some(m) = pw.multibody_joints.get_multibody_mut(mbi) else {
-                return Err(SimError::Mechanism {
-                    body: 0,
-                    message: "multibody missing after insertion".into(),
-                });
-            };
-            // Resolve the root type (free or fixed) and take the root pose.
-            m.forward_kinematics(bodies, true);
-            m.damping_mut().fill(0.0);
-            ndofs = m.ndofs();
-            let mut disp = vec![0.0; ndofs];
-            for (k, j) in joints.iter().enumerate() {
-                let Some(link) = m.link(j.link) else {
-                    return Err(SimError::Mechanism {
-                        body: j.body,
-                        message: "joint not found in the multibody".into(),
-                    });
-                };
-                disp[link.assembly_id()] = q0[k];
+            Engine::Tree => {
+                let t = Tree::new(mech, world_from_root, q0);
+                let nd = t.ndofs();
+                (Dynamics::Tree(Box::new(t)), nd)
             }
-            m.apply_displacements(&disp);
-            m.forward_kinematics(bodies, true);
-            m.update_rigid_bodies(&mut pw.bodies, true);
-        }
+        };
         let mut spheres = Vec::new();
         let mut contacts = Vec::new();
         for (b, spec) in mech.bodies.iter().enumerate() {
@@ -372,12 +291,10 @@ impl World {
             prev_damp: vec![None; ns],
         };
         let mut world = World {
-            pw,
-            handles,
-            link_ids,
-            mb,
+            dynamics,
+            nbodies: n,
+            njoints: revs.len(),
             ndofs,
-            joints,
             anchors: vec![None; ns],
             spheres,
             contacts,
@@ -385,6 +302,7 @@ impl World {
             coms: mech.bodies.iter().map(|b| b.com).collect(),
             inertias: mech.bodies.iter().map(|b| b.inertia).collect(),
             fixed_root,
+            gravity: Vector3::new(0.0, 0.0, -gravity),
             terrain: terrain.clone(),
             params,
             dt,
@@ -394,6 +312,14 @@ impl World {
             newton_iterations: 0,
             scratch,
         };
+        if let Dynamics::Tree(t) = &mut world.dynamics
+            && !t.prepare(dt)
+        {
+            return Err(SimError::Mechanism {
+                body: 0,
+                message: "the joint-space mass matrix is not positive definite".into(),
+            });
+        }
         world.update_geometry();
         Ok(world)
     }
@@ -410,17 +336,25 @@ impl World {
 
     /// Number of revolute joints.
     pub fn num_joints(&self) -> usize {
-        self.joints.len()
+        self.njoints
     }
 
     /// Number of bodies.
     pub fn num_bodies(&self) -> usize {
-        self.handles.len()
+        self.nbodies
     }
 
     /// Generalised velocity dimension of the multibody (6 + joints for a free root).
     pub fn ndofs(&self) -> usize {
         self.ndofs
+    }
+
+    /// The engine that steps the equations of motion.
+    pub fn engine(&self) -> Engine {
+        match self.dynamics {
+            Dynamics::Rapier(_) => Engine::Rapier,
+            Dynamics::Tree(_) => Engine::Tree,
+        }
     }
 
     /// The contact parameters in use.
@@ -442,41 +376,75 @@ impl World {
 
     /// Angle of revolute joint `k`, rad (not wrapped).
     pub fn q(&self, k: usize) -> f64 {
-        let j = &self.joints[k];
-        self.multibody()
-            .and_then(|m| m.link(j.link))
-            .map_or(0.0, |l| l.joint().coords()[3])
+        match &self.dynamics {
+            Dynamics::Tree(t) => t.q(k),
+            Dynamics::Rapier(r) => {
+                let j = &r.joints[k];
+                r.multibody()
+                    .and_then(|m| m.link(j.link))
+                    .map_or(0.0, |l| l.joint().coords()[3])
+            }
+        }
     }
 
     /// Angular velocity of revolute joint `k`, rad/s.
     pub fn qd(&self, k: usize) -> f64 {
-        let j = &self.joints[k];
-        self.multibody()
-            .and_then(|m| m.link(j.link).map(|l| m.joint_velocity(l)[0]))
-            .unwrap_or(0.0)
+        match &self.dynamics {
+            Dynamics::Tree(t) => t.qd(k),
+            Dynamics::Rapier(r) => {
+                let j = &r.joints[k];
+                r.multibody()
+                    .and_then(|m| m.link(j.link).map(|l| m.joint_velocity(l)[0]))
+                    .unwrap_or(0.0)
+            }
+        }
     }
 
     /// World-frame axis of revolute joint `k`.
     pub fn joint_axis(&self, k: usize) -> Vector3<f64> {
-        let j = &self.joints[k];
-        let rp = *self.pw.bodies[self.handles[j.parent]].rotation();
-        to_na((rp * j.frame1_rot) * Vector::X)
+        match &self.dynamics {
+            Dynamics::Tree(t) => t.joint_axis(k),
+            Dynamics::Rapier(r) => {
+                let j = &r.joints[k];
+                let rp = *r.pw.bodies[r.handles[j.parent]].rotation();
+                to_na((rp * j.frame1_rot) * Vector::X)
+            }
+        }
     }
 
     /// `world_from_body` of body `b`.
     pub fn body_pose(&self, b: usize) -> Isometry3<f64> {
-        pose_to_na(self.pw.bodies[self.handles[b]].position())
+        match &self.dynamics {
+            Dynamics::Tree(t) => *t.body_pose(b),
+            Dynamics::Rapier(r) => pose_to_na(r.pw.bodies[r.handles[b]].position()),
+        }
     }
 
     /// World position of body `b`'s centre of mass, m.
     pub fn body_com(&self, b: usize) -> Vector3<f64> {
-        point(&self.body_pose(b), &self.coms[b])
+        match &self.dynamics {
+            Dynamics::Tree(t) => t.body_com(b),
+            Dynamics::Rapier(_) => point(&self.body_pose(b), &self.coms[b]),
+        }
     }
 
     /// Linear velocity of body `b`'s centre of mass and its angular velocity, world frame.
     pub fn body_velocity(&self, b: usize) -> (Vector3<f64>, Vector3<f64>) {
-        let rb = &self.pw.bodies[self.handles[b]];
-        (to_na(rb.linvel()), to_na(rb.angvel()))
+        match &self.dynamics {
+            Dynamics::Tree(t) => t.body_velocity(b),
+            Dynamics::Rapier(r) => {
+                let rb = &r.pw.bodies[r.handles[b]];
+                (to_na(rb.linvel()), to_na(rb.angvel()))
+            }
+        }
+    }
+
+    /// Velocity of the world point `p` moving with body `b`.
+    fn velocity_at_point(&self, b: usize, p: &Vector3<f64>) -> Vector3<f64> {
+        match &self.dynamics {
+            Dynamics::Tree(t) => t.velocity_at_point(b, p),
+            Dynamics::Rapier(r) => to_na(r.pw.bodies[r.handles[b]].velocity_at_point(to_g(p))),
+        }
     }
 
     /// Mass of body `b`, kg.
@@ -494,37 +462,59 @@ impl World {
     /// [`Mechanism::block`]): centre-of-mass linear and angular velocity, world frame.
     /// Bodies that belong to a multibody are left untouched (returns `false`).
     pub fn set_body_velocity(&mut self, b: usize, lin: &Vector3<f64>, ang: &Vector3<f64>) -> bool {
-        if self.link_ids[b].is_some() {
-            return false;
-        }
-        match self.pw.bodies.get_mut(self.handles[b]) {
-            Some(rb) => {
-                rb.set_linvel(to_g(lin), true);
-                rb.set_angvel(to_g(ang), true);
+        match &mut self.dynamics {
+            Dynamics::Tree(t) => {
+                if b != 0 || self.nbodies != 1 || self.fixed_root {
+                    return false;
+                }
+                t.set_velocities(lin, ang, &[]);
                 true
             }
-            None => false,
+            Dynamics::Rapier(r) => {
+                if r.link_ids[b].is_some() {
+                    return false;
+                }
+                match r.pw.bodies.get_mut(r.handles[b]) {
+                    Some(rb) => {
+                        rb.set_linvel(to_g(lin), true);
+                        rb.set_angvel(to_g(ang), true);
+                        true
+                    }
+                    None => false,
+                }
+            }
         }
     }
 
     /// Sets the velocities of a multibody: the free root's mass-centre linear velocity and
     /// angular velocity (world frame, m/s and rad/s; ignored for a fixed root) and the rate of
     /// every revolute joint (rad/s, revolute-joint order). The bodies' velocities
-    /// ([`World::body_velocity`]) follow at the next [`World::step`]. Returns `false` (and
-    /// changes nothing) without a multibody or if `qd` is not one rate per joint.
+    /// ([`World::body_velocity`]) follow at once on the tree engine and at the next
+    /// [`World::step`] on rapier. Returns `false` (and changes nothing) without a multibody or
+    /// if `qd` is not one rate per joint.
     pub fn set_velocities(&mut self, lin: &Vector3<f64>, ang: &Vector3<f64>, qd: &[f64]) -> bool {
-        let Some(mbi) = self.mb else {
-            return false;
-        };
-        if qd.len() != self.joints.len() {
+        if qd.len() != self.njoints {
             return false;
         }
         let free_root = !self.fixed_root;
-        let Some(m) = self.pw.multibody_joints.get_multibody_mut(mbi) else {
+        let r = match &mut self.dynamics {
+            Dynamics::Tree(t) => {
+                if self.njoints == 0 {
+                    return false;
+                }
+                t.set_velocities(lin, ang, qd);
+                return true;
+            }
+            Dynamics::Rapier(r) => r,
+        };
+        let Some(mbi) = r.mb else {
+            return false;
+        };
+        let Some(m) = r.pw.multibody_joints.get_multibody_mut(mbi) else {
             return false;
         };
         let mut ids = Vec::with_capacity(qd.len());
-        for j in &self.joints {
+        for j in &r.joints {
             match m.link(j.link) {
                 Some(l) => ids.push(l.assembly_id()),
                 None => return false,
@@ -543,16 +533,23 @@ impl World {
         true
     }
 
-    /// Sets rapier's implicit joint spring and damper on revolute joint `k`: generalised force
+    /// Sets the implicit joint spring and damper on revolute joint `k`: generalised force
     /// −kp·(q − q_ref) − kd·q̇, integrated backward-Euler inside the multibody solve (the force
     /// actually applied over a step is −kp·(q_{n+1} − q_ref) − kd·q̇_{n+1}). `kp = kd = 0`
     /// removes it. No effect on mechanisms without a multibody.
     pub fn set_joint_spring(&mut self, k: usize, kp: f64, q_ref: f64, kd: f64) {
-        let link_id = self.joints[k].link;
-        let Some(mbi) = self.mb else {
+        let r = match &mut self.dynamics {
+            Dynamics::Tree(t) => {
+                t.set_joint_spring(k, kp, q_ref, kd);
+                return;
+            }
+            Dynamics::Rapier(r) => r,
+        };
+        let link_id = r.joints[k].link;
+        let Some(mbi) = r.mb else {
             return;
         };
-        let Some(m) = self.pw.multibody_joints.get_multibody_mut(mbi) else {
+        let Some(m) = r.pw.multibody_joints.get_multibody_mut(mbi) else {
             return;
         };
         let Some(link) = m.link_mut(link_id) else {
@@ -563,41 +560,60 @@ impl World {
         m.damping_mut()[aid] = kd;
     }
 
-    fn multibody(&self) -> Option<&rapier3d_f64::prelude::Multibody> {
-        self.mb.map(|i| &self.pw.multibody_joints[i])
-    }
-
     /// Advances one step with joint torques `tau` (N·m, revolute-joint order): computes the
     /// contact forces from the current state, applies them and the torques, steps rapier.
     ///
     /// # Panics
     /// If `tau` is shorter than [`World::num_joints`].
     pub fn step(&mut self, tau: &[f64]) {
-        for (_, rb) in self.pw.bodies.iter_mut() {
-            rb.reset_forces(false);
-            rb.reset_torques(false);
+        if let Dynamics::Tree(t) = &mut self.dynamics {
+            // M̃ and the Jacobians at the start-of-step state, for the contact solve and the
+            // step. A mass matrix that is not positive definite leaves the state unchanged.
+            if !t.prepare(self.dt) {
+                return;
+            }
+        } else if let Dynamics::Rapier(r) = &mut self.dynamics {
+            for (_, rb) in r.pw.bodies.iter_mut() {
+                rb.reset_forces(false);
+                rb.reset_torques(false);
+            }
         }
         self.compute_contacts();
-        for c in &self.contacts {
-            if c.in_contact
-                && let Some(rb) = self.pw.bodies.get_mut(self.handles[c.body])
-            {
-                rb.add_force_at_point(to_g(&c.force), to_g(&c.position), false);
+        match &mut self.dynamics {
+            Dynamics::Tree(t) => {
+                for c in &self.contacts {
+                    if c.in_contact {
+                        t.add_force_at_point(c.body, &c.force, &c.position);
+                    }
+                }
+                for (k, &tk) in tau[..self.njoints].iter().enumerate() {
+                    t.add_joint_torque(k, tk);
+                }
+                t.advance(self.dt, &self.gravity);
+            }
+            Dynamics::Rapier(r) => {
+                for c in &self.contacts {
+                    if c.in_contact
+                        && let Some(rb) = r.pw.bodies.get_mut(r.handles[c.body])
+                    {
+                        rb.add_force_at_point(to_g(&c.force), to_g(&c.position), false);
+                    }
+                }
+                for (k, j) in r.joints.iter().enumerate() {
+                    let rp = *r.pw.bodies[r.handles[j.parent]].rotation();
+                    let a = (rp * j.frame1_rot) * Vector::X;
+                    if let Some(rb) = r.pw.bodies.get_mut(r.handles[j.body]) {
+                        rb.add_torque(a * tau[k], false);
+                    }
+                    if !(j.parent == 0 && self.fixed_root)
+                        && let Some(rb) = r.pw.bodies.get_mut(r.handles[j.parent])
+                    {
+                        rb.add_torque(-a * tau[k], false);
+                    }
+                }
+                r.pw.step();
             }
         }
-        for (k, j) in self.joints.iter().enumerate() {
-            let rp = *self.pw.bodies[self.handles[j.parent]].rotation();
-            let a = (rp * j.frame1_rot) * Vector::X;
-            if let Some(rb) = self.pw.bodies.get_mut(self.handles[j.body]) {
-                rb.add_torque(a * tau[k], false);
-            }
-            if !(j.parent == 0 && self.fixed_root)
-                && let Some(rb) = self.pw.bodies.get_mut(self.handles[j.parent])
-            {
-                rb.add_torque(-a * tau[k], false);
-            }
-        }
-        self.pw.step();
         self.t += self.dt;
         self.steps += 1;
     }
@@ -605,8 +621,9 @@ impl World {
     /// Fills the contact geometry (position, penetration, normal) of every sphere for the
     /// current poses, without forces (used at construction, before any step).
     fn update_geometry(&mut self) {
-        for (i, s) in self.spheres.iter().enumerate() {
-            let pose = pose_to_na(self.pw.bodies[self.handles[s.body]].position());
+        for i in 0..self.spheres.len() {
+            let s = self.spheres[i];
+            let pose = self.body_pose(s.body);
             let c = point(&pose, &s.center);
             let surf = self.terrain.surface(c.x, c.y);
             let d = (c.z - surf.z) * surf.normal.z;
@@ -627,9 +644,9 @@ impl World {
         let kb = p.friction.stiffness;
         let cb = p.friction.damping;
         self.scratch.active.clear();
-        for (i, s) in self.spheres.iter().enumerate() {
-            let rb = &self.pw.bodies[self.handles[s.body]];
-            let pose = pose_to_na(rb.position());
+        for i in 0..self.spheres.len() {
+            let s = self.spheres[i];
+            let pose = self.body_pose(s.body);
             let c = point(&pose, &s.center);
             let surf = self.terrain.surface(c.x, c.y);
             let n = surf.normal;
@@ -649,7 +666,7 @@ impl World {
             }
             cp.in_contact = true;
             let pt = cp.position;
-            let v = to_na(rb.velocity_at_point(to_g(&pt)));
+            let v = self.velocity_at_point(s.body, &pt);
             let vn = v.dot(&n);
             let v_p = -vn;
             let nf = p.normal_force(s.radius, delta, v_p);
@@ -718,51 +735,69 @@ impl World {
         // Body-space inverse inertia Wb (6 rows per body: mass-centre velocity, angular
         // velocity): J_b·M⁻¹·J_bᵀ for multibody links, diag(I/m, I_w⁻¹) for standalone bodies.
         sc.wb.fill(0.0);
-        if let Some(mbi) = self.mb
-            && self.ndofs > 0
-        {
-            let mbody = &self.pw.multibody_joints[mbi];
-            let nd = self.ndofs;
-            for (k, &body) in sc.bodies.iter().enumerate() {
-                match self.link_ids[body] {
-                    Some(lid) => {
-                        let bj = mbody.body_jacobian(lid);
-                        if bj.ncols() != nd {
-                            return;
-                        }
-                        sc.jac.view_mut((6 * k, 0), (6, nd)).copy_from(bj);
+        let nd = self.ndofs;
+        if nd > 0 {
+            // J_b of the touching bodies, then Wb = J_b·M̃⁻¹·J_bᵀ.
+            let solved = match &self.dynamics {
+                Dynamics::Tree(t) => {
+                    for (k, &body) in sc.bodies.iter().enumerate() {
+                        sc.jac
+                            .view_mut((6 * k, 0), (6, nd))
+                            .copy_from(t.body_jacobian(body));
                     }
-                    None => sc.jac.rows_mut(6 * k, 6).fill(0.0),
+                    let jac = sc.jac.rows(0, n6);
+                    let mut x = sc.minv_jt.columns_mut(0, n6);
+                    x.tr_copy_from(&jac);
+                    t.solve_mut(&mut x)
                 }
-            }
-            {
-                let jac = sc.jac.rows(0, n6);
-                let mut x = sc.minv_jt.columns_mut(0, n6);
-                x.tr_copy_from(&jac);
-                if !mbody.inv_augmented_mass().solve_mut(&mut x) {
-                    return;
+                Dynamics::Rapier(r) => {
+                    let Some(mbody) = r.multibody() else {
+                        return;
+                    };
+                    for (k, &body) in sc.bodies.iter().enumerate() {
+                        match r.link_ids[body] {
+                            Some(lid) => {
+                                let bj = mbody.body_jacobian(lid);
+                                if bj.ncols() != nd {
+                                    return;
+                                }
+                                sc.jac.view_mut((6 * k, 0), (6, nd)).copy_from(bj);
+                            }
+                            None => sc.jac.rows_mut(6 * k, 6).fill(0.0),
+                        }
+                    }
+                    let jac = sc.jac.rows(0, n6);
+                    let mut x = sc.minv_jt.columns_mut(0, n6);
+                    x.tr_copy_from(&jac);
+                    mbody.inv_augmented_mass().solve_mut(&mut x)
                 }
+            };
+            if !solved {
+                return;
             }
             let jac = sc.jac.rows(0, n6);
             let x = sc.minv_jt.columns(0, n6);
             let mut wb = sc.wb.view_mut((0, 0), (n6, n6));
             wb.gemm(1.0, &jac, &x, 0.0);
         }
-        for (k, &bi) in sc.bodies.iter().enumerate() {
-            if self.link_ids[bi].is_some() || self.masses[bi] <= 0.0 {
-                continue;
-            }
-            let rot = pose_to_na(self.pw.bodies[self.handles[bi]].position())
-                .rotation
-                .to_rotation_matrix();
-            let iw = rot.matrix() * self.inertias[bi] * rot.matrix().transpose();
-            let Some(iinv) = iw.try_inverse() else {
-                continue;
-            };
-            for r in 0..3 {
-                sc.wb[(6 * k + r, 6 * k + r)] = 1.0 / self.masses[bi];
-                for c in 0..3 {
-                    sc.wb[(6 * k + 3 + r, 6 * k + 3 + c)] = iinv[(r, c)];
+        // Standalone rapier bodies (no multibody): diag(1/m, I_w⁻¹).
+        if let Dynamics::Rapier(r) = &self.dynamics {
+            for (k, &bi) in sc.bodies.iter().enumerate() {
+                if r.link_ids[bi].is_some() || self.masses[bi] <= 0.0 {
+                    continue;
+                }
+                let rot = pose_to_na(r.pw.bodies[r.handles[bi]].position())
+                    .rotation
+                    .to_rotation_matrix();
+                let iw = rot.matrix() * self.inertias[bi] * rot.matrix().transpose();
+                let Some(iinv) = iw.try_inverse() else {
+                    continue;
+                };
+                for r in 0..3 {
+                    sc.wb[(6 * k + r, 6 * k + r)] = 1.0 / self.masses[bi];
+                    for c in 0..3 {
+                        sc.wb[(6 * k + 3 + r, 6 * k + 3 + c)] = iinv[(r, c)];
+                    }
                 }
             }
         }
@@ -853,6 +888,164 @@ impl World {
             }
         }
     }
+}
+
+/// The rapier multibody of `mech` ([`Engine::Rapier`]) and its generalised velocity dimension.
+fn build_rapier(
+    mech: &Mechanism,
+    dt: f64,
+    gravity: f64,
+    world_from_root: &Isometry3<f64>,
+    q0: &[f64],
+) -> Result<(RapierDyn, usize), SimError> {
+    let fixed_root = matches!(mech.bodies[0].joint, JointSpec::Root { fixed: true });
+    let mut pw = PhysicsWorld::new();
+    pw.gravity = Vector::new(0.0, 0.0, -gravity);
+    pw.integration_parameters.dt = dt;
+    pw.integration_parameters.num_solver_iterations = 1;
+
+    // Body poses by forward kinematics.
+    let n = mech.bodies.len();
+    let mut poses = vec![Isometry3::identity(); n];
+    let mut qk = 0;
+    for (b, spec) in mech.bodies.iter().enumerate() {
+        poses[b] = match &spec.joint {
+            JointSpec::Root { .. } => *world_from_root,
+            JointSpec::Revolute {
+                parent,
+                parent_from_joint,
+                axis,
+            } => {
+                let q = q0[qk];
+                qk += 1;
+                poses[*parent] * revolute_transform(parent_from_joint, axis, q)
+            }
+            JointSpec::Fixed {
+                parent,
+                parent_from_joint,
+            } => poses[*parent] * parent_from_joint,
+        };
+    }
+    let mut handles = Vec::with_capacity(n);
+    for (b, spec) in mech.bodies.iter().enumerate() {
+        let builder = if b == 0 && fixed_root {
+            RigidBodyBuilder::fixed()
+        } else {
+            RigidBodyBuilder::dynamic()
+        };
+        let rb = builder
+            .pose(pose_to_g(&poses[b]))
+            .can_sleep(false)
+            .additional_mass_properties(MassProperties::with_inertia_matrix(
+                to_g(&spec.com),
+                spec.mass,
+                mat_to_g(&spec.inertia),
+            ))
+            .build();
+        handles.push(pw.bodies.insert(rb));
+    }
+    // Joints.
+    let mut joint_specs = Vec::new();
+    for (b, spec) in mech.bodies.iter().enumerate() {
+        let (parent, data) = match &spec.joint {
+            JointSpec::Root { .. } => continue,
+            JointSpec::Revolute {
+                parent,
+                parent_from_joint,
+                axis,
+            } => {
+                let q_axis =
+                    UnitQuaternion::rotation_between(&Vector3::x(), axis).unwrap_or_else(|| {
+                        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f64::consts::PI)
+                    });
+                let f1 = Isometry3::from_parts(
+                    parent_from_joint.translation,
+                    parent_from_joint.rotation * q_axis,
+                );
+                let f2 = Isometry3::from_parts(Translation3::identity(), q_axis);
+                joint_specs.push((b, *parent, rot_to_g(&f1.rotation)));
+                let data = GenericJointBuilder::new(JointAxesMask::LOCKED_REVOLUTE_AXES)
+                    .local_frame1(pose_to_g(&f1))
+                    .local_frame2(pose_to_g(&f2))
+                    .build();
+                (*parent, data)
+            }
+            JointSpec::Fixed {
+                parent,
+                parent_from_joint,
+            } => {
+                let data = GenericJointBuilder::new(JointAxesMask::LOCKED_FIXED_AXES)
+                    .local_frame1(pose_to_g(parent_from_joint))
+                    .local_frame2(Pose::IDENTITY)
+                    .build();
+                (*parent, data)
+            }
+        };
+        if pw
+            .multibody_joints
+            .insert(handles[parent], handles[b], data, true)
+            .is_none()
+        {
+            return Err(SimError::Mechanism {
+                body: b,
+                message: "rapier refused the joint".into(),
+            });
+        }
+    }
+    let mb = pw
+        .multibody_joints
+        .rigid_body_link(handles[0])
+        .map(|l| l.multibody);
+    let link_ids: Vec<Option<usize>> = handles
+        .iter()
+        .map(|h| pw.multibody_joints.rigid_body_link(*h).map(|l| l.id))
+        .collect();
+    let mut ndofs = 0;
+    let mut joints = Vec::with_capacity(joint_specs.len());
+    for (b, parent, frame1_rot) in joint_specs {
+        joints.push(RevJoint {
+            body: b,
+            parent,
+            frame1_rot,
+            link: link_ids[b].unwrap_or(usize::MAX),
+        });
+    }
+    if let Some(mbi) = mb {
+        let bodies = &pw.bodies;
+        let Some(m) = pw.multibody_joints.get_multibody_mut(mbi) else {
+            return Err(SimError::Mechanism {
+                body: 0,
+                message: "multibody missing after insertion".into(),
+            });
+        };
+        // Resolve the root type (free or fixed) and take the root pose.
+        m.forward_kinematics(bodies, true);
+        m.damping_mut().fill(0.0);
+        ndofs = m.ndofs();
+        let mut disp = vec![0.0; ndofs];
+        for (k, j) in joints.iter().enumerate() {
+            let Some(link) = m.link(j.link) else {
+                return Err(SimError::Mechanism {
+                    body: j.body,
+                    message: "joint not found in the multibody".into(),
+                });
+            };
+            disp[link.assembly_id()] = q0[k];
+        }
+        m.apply_displacements(&disp);
+        m.forward_kinematics(bodies, true);
+        m.update_rigid_bodies(&mut pw.bodies, true);
+    }
+    Ok((
+        RapierDyn {
+            pw,
+            handles,
+            link_ids,
+            mb,
+            joints,
+        },
+        ndofs,
+    ))
 }
 
 /// Read-only data of one semi-implicit solve.
@@ -1028,7 +1221,8 @@ mod tests {
             Translation3::new(0.1, -0.2, 3.0),
             UnitQuaternion::from_euler_angles(0.3, -0.2, 0.5),
         );
-        let mut w = World::new(
+        let mut w = World::new_with(
+            Engine::Rapier,
             &mech,
             &Terrain::flat(),
             ContactParams::default(),
@@ -1038,19 +1232,27 @@ mod tests {
             &q0,
         )
         .unwrap();
-        let mbi = w.mb.unwrap();
         let nd = w.ndofs();
         let v: Vec<f64> = (0..nd)
             .map(|k| 1.5 * ((k as f64) * 2.3 + 0.4).cos())
             .collect();
-        w.pw.multibody_joints
-            .get_multibody_mut(mbi)
-            .unwrap()
-            .generalized_velocity_mut()
-            .copy_from_slice(&v);
+        {
+            let Dynamics::Rapier(r) = &mut w.dynamics else {
+                unreachable!()
+            };
+            let mbi = r.mb.unwrap();
+            r.pw.multibody_joints
+                .get_multibody_mut(mbi)
+                .unwrap()
+                .generalized_velocity_mut()
+                .copy_from_slice(&v);
+        }
         w.step(&vec![0.0; nq]);
 
-        let mbody = w.multibody().unwrap();
+        let Dynamics::Rapier(r) = &w.dynamics else {
+            unreachable!()
+        };
+        let mbody = r.multibody().unwrap();
         // No kinematic dofs: the solver's dof order is the multibody's.
         let m = mbody.augmented_mass().clone();
         assert!(
@@ -1074,7 +1276,7 @@ mod tests {
             let mass = w.body_mass(b);
             let iw = w.body_inertia_world(b);
             two_ke += mass * vc.norm_squared() + om.dot(&(iw * om));
-            let j = mbody.body_jacobian(w.link_ids[b].unwrap());
+            let j = mbody.body_jacobian(r.link_ids[b].unwrap());
             let mut mb = DMatrix::<f64>::zeros(6, 6);
             for r in 0..3 {
                 mb[(r, r)] = mass;
@@ -1106,7 +1308,8 @@ mod tests {
         let nq = mech.revolute_bodies().len();
         let q0: Vec<f64> = (0..nq).map(|k| 0.3 * ((k as f64) * 1.3).sin()).collect();
         let root = Isometry3::translation(0.0, 0.0, 0.9);
-        let mut w = World::new(
+        let mut w = World::new_with(
+            Engine::Rapier,
             &mech,
             &Terrain::flat(),
             ContactParams::default(),
@@ -1120,7 +1323,10 @@ mod tests {
             let tau: Vec<f64> = (0..nq).map(|i| 5.0 * ((i + k) as f64).sin()).collect();
             w.step(&tau);
         }
-        let mbody = w.multibody().unwrap();
+        let Dynamics::Rapier(r) = &w.dynamics else {
+            unreachable!()
+        };
+        let mbody = r.multibody().unwrap();
         let factor = mbody.inv_augmented_mass();
         assert!(factor.is_cholesky());
         let m = mbody.augmented_mass().clone();

@@ -1,0 +1,553 @@
+//! gaitlab's own rigid-body-tree dynamics: the reduced-coordinate equations of motion of a
+//! [`Mechanism`] (a free or welded root and revolute / fixed joints), written for the 13-link
+//! biped and nothing more general, so that a step costs what the robot needs
+//! (`docs/simulator.md`, *The tree engine*).
+//!
+//! Coordinates: the root pose `world_from_root` and one angle per revolute joint. Generalised
+//! velocity `v` (the same convention as rapier's multibody, so both engines read the same):
+//! for a free root `v[0..3]` = the root's mass-centre velocity and `v[3..6]` = its angular
+//! velocity (world frame), then one rate per revolute joint in body order; a welded root has no
+//! root entries.
+//!
+//! One step of length `dt` (semi-implicit Euler, the scheme MuJoCo's default integrator uses):
+//!
+//! 1. at the start-of-step state, the joint-space mass matrix `M = Σ_b J_bᵀ·diag(m_b·I, I_b)·J_b`
+//!    from the body Jacobians `J_b` (mass-centre velocity and angular velocity of body `b`,
+//!    world frame), augmented by the implicit joint springs and dampers,
+//!    `M̃ = M + dt·diag(k_d) + dt²·diag(k_p)`, and factorised by Cholesky
+//!    ([`Tree::prepare`]; the contact solve reads `J_b` and `M̃⁻¹` from here);
+//! 2. the generalised force `Q = Σ_b J_bᵀ·w_b + τ − k_d·q̇ − k_p·(q − q_ref) − dt·k_p·q̇`, where
+//!    `w_b = (F_b + m_b·g − m_b·a_b, T_b − ω_b × I_b·ω_b − I_b·α_b)` carries the applied force
+//!    `F_b` and torque `T_b` about the mass centre and the velocity-product (Coriolis and
+//!    centripetal) accelerations `a_b`, `α_b` of the body at `q̈ = 0`; `Q` is summed over the
+//!    subtrees in one backward pass, as in recursive Newton–Euler;
+//! 3. `v⁺ = v + dt·M̃⁻¹·Q`, then `q⁺ = q + dt·q̇⁺`, the root's mass centre `c⁺ = c + dt·v_c⁺` and
+//!    its orientation `R⁺ = exp(dt·ω⁺)·R` (turned about the mass centre), then the forward
+//!    kinematics and velocities of every body at the new state ([`Tree::advance`]).
+//!
+//! Rapier's multibody differs in two ways: it treats the Coriolis and gyroscopic terms
+//! semi-implicitly (with an energy guard that falls back to the explicit form), and it builds
+//! `M̃` at the end of a step for the next. The conservation tests, the MuJoCo check of a logged
+//! walk and the engine comparison test hold both engines to the same physics.
+
+use nalgebra::{DMatrix, Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
+
+use crate::mechanism::{JointSpec, Mechanism};
+
+/// How a body hangs from its parent, as the tree steps it.
+#[derive(Debug, Clone, Copy)]
+enum Link {
+    Root,
+    Revolute {
+        parent: usize,
+        parent_from_joint: Isometry3<f64>,
+        axis: Unit<Vector3<f64>>,
+        /// Revolute-joint index (body order).
+        joint: usize,
+    },
+    Fixed {
+        parent: usize,
+        parent_from_joint: Isometry3<f64>,
+    },
+}
+
+impl Link {
+    fn parent(&self) -> Option<usize> {
+        match *self {
+            Link::Root => None,
+            Link::Revolute { parent, .. } | Link::Fixed { parent, .. } => Some(parent),
+        }
+    }
+}
+
+/// The dynamics of one [`Mechanism`]: structure, state, and the buffers of a step (sized at
+/// construction; a step allocates nothing).
+#[derive(Debug, Clone)]
+pub(crate) struct Tree {
+    links: Vec<Link>,
+    mass: Vec<f64>,
+    /// Mass centre in the body frame.
+    com: Vec<Vector3<f64>>,
+    /// Inertia about the mass centre, body axes.
+    inertia: Vec<Matrix3<f64>>,
+    free_root: bool,
+    /// Generalised velocity dimension.
+    n: usize,
+    /// Index of the first joint rate in `v` (6 for a free root, else 0).
+    off: usize,
+    /// The generalised-velocity columns in which body `b`'s Jacobian can be non-zero: the root
+    /// dofs, then the revolute joints from the root down to `b` (depends only on the tree).
+    cols: Vec<Vec<usize>>,
+    /// Body moved by each revolute joint.
+    joint_body: Vec<usize>,
+
+    // State.
+    root: Isometry3<f64>,
+    q: Vec<f64>,
+    v: Vec<f64>,
+    /// Implicit spring stiffness, rest angle and damping per revolute joint.
+    kp: Vec<f64>,
+    q_ref: Vec<f64>,
+    kd: Vec<f64>,
+
+    // Kinematics of the current state.
+    pose: Vec<Isometry3<f64>>,
+    /// World mass centre.
+    c: Vec<Vector3<f64>>,
+    /// World inertia about the mass centre.
+    iw: Vec<Matrix3<f64>>,
+    /// World axis of the body's revolute joint (zero for other bodies).
+    axis_w: Vec<Vector3<f64>>,
+    lin: Vec<Vector3<f64>>,
+    ang: Vec<Vector3<f64>>,
+
+    // Applied loads of the current step.
+    force: Vec<Vector3<f64>>,
+    torque: Vec<Vector3<f64>>,
+    tau: Vec<f64>,
+
+    // Dynamics buffers.
+    /// Body Jacobians, 6 × n (rows: mass-centre velocity, angular velocity); the columns
+    /// outside `cols[b]` stay zero.
+    jac: Vec<DMatrix<f64>>,
+    /// M̃, row-major n × n; then its Cholesky factor L (lower triangle).
+    m: Vec<f64>,
+    factored: bool,
+    /// Velocity-product accelerations of each body: angular, mass-centre linear.
+    alpha: Vec<Vector3<f64>>,
+    acc: Vec<Vector3<f64>>,
+    /// Subtree force and moment about the world origin.
+    fs: Vec<Vector3<f64>>,
+    ns: Vec<Vector3<f64>>,
+    /// Generalised force, then acceleration.
+    qf: Vec<f64>,
+}
+
+impl Tree {
+    /// The tree of `mech` with the root at `world_from_root`, revolute angles `q0` (body order)
+    /// and zero velocities. The caller has validated `mech` and the length of `q0`.
+    pub(crate) fn new(mech: &Mechanism, world_from_root: &Isometry3<f64>, q0: &[f64]) -> Tree {
+        let nb = mech.bodies.len();
+        let free_root = matches!(mech.bodies[0].joint, JointSpec::Root { fixed: false });
+        let off = if free_root { 6 } else { 0 };
+        let mut links = Vec::with_capacity(nb);
+        let mut joint_body = Vec::new();
+        let mut cols: Vec<Vec<usize>> = Vec::with_capacity(nb);
+        for (b, spec) in mech.bodies.iter().enumerate() {
+            let (link, own) = match &spec.joint {
+                JointSpec::Root { .. } => (Link::Root, None),
+                JointSpec::Revolute {
+                    parent,
+                    parent_from_joint,
+                    axis,
+                } => {
+                    let joint = joint_body.len();
+                    joint_body.push(b);
+                    (
+                        Link::Revolute {
+                            parent: *parent,
+                            parent_from_joint: *parent_from_joint,
+                            axis: *axis,
+                            joint,
+                        },
+                        Some(off + joint),
+                    )
+                }
+                JointSpec::Fixed {
+                    parent,
+                    parent_from_joint,
+                } => (
+                    Link::Fixed {
+                        parent: *parent,
+                        parent_from_joint: *parent_from_joint,
+                    },
+                    None,
+                ),
+            };
+            let mut c = match link.parent() {
+                Some(p) => cols[p].clone(),
+                None => (0..off).collect(),
+            };
+            c.extend(own);
+            cols.push(c);
+            links.push(link);
+        }
+        let nj = joint_body.len();
+        let n = off + nj;
+        let z3 = Vector3::zeros();
+        let mut t = Tree {
+            links,
+            mass: mech.bodies.iter().map(|b| b.mass).collect(),
+            com: mech.bodies.iter().map(|b| b.com).collect(),
+            inertia: mech.bodies.iter().map(|b| b.inertia).collect(),
+            free_root,
+            n,
+            off,
+            cols,
+            joint_body,
+            root: *world_from_root,
+            q: q0.to_vec(),
+            v: vec![0.0; n],
+            kp: vec![0.0; nj],
+            q_ref: vec![0.0; nj],
+            kd: vec![0.0; nj],
+            pose: vec![Isometry3::identity(); nb],
+            c: vec![z3; nb],
+            iw: vec![Matrix3::zeros(); nb],
+            axis_w: vec![z3; nb],
+            lin: vec![z3; nb],
+            ang: vec![z3; nb],
+            force: vec![z3; nb],
+            torque: vec![z3; nb],
+            tau: vec![0.0; nj],
+            jac: vec![DMatrix::zeros(6, n); nb],
+            m: vec![0.0; n * n],
+            factored: false,
+            alpha: vec![z3; nb],
+            acc: vec![z3; nb],
+            fs: vec![z3; nb],
+            ns: vec![z3; nb],
+            qf: vec![0.0; n],
+        };
+        t.kinematics();
+        t
+    }
+
+    /// Generalised velocity dimension.
+    pub(crate) fn ndofs(&self) -> usize {
+        self.n
+    }
+
+    /// Angle of revolute joint `k`, rad.
+    pub(crate) fn q(&self, k: usize) -> f64 {
+        self.q[k]
+    }
+
+    /// Rate of revolute joint `k`, rad/s.
+    pub(crate) fn qd(&self, k: usize) -> f64 {
+        self.v[self.off + k]
+    }
+
+    /// World axis of revolute joint `k`.
+    pub(crate) fn joint_axis(&self, k: usize) -> Vector3<f64> {
+        self.axis_w[self.joint_body[k]]
+    }
+
+    /// `world_from_body` of body `b`.
+    pub(crate) fn body_pose(&self, b: usize) -> &Isometry3<f64> {
+        &self.pose[b]
+    }
+
+    /// World mass centre of body `b`.
+    pub(crate) fn body_com(&self, b: usize) -> Vector3<f64> {
+        self.c[b]
+    }
+
+    /// Mass-centre velocity and angular velocity of body `b`, world frame.
+    pub(crate) fn body_velocity(&self, b: usize) -> (Vector3<f64>, Vector3<f64>) {
+        (self.lin[b], self.ang[b])
+    }
+
+    /// Velocity of the point `p` (world) moving with body `b`.
+    pub(crate) fn velocity_at_point(&self, b: usize, p: &Vector3<f64>) -> Vector3<f64> {
+        self.lin[b] + self.ang[b].cross(&(p - self.c[b]))
+    }
+
+    /// Jacobian of body `b` (6 × n) at the state of the last [`Tree::prepare`].
+    pub(crate) fn body_jacobian(&self, b: usize) -> &DMatrix<f64> {
+        &self.jac[b]
+    }
+
+    /// Sets the root's mass-centre and angular velocity (ignored for a welded root) and the
+    /// joint rates; the bodies' velocities follow at once.
+    pub(crate) fn set_velocities(&mut self, lin: &Vector3<f64>, ang: &Vector3<f64>, qd: &[f64]) {
+        if self.free_root {
+            for r in 0..3 {
+                self.v[r] = lin[r];
+                self.v[3 + r] = ang[r];
+            }
+        }
+        self.v[self.off..].copy_from_slice(qd);
+        self.kinematics();
+    }
+
+    /// Sets the implicit spring and damper of revolute joint `k`.
+    pub(crate) fn set_joint_spring(&mut self, k: usize, kp: f64, q_ref: f64, kd: f64) {
+        self.kp[k] = kp;
+        self.q_ref[k] = q_ref;
+        self.kd[k] = kd;
+    }
+
+    /// Clears the applied loads and builds and factorises M̃ at the current state (step 1).
+    /// Returns `false` if M̃ is not positive definite.
+    pub(crate) fn prepare(&mut self, dt: f64) -> bool {
+        self.force.fill(Vector3::zeros());
+        self.torque.fill(Vector3::zeros());
+        self.tau.fill(0.0);
+        let n = self.n;
+        self.m.fill(0.0);
+        let c0 = self.c[0];
+        // Jacobian columns of body b, then its share of M on the upper triangle.
+        let mut lin = [Vector3::zeros(); 18];
+        let mut ang = [Vector3::zeros(); 18];
+        let mut plin = [Vector3::zeros(); 18];
+        let mut pang = [Vector3::zeros(); 18];
+        for b in 0..self.links.len() {
+            let cols = &self.cols[b];
+            let k = cols.len();
+            if k > lin.len() {
+                // Deeper trees than the biped's: not supported by the fixed buffers.
+                return false;
+            }
+            let cb = self.c[b];
+            for (i, &dof) in cols.iter().enumerate() {
+                let (l, a) = if dof < self.off {
+                    if dof < 3 {
+                        (Vector3::ith(dof, 1.0), Vector3::zeros())
+                    } else {
+                        let e = Vector3::ith(dof - 3, 1.0);
+                        (e.cross(&(cb - c0)), e)
+                    }
+                } else {
+                    let jb = self.joint_body[dof - self.off];
+                    let a = self.axis_w[jb];
+                    (a.cross(&(cb - self.pose[jb].translation.vector)), a)
+                };
+                lin[i] = l;
+                ang[i] = a;
+                let mut col = self.jac[b].column_mut(dof);
+                col.fixed_rows_mut::<3>(0).copy_from(&l);
+                col.fixed_rows_mut::<3>(3).copy_from(&a);
+            }
+            let m = self.mass[b];
+            let iw = self.iw[b];
+            for i in 0..k {
+                plin[i] = lin[i] * m;
+                pang[i] = iw * ang[i];
+            }
+            for i in 0..k {
+                let row = cols[i] * n;
+                for j in i..k {
+                    self.m[row + cols[j]] += lin[i].dot(&plin[j]) + ang[i].dot(&pang[j]);
+                }
+            }
+        }
+        // cols are increasing, so every entry written is on or above the diagonal.
+        for k in 0..self.kp.len() {
+            let d = (self.off + k) * (n + 1);
+            self.m[d] += dt * self.kd[k] + dt * dt * self.kp[k];
+        }
+        self.factored = cholesky(&mut self.m, n);
+        self.factored
+    }
+
+    /// Solves M̃·x = b in place for each column of `b` (n rows), with the factor of the last
+    /// [`Tree::prepare`]. Returns `false` if there is none.
+    pub(crate) fn solve_mut(&self, b: &mut nalgebra::DMatrixViewMut<'_, f64>) -> bool {
+        if !self.factored || b.nrows() != self.n {
+            return false;
+        }
+        for mut col in b.column_iter_mut() {
+            cholesky_solve(&self.m, self.n, col.as_mut_slice());
+        }
+        true
+    }
+
+    /// Adds the force `f` acting at the world point `p` of body `b`.
+    pub(crate) fn add_force_at_point(&mut self, b: usize, f: &Vector3<f64>, p: &Vector3<f64>) {
+        self.force[b] += f;
+        self.torque[b] += (p - self.c[b]).cross(f);
+    }
+
+    /// Adds the torque `t` of revolute joint `k` (on its child, and −t on its parent).
+    pub(crate) fn add_joint_torque(&mut self, k: usize, t: f64) {
+        self.tau[k] += t;
+    }
+
+    /// Steps 2 and 3: the generalised force, the velocity update, the position update and the
+    /// kinematics of the new state. [`Tree::prepare`] must have succeeded at this state.
+    pub(crate) fn advance(&mut self, dt: f64, gravity: &Vector3<f64>) {
+        let nb = self.links.len();
+        // Velocity-product accelerations, root to leaves.
+        self.alpha[0] = Vector3::zeros();
+        self.acc[0] = Vector3::zeros();
+        for b in 1..nb {
+            let p = self.links[b].parent().unwrap_or(0);
+            let wp = self.ang[p];
+            let wb = self.ang[b];
+            let o = self.pose[b].translation.vector;
+            let r_po = o - self.c[p];
+            let r_ob = self.c[b] - o;
+            let alpha = self.alpha[p] + wp.cross(&(wb - wp));
+            self.acc[b] = self.acc[p]
+                + self.alpha[p].cross(&r_po)
+                + wp.cross(&wp.cross(&r_po))
+                + alpha.cross(&r_ob)
+                + wb.cross(&wb.cross(&r_ob));
+            self.alpha[b] = alpha;
+        }
+        // Body wrenches, then subtree sums about the world origin, leaves to root.
+        for b in 0..nb {
+            let m = self.mass[b];
+            let iw = self.iw[b];
+            let w = self.ang[b];
+            let f = self.force[b] + m * (gravity - self.acc[b]);
+            let t = self.torque[b] - w.cross(&(iw * w)) - iw * self.alpha[b];
+            self.fs[b] = f;
+            self.ns[b] = self.c[b].cross(&f) + t;
+        }
+        for b in (1..nb).rev() {
+            let p = self.links[b].parent().unwrap_or(0);
+            let (f, n) = (self.fs[b], self.ns[b]);
+            self.fs[p] += f;
+            self.ns[p] += n;
+        }
+        if self.free_root {
+            let (f, n) = (self.fs[0], self.ns[0]);
+            let n0 = n - self.c[0].cross(&f);
+            for r in 0..3 {
+                self.qf[r] = f[r];
+                self.qf[3 + r] = n0[r];
+            }
+        }
+        for (k, &b) in self.joint_body.iter().enumerate() {
+            let o = self.pose[b].translation.vector;
+            let moment = self.ns[b] - o.cross(&self.fs[b]);
+            let qd = self.v[self.off + k];
+            self.qf[self.off + k] = self.axis_w[b].dot(&moment) + self.tau[k]
+                - self.kd[k] * qd
+                - self.kp[k] * (self.q[k] - self.q_ref[k])
+                - dt * self.kp[k] * qd;
+        }
+        cholesky_solve(&self.m, self.n, &mut self.qf);
+        for (v, a) in self.v.iter_mut().zip(&self.qf) {
+            *v += dt * a;
+        }
+        for (k, q) in self.q.iter_mut().enumerate() {
+            *q += dt * self.v[self.off + k];
+        }
+        if self.free_root {
+            let vc = Vector3::new(self.v[0], self.v[1], self.v[2]);
+            let w = Vector3::new(self.v[3], self.v[4], self.v[5]);
+            let c = self.c[0] + dt * vc;
+            let mut rot = UnitQuaternion::from_scaled_axis(w * dt) * self.root.rotation;
+            rot.renormalize();
+            self.root = Isometry3::from_parts(Translation3::from(c - rot * self.com[0]), rot);
+        }
+        self.factored = false;
+        self.kinematics();
+    }
+
+    /// Poses, mass centres, world inertias, axes and velocities of every body at the current
+    /// coordinates and velocities.
+    fn kinematics(&mut self) {
+        for b in 0..self.links.len() {
+            let (pose, parent, rate) = match self.links[b] {
+                Link::Root => (self.root, None, 0.0),
+                Link::Revolute {
+                    parent,
+                    parent_from_joint,
+                    axis,
+                    joint,
+                } => {
+                    let pose = self.pose[parent]
+                        * parent_from_joint
+                        * UnitQuaternion::from_axis_angle(&axis, self.q[joint]);
+                    self.axis_w[b] = pose.rotation * axis.into_inner();
+                    (pose, Some(parent), self.v[self.off + joint])
+                }
+                Link::Fixed {
+                    parent,
+                    parent_from_joint,
+                } => (self.pose[parent] * parent_from_joint, Some(parent), 0.0),
+            };
+            self.pose[b] = pose;
+            self.c[b] = (pose * nalgebra::Point3::from(self.com[b])).coords;
+            let r = pose.rotation.to_rotation_matrix();
+            self.iw[b] = r.matrix() * self.inertia[b] * r.matrix().transpose();
+            match parent {
+                None => {
+                    if self.free_root {
+                        self.lin[0] = Vector3::new(self.v[0], self.v[1], self.v[2]);
+                        self.ang[0] = Vector3::new(self.v[3], self.v[4], self.v[5]);
+                    }
+                }
+                Some(p) => {
+                    let o = pose.translation.vector;
+                    let wp = self.ang[p];
+                    let wb = wp + self.axis_w[b] * rate;
+                    self.lin[b] =
+                        self.lin[p] + wp.cross(&(o - self.c[p])) + wb.cross(&(self.c[b] - o));
+                    self.ang[b] = wb;
+                }
+            }
+        }
+    }
+}
+
+/// Cholesky factorisation A = L·Lᵀ in place of the row-major symmetric `n × n` matrix `a`,
+/// read from its upper triangle; L is written to the lower triangle. Returns `false` if `a` is
+/// not positive definite.
+fn cholesky(a: &mut [f64], n: usize) -> bool {
+    for j in 0..n {
+        let mut d = a[j * n + j];
+        for k in 0..j {
+            d -= a[j * n + k] * a[j * n + k];
+        }
+        if d.is_nan() || d <= 0.0 {
+            return false;
+        }
+        let d = d.sqrt();
+        a[j * n + j] = d;
+        for i in j + 1..n {
+            let mut s = a[j * n + i];
+            for k in 0..j {
+                s -= a[i * n + k] * a[j * n + k];
+            }
+            a[i * n + j] = s / d;
+        }
+    }
+    true
+}
+
+/// Solves L·Lᵀ·x = b in place with the factor of [`cholesky`].
+fn cholesky_solve(l: &[f64], n: usize, b: &mut [f64]) {
+    for i in 0..n {
+        let row = &l[i * n..i * n + i];
+        let s: f64 = row.iter().zip(&b[..i]).map(|(x, y)| x * y).sum();
+        b[i] = (b[i] - s) / l[i * n + i];
+    }
+    for i in (0..n).rev() {
+        let mut s = b[i];
+        for k in i + 1..n {
+            s -= l[k * n + i] * b[k];
+        }
+        b[i] = s / l[i * n + i];
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cholesky_solves_a_spd_system() {
+        let n = 4;
+        let b = DMatrix::<f64>::from_fn(n, n, |i, j| ((i * 5 + j * 3) as f64 * 0.7).sin());
+        let a = &b * b.transpose() + DMatrix::identity(n, n);
+        let mut f: Vec<f64> = (0..n * n).map(|k| a[(k / n, k % n)]).collect();
+        // Garbage in the lower triangle must not matter.
+        f[n] = 1e9;
+        assert!(cholesky(&mut f, n));
+        let x: Vec<f64> = (0..n).map(|i| 1.0 + i as f64).collect();
+        let mut rhs: Vec<f64> = (0..n)
+            .map(|i| (0..n).map(|j| a[(i, j)] * x[j]).sum())
+            .collect();
+        cholesky_solve(&f, n, &mut rhs);
+        for i in 0..n {
+            assert!((rhs[i] - x[i]).abs() < 1e-12, "{rhs:?}");
+        }
+        let mut bad = vec![1.0, 2.0, 2.0, 1.0];
+        assert!(!cholesky(&mut bad, 2));
+    }
+}
