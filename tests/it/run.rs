@@ -120,17 +120,18 @@ fn default_walk_completes_and_logs() {
         "{knee:?}"
     );
     // One touchdown per step (the last half step included), alternating feet, each within
-    // 0.15 s before and 2 ms after the planned heel strike of its step (the plan lands at T_c
+    // 0.15 s before and 3 ms after the planned heel strike of its step (the plan lands at T_c
     // after the step's heel-off; the swing height follows the stance foot so that the heel
-    // meets the ground at the planned instant, and the last one touches one 0.5 ms step after
-    // it), at a speed into the ground between 0 and 1 m/s.
+    // meets the ground at the planned instant, and the last one touches four 0.5 ms steps
+    // after it, 0.2 mm of heel height at its 0.1 m/s approach), at a speed into the ground
+    // between 0 and 1 m/s.
     let pattern = harness::plan(&sc, &harness::resolve(&sc).unwrap()).unwrap();
     let g = pattern.gait();
     assert_eq!(s.touchdowns.len(), 10, "{:?}", s.touchdowns);
     for (k, td) in s.touchdowns.iter().enumerate() {
         let strike = pattern.step_time(k) + g.tc;
         assert!(
-            td.t_s <= strike + 0.002 && td.t_s > strike - 0.15,
+            td.t_s <= strike + 0.003 && td.t_s > strike - 0.15,
             "touchdown {k} at {} s, planned heel strike {strike} s",
             td.t_s
         );
@@ -173,9 +174,9 @@ fn same_inputs_same_bytes() {
 /// physics, planner, controller or log-format change), paste the printed values here and say
 /// why in the commit. (Floating point through the C library's sin / cos: a new toolchain or
 /// libm may change the last bits and so the digest; the determinism test above still holds.)
-const GOLDEN_MCAP_SHA256: &str = "ee47b696ff4cc84b829050e6977f74c90dd532298ef39a4dfe741d8d6c0b3a7b";
+const GOLDEN_MCAP_SHA256: &str = "644a00366a09a4d6dc1b9ba7a1f821a182e0cd2968152f5b577ba10a8fc81d76";
 const GOLDEN_SUMMARY_SHA256: &str =
-    "8cda4aa75c538ab5d8f81e8447eaa84985e0cb2ed4d5988a62cab90842bff45a";
+    "d7d9594876ce7d2fae095c7b63fae63b56b3e98d982597977c7f81fe48092ad2";
 
 #[test]
 fn golden_digest_of_a_short_default_walk() {
@@ -623,4 +624,44 @@ fn the_first_toe_off_keeps_its_margin_when_the_pivot_stays_on_the_ground() {
     );
     assert!(with > 0.013 && without < 0.012, "{with} vs {without}");
     assert!(stairs_with > 0.005, "stairs {stairs_with}");
+}
+
+/// The default walk on the two engines (gaitlab's tree dynamics and rapier's multibody, the
+/// same contact law, servo and controller): the same outcome, both knees' RMS and 10 ms-window
+/// peak torque within 5 %, the ZMP rms error within 2 mm (issue 14's tolerances for a change
+/// of the simulator). The two integrate the Coriolis terms differently (explicit / rapier's
+/// semi-implicit with its energy guard), so they are not expected to agree to the bit.
+#[test]
+fn the_tree_engine_walks_the_default_walk_as_rapier_does() {
+    let base = LoadedScenario::builtin_default();
+    let mut out = Vec::new();
+    for engine in ["tree", "rapier"] {
+        let sc = base
+            .with_overrides(&[format!("sim.engine={engine}")])
+            .unwrap();
+        let r = harness::run(&sc, &RunOptions::default()).unwrap();
+        out.push(r.summary);
+    }
+    let (t, r) = (&out[0], &out[1]);
+    for s in [t, r] {
+        assert!(!s.fell, "{:?} at {:?}", s.fall_reason, s.fall_time_s);
+        assert_eq!(s.steps_completed, s.steps_planned);
+    }
+    let (zt, zr) = (t.zmp_rms_error_m.unwrap(), r.zmp_rms_error_m.unwrap());
+    eprintln!("ZMP rms error: tree {zt:.4} m, rapier {zr:.4} m");
+    assert!((zt - zr).abs() < 0.002, "ZMP rms {zt} vs {zr}");
+    for knee in ["l_knee", "r_knee"] {
+        let (a, b) = (&t.joints[knee], &r.joints[knee]);
+        for (what, x, y) in [
+            ("RMS", a.rms_torque_nm, b.rms_torque_nm),
+            (
+                "10 ms peak",
+                a.peak_torque_window_nm,
+                b.peak_torque_window_nm,
+            ),
+        ] {
+            eprintln!("{knee} {what}: tree {x:.2} N m, rapier {y:.2} N m");
+            assert!((x - y).abs() < 0.05 * y, "{knee} {what}: {x} vs {y}");
+        }
+    }
 }

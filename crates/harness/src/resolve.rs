@@ -836,7 +836,7 @@ fn resolve_sim(c: &Checker<'_>, model: &RobotModel) -> Result<sim::SimConfig, Ha
     cfg.engine = c.word(
         "sim.engine",
         &f.sim.engine,
-        &[("rapier", sim::Engine::Rapier), ("tree", sim::Engine::Tree)],
+        &[("tree", sim::Engine::Tree), ("rapier", sim::Engine::Rapier)],
     )?;
     let k = &f.contact;
     let d = cfg.contact;

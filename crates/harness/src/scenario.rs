@@ -256,8 +256,8 @@ pub struct SimSection {
     /// commanded speed, reaching the tick's target at its end) or `"hold"` (the tick's target
     /// held over its simulator steps).
     pub servo_target: Option<Spanned<String>>,
-    /// The dynamics engine: `"rapier"` (default: rapier3d-f64's multibody) or `"tree"`
-    /// (gaitlab's own tree dynamics, `crates/sim/src/tree.rs`).
+    /// The dynamics engine: `"tree"` (default: gaitlab's own tree dynamics,
+    /// `crates/sim/src/tree.rs`) or `"rapier"` (rapier3d-f64's multibody).
     pub engine: Option<Spanned<String>>,
 }
 

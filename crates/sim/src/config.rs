@@ -58,10 +58,10 @@ pub enum ServoMode {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Engine {
     /// rapier3d-f64's reduced-coordinate multibody (`vendor/rapier3d-f64`).
-    #[default]
     Rapier,
     /// gaitlab's own tree dynamics (`crates/sim/src/tree.rs`): the same equations with the
     /// Coriolis terms explicit, semi-implicit Euler.
+    #[default]
     Tree,
 }
 

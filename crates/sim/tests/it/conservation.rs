@@ -14,7 +14,7 @@
 
 use model::{LegJoint, NUM_JOINTS, RobotModel, Side, Terrain};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
-use sim::{ContactParams, JointSpec, Mechanism, World};
+use sim::{ContactParams, Engine, JointSpec, Mechanism, World};
 
 use crate::common::crouch;
 
@@ -100,8 +100,9 @@ fn torques(t: f64) -> [f64; NUM_JOINTS] {
     tau
 }
 
-fn world(mech: &Mechanism, dt: f64, gravity: f64, root: &Isometry3<f64>) -> World {
-    World::new(
+fn world(engine: Engine, mech: &Mechanism, dt: f64, gravity: f64, root: &Isometry3<f64>) -> World {
+    World::new_with(
+        engine,
         mech,
         &Terrain::flat(),
         ContactParams::default(),
@@ -130,6 +131,7 @@ struct Drift {
 /// x_n = x₁ + Σ v_k·dt, counted from the state after the first step), the momentum must change
 /// by M·g per second, the angular momentum about the mass centre not at all.
 fn drift(
+    engine: Engine,
     mech: &Mechanism,
     root: &Isometry3<f64>,
     dt: f64,
@@ -137,7 +139,7 @@ fn drift(
     v0: Vector3<f64>,
     omega: Vector3<f64>,
 ) -> Drift {
-    let mut w = world(mech, dt, gravity, root);
+    let mut w = world(engine, mech, dt, gravity, root);
     let qd0 = if v0 == Vector3::zeros() && omega == Vector3::zeros() {
         [0.0; NUM_JOINTS]
     } else {
@@ -179,8 +181,25 @@ fn assert_first_order(
     omega: Vector3<f64>,
     bound: Drift,
 ) {
-    let a = drift(mech, root, DT, gravity, v0, omega);
-    let b = drift(mech, root, DT / 2.0, gravity, v0, omega);
+    for engine in [Engine::Tree, Engine::Rapier] {
+        assert_first_order_on(engine, what, mech, root, gravity, v0, omega, bound);
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn assert_first_order_on(
+    engine: Engine,
+    what: &str,
+    mech: &Mechanism,
+    root: &Isometry3<f64>,
+    gravity: f64,
+    v0: Vector3<f64>,
+    omega: Vector3<f64>,
+    bound: Drift,
+) {
+    let what = &format!("{what} ({engine:?})");
+    let a = drift(engine, mech, root, DT, gravity, v0, omega);
+    let b = drift(engine, mech, root, DT / 2.0, gravity, v0, omega);
     eprintln!("{what}: dt {DT}: {a:?}; dt {}: {b:?}", DT / 2.0);
     assert!(
         a.com < bound.com,
@@ -213,8 +232,9 @@ fn assert_first_order(
     }
 }
 
-/// Bound at the default step with internal torques only: the measured drifts (1.8e-4 m,
-/// 1.9e-2 kg·m/s, 2.5e-3 kg·m²/s over 2 s; docs/simulator.md) with a factor of about 2. Before
+/// Bound at the default step with internal torques only, on both engines: the measured drifts
+/// over 2 s (tree 2.4e-4 m, 2.8e-2 kg·m/s, 4.8e-3 kg·m²/s; rapier 1.8e-4 m, 1.9e-2 kg·m/s,
+/// 2.5e-3 kg·m²/s; docs/simulator.md) with a factor of 1.25 to 2. Before
 /// the root-integration fix the mass centre moved 0.11 m here (0.49 m with ten times the
 /// torques).
 const BOUND: Drift = Drift {
@@ -223,8 +243,8 @@ const BOUND: Drift = Drift {
     l: 6e-3,
 };
 
-/// Bound at the default step in free flight, spinning at about 2 rad/s: measured 8.6e-3 m,
-/// 1.0 kg·m/s, 0.32 kg·m²/s over 2 s (the first-order error grows with the spin's centripetal
+/// Bound at the default step in free flight, spinning at about 2 rad/s: measured over 2 s
+/// 7.7e-3 m, 0.98 kg·m/s, 0.40 kg·m²/s (tree), 8.6e-3 m, 1.0 kg·m/s, 0.32 kg·m²/s (rapier) (the first-order error grows with the spin's centripetal
 /// terms), with a factor of about 2. Before the fix the mass centre left its parabola by 0.5 m.
 const BOUND_SPINNING: Drift = Drift {
     com: 2e-2,
@@ -257,8 +277,25 @@ fn a_root_frame_far_from_its_mass_centre_changes_nothing() {
         UnitQuaternion::from_euler_angles(0.2, -0.1, 0.3),
     );
     // Both descriptions of the same robot move the same way, body for body.
-    let mut a = world(&free_biped(), DT, 9.81, &root);
-    let mut b = world(&moved, DT, 9.81, &(root * shift));
+    for engine in [Engine::Tree, Engine::Rapier] {
+        frames_agree(engine, &moved, &root, &shift);
+    }
+    assert_first_order(
+        "zero gravity, root frame far away",
+        &moved,
+        &(root * shift),
+        0.0,
+        Vector3::zeros(),
+        Vector3::zeros(),
+        BOUND,
+    );
+}
+
+/// The robot described with its root frame at `root` and the same robot with the frame moved
+/// (`moved` placed at `root * shift`) move the same way, body for body.
+fn frames_agree(engine: Engine, moved: &Mechanism, root: &Isometry3<f64>, shift: &Isometry3<f64>) {
+    let mut a = world(engine, &free_biped(), DT, 9.81, root);
+    let mut b = world(engine, moved, DT, 9.81, &(root * shift));
     let omega = Vector3::new(1.0, 2.0, -0.5);
     let v0 = Vector3::new(0.3, -0.2, 4.0);
     // The root mass centre's velocity is the same for both frames (it is the same point).
@@ -273,16 +310,10 @@ fn a_root_frame_far_from_its_mass_centre_changes_nothing() {
             worst = worst.max((a.body_com(k) - b.body_com(k)).norm());
         }
     }
-    eprintln!("moved vs original: {worst:e} m");
-    assert!(worst < 1e-9, "the two frames disagree by {worst:e} m");
-    assert_first_order(
-        "zero gravity, root frame far away",
-        &moved,
-        &(root * shift),
-        0.0,
-        Vector3::zeros(),
-        Vector3::zeros(),
-        BOUND,
+    eprintln!("{engine:?}: moved vs original: {worst:e} m");
+    assert!(
+        worst < 1e-9,
+        "{engine:?}: the two frames disagree by {worst:e} m"
     );
 }
 
