@@ -174,9 +174,9 @@ fn same_inputs_same_bytes() {
 /// physics, planner, controller or log-format change), paste the printed values here and say
 /// why in the commit. (Floating point through the C library's sin / cos: a new toolchain or
 /// libm may change the last bits and so the digest; the determinism test above still holds.)
-const GOLDEN_MCAP_SHA256: &str = "644a00366a09a4d6dc1b9ba7a1f821a182e0cd2968152f5b577ba10a8fc81d76";
+const GOLDEN_MCAP_SHA256: &str = "633b831d800b425607f41cfe83c9d2f78282fe66327ab81158900a7fc098a385";
 const GOLDEN_SUMMARY_SHA256: &str =
-    "d7d9594876ce7d2fae095c7b63fae63b56b3e98d982597977c7f81fe48092ad2";
+    "9dea6d1157db7835516294c57b1c2187375ad3802c7fee29c6fbbe865c7385de";
 
 #[test]
 fn golden_digest_of_a_short_default_walk() {

@@ -107,8 +107,10 @@ pub(crate) struct Tree {
     tau: Vec<f64>,
 
     // Dynamics buffers.
-    /// Body Jacobians, 6 × n (rows: mass-centre velocity, angular velocity); the columns
-    /// outside `cols[b]` stay zero.
+    /// Whether body `b` carries contact spheres (only those bodies' Jacobians are kept).
+    contact_body: Vec<bool>,
+    /// Body Jacobians of the contact bodies, 6 × n (rows: mass-centre velocity, angular
+    /// velocity); the columns outside `cols[b]` stay zero.
     jac: Vec<DMatrix<f64>>,
     /// M̃, row-major n × n; then its Cholesky factor L (lower triangle).
     m: Vec<f64>,
@@ -200,6 +202,7 @@ impl Tree {
             force: vec![z3; nb],
             torque: vec![z3; nb],
             tau: vec![0.0; nj],
+            contact_body: mech.bodies.iter().map(|b| !b.spheres.is_empty()).collect(),
             jac: vec![DMatrix::zeros(6, n); nb],
             m: vec![0.0; n * n],
             factored: false,
@@ -251,11 +254,6 @@ impl Tree {
     /// Velocity of the point `p` (world) moving with body `b`.
     pub(crate) fn velocity_at_point(&self, b: usize, p: &Vector3<f64>) -> Vector3<f64> {
         self.lin[b] + self.ang[b].cross(&(p - self.c[b]))
-    }
-
-    /// Jacobian of body `b` (6 × n) at the state of the last [`Tree::prepare`].
-    pub(crate) fn body_jacobian(&self, b: usize) -> &DMatrix<f64> {
-        &self.jac[b]
     }
 
     /// Sets the root's mass-centre and angular velocity (ignored for a welded root) and the
@@ -315,9 +313,14 @@ impl Tree {
                 };
                 lin[i] = l;
                 ang[i] = a;
-                let mut col = self.jac[b].column_mut(dof);
-                col.fixed_rows_mut::<3>(0).copy_from(&l);
-                col.fixed_rows_mut::<3>(3).copy_from(&a);
+            }
+            if self.contact_body[b] {
+                let js = self.jac[b].as_mut_slice();
+                for (i, &dof) in cols.iter().enumerate() {
+                    let c = &mut js[6 * dof..6 * dof + 6];
+                    c[..3].copy_from_slice(lin[i].as_slice());
+                    c[3..].copy_from_slice(ang[i].as_slice());
+                }
             }
             let m = self.mass[b];
             let iw = self.iw[b];
@@ -341,14 +344,39 @@ impl Tree {
         self.factored
     }
 
-    /// Solves M̃·x = b in place for each column of `b` (n rows), with the factor of the last
-    /// [`Tree::prepare`]. Returns `false` if there is none.
-    pub(crate) fn solve_mut(&self, b: &mut nalgebra::DMatrixViewMut<'_, f64>) -> bool {
-        if !self.factored || b.nrows() != self.n {
+    /// The body-space inverse inertia W = J·M̃⁻¹·Jᵀ of `bodies` (6 rows each: mass-centre
+    /// velocity, angular velocity) into `wb` (6·len × 6·len), as Yᵀ·Y with Y = L⁻¹·Jᵀ (one
+    /// forward substitution per column, symmetric by construction); `y` is scratch of at least
+    /// 6·len·n. Returns `false` without a factor of this state.
+    pub(crate) fn inverse_inertia(
+        &self,
+        bodies: &[usize],
+        y: &mut [f64],
+        wb: &mut nalgebra::DMatrixViewMut<'_, f64>,
+    ) -> bool {
+        let n = self.n;
+        let m = 6 * bodies.len();
+        if !self.factored || y.len() < m * n || wb.nrows() != m || wb.ncols() != m {
             return false;
         }
-        for mut col in b.column_iter_mut() {
-            cholesky_solve(&self.m, self.n, col.as_mut_slice());
+        for (k, &b) in bodies.iter().enumerate() {
+            let jac = self.jac[b].as_slice();
+            for r in 0..6 {
+                let col = &mut y[(6 * k + r) * n..(6 * k + r + 1) * n];
+                for (d, c) in col.iter_mut().enumerate() {
+                    *c = jac[6 * d + r];
+                }
+                forward_solve(&self.m, n, col);
+            }
+        }
+        for i in 0..m {
+            let yi = &y[i * n..(i + 1) * n];
+            for j in i..m {
+                let yj = &y[j * n..(j + 1) * n];
+                let w: f64 = yi.iter().zip(yj).map(|(a, b)| a * b).sum();
+                wb[(i, j)] = w;
+                wb[(j, i)] = w;
+            }
         }
         true
     }
@@ -486,8 +514,9 @@ impl Tree {
 }
 
 /// Cholesky factorisation A = L·Lᵀ in place of the row-major symmetric `n × n` matrix `a`,
-/// read from its upper triangle; L is written to the lower triangle. Returns `false` if `a` is
-/// not positive definite.
+/// read from its upper triangle; L is written to the lower triangle and Lᵀ to the upper one
+/// (both contiguous by rows for the two substitutions). Returns `false` if `a` is not positive
+/// definite.
 fn cholesky(a: &mut [f64], n: usize) -> bool {
     for j in 0..n {
         let mut d = a[j * n + j];
@@ -500,11 +529,15 @@ fn cholesky(a: &mut [f64], n: usize) -> bool {
         let d = d.sqrt();
         a[j * n + j] = d;
         for i in j + 1..n {
-            let mut s = a[j * n + i];
-            for k in 0..j {
-                s -= a[i * n + k] * a[j * n + k];
-            }
-            a[i * n + j] = s / d;
+            let (upper, lower) = a.split_at_mut(i * n);
+            let row_j = &upper[j * n..j * n + j];
+            let row_i = &lower[..j];
+            let s: f64 = row_i.iter().zip(row_j).map(|(x, y)| x * y).sum();
+            let l = (upper[j * n + i] - s) / d;
+            lower[j] = l;
+            // Lᵀ in the upper triangle (row j of it is column j of L), read by the back
+            // substitution row by row; this entry of A is not read again.
+            upper[j * n + i] = l;
         }
     }
     true
@@ -512,17 +545,20 @@ fn cholesky(a: &mut [f64], n: usize) -> bool {
 
 /// Solves L·Lᵀ·x = b in place with the factor of [`cholesky`].
 fn cholesky_solve(l: &[f64], n: usize, b: &mut [f64]) {
+    forward_solve(l, n, b);
+    for i in (0..n).rev() {
+        let row = &l[i * n + i + 1..i * n + n];
+        let s: f64 = row.iter().zip(&b[i + 1..n]).map(|(x, y)| x * y).sum();
+        b[i] = (b[i] - s) / l[i * n + i];
+    }
+}
+
+/// Solves L·y = b in place (the forward half of [`cholesky_solve`]).
+fn forward_solve(l: &[f64], n: usize, b: &mut [f64]) {
     for i in 0..n {
         let row = &l[i * n..i * n + i];
         let s: f64 = row.iter().zip(&b[..i]).map(|(x, y)| x * y).sum();
         b[i] = (b[i] - s) / l[i * n + i];
-    }
-    for i in (0..n).rev() {
-        let mut s = b[i];
-        for k in i + 1..n {
-            s -= l[k * n + i] * b[k];
-        }
-        b[i] = s / l[i * n + i];
     }
 }
 

@@ -73,7 +73,7 @@ struct Scratch {
     /// Body Jacobian rows (6 per body: mass-centre velocity, angular velocity) × generalised
     /// velocities.
     jac: DMatrix<f64>,
-    /// M⁻¹·J_bᵀ.
+    /// M⁻¹·J_bᵀ (rapier), L⁻¹·J_bᵀ column by column (tree).
     minv_jt: DMatrix<f64>,
     /// Body-space inverse inertia J_b·M⁻¹·J_bᵀ.
     wb: DMatrix<f64>,
@@ -737,18 +737,13 @@ impl World {
         sc.wb.fill(0.0);
         let nd = self.ndofs;
         if nd > 0 {
-            // J_b of the touching bodies, then Wb = J_b·M̃⁻¹·J_bᵀ.
-            let solved = match &self.dynamics {
+            // Wb = J_b·M̃⁻¹·J_bᵀ of the touching bodies.
+            match &self.dynamics {
                 Dynamics::Tree(t) => {
-                    for (k, &body) in sc.bodies.iter().enumerate() {
-                        sc.jac
-                            .view_mut((6 * k, 0), (6, nd))
-                            .copy_from(t.body_jacobian(body));
+                    let mut wb = sc.wb.view_mut((0, 0), (n6, n6));
+                    if !t.inverse_inertia(&sc.bodies, sc.minv_jt.as_mut_slice(), &mut wb) {
+                        return;
                     }
-                    let jac = sc.jac.rows(0, n6);
-                    let mut x = sc.minv_jt.columns_mut(0, n6);
-                    x.tr_copy_from(&jac);
-                    t.solve_mut(&mut x)
                 }
                 Dynamics::Rapier(r) => {
                     let Some(mbody) = r.multibody() else {
@@ -769,16 +764,14 @@ impl World {
                     let jac = sc.jac.rows(0, n6);
                     let mut x = sc.minv_jt.columns_mut(0, n6);
                     x.tr_copy_from(&jac);
-                    mbody.inv_augmented_mass().solve_mut(&mut x)
+                    if !mbody.inv_augmented_mass().solve_mut(&mut x) {
+                        return;
+                    }
+                    let x = sc.minv_jt.columns(0, n6);
+                    let mut wb = sc.wb.view_mut((0, 0), (n6, n6));
+                    wb.gemm(1.0, &jac, &x, 0.0);
                 }
-            };
-            if !solved {
-                return;
             }
-            let jac = sc.jac.rows(0, n6);
-            let x = sc.minv_jt.columns(0, n6);
-            let mut wb = sc.wb.view_mut((0, 0), (n6, n6));
-            wb.gemm(1.0, &jac, &x, 0.0);
         }
         // Standalone rapier bodies (no multibody): diag(1/m, I_w⁻¹).
         if let Dynamics::Rapier(r) = &self.dynamics {
