@@ -174,9 +174,9 @@ fn same_inputs_same_bytes() {
 /// physics, planner, controller or log-format change), paste the printed values here and say
 /// why in the commit. (Floating point through the C library's sin / cos: a new toolchain or
 /// libm may change the last bits and so the digest; the determinism test above still holds.)
-const GOLDEN_MCAP_SHA256: &str = "633b831d800b425607f41cfe83c9d2f78282fe66327ab81158900a7fc098a385";
+const GOLDEN_MCAP_SHA256: &str = "7e2d51a8ecdcdd8e579fc81135ff5b6992d6a8e182574d8197b5642bb049dd13";
 const GOLDEN_SUMMARY_SHA256: &str =
-    "9dea6d1157db7835516294c57b1c2187375ad3802c7fee29c6fbbe865c7385de";
+    "fcec918f7db3e3158b8fee27dfa1c4d4acfd4438d68b07fc487d573d15ef9957";
 
 #[test]
 fn golden_digest_of_a_short_default_walk() {

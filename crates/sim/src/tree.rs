@@ -107,6 +107,16 @@ pub(crate) struct Tree {
     tau: Vec<f64>,
 
     // Dynamics buffers.
+    /// Body owning each dof (the root for the root's six).
+    dof_body: Vec<usize>,
+    /// Composite (subtree) mass, first moment and rotational inertia about the root's mass
+    /// centre, per body.
+    cm: Vec<f64>,
+    ch: Vec<Vector3<f64>>,
+    ci: Vec<Matrix3<f64>>,
+    /// Unit twist of each dof: angular velocity and velocity of the root's mass centre point.
+    s_w: Vec<Vector3<f64>>,
+    s_v: Vec<Vector3<f64>>,
     /// Whether body `b` carries contact spheres (only those bodies' Jacobians are kept).
     contact_body: Vec<bool>,
     /// Body Jacobians of the contact bodies, 6 × n (rows: mass-centre velocity, angular
@@ -177,6 +187,9 @@ impl Tree {
         let nj = joint_body.len();
         let n = off + nj;
         let z3 = Vector3::zeros();
+        let dof_body = (0..n)
+            .map(|d| if d < off { 0 } else { joint_body[d - off] })
+            .collect();
         let mut t = Tree {
             links,
             mass: mech.bodies.iter().map(|b| b.mass).collect(),
@@ -202,6 +215,12 @@ impl Tree {
             force: vec![z3; nb],
             torque: vec![z3; nb],
             tau: vec![0.0; nj],
+            dof_body,
+            cm: vec![0.0; nb],
+            ch: vec![z3; nb],
+            ci: vec![Matrix3::zeros(); nb],
+            s_w: vec![z3; n],
+            s_v: vec![z3; n],
             contact_body: mech.bodies.iter().map(|b| !b.spheres.is_empty()).collect(),
             jac: vec![DMatrix::zeros(6, n); nb],
             m: vec![0.0; n * n],
@@ -283,59 +302,74 @@ impl Tree {
         self.torque.fill(Vector3::zeros());
         self.tau.fill(0.0);
         let n = self.n;
+        let nb = self.links.len();
         self.m.fill(0.0);
-        let c0 = self.c[0];
-        // Jacobian columns of body b, then its share of M on the upper triangle.
-        let mut lin = [Vector3::zeros(); 18];
-        let mut ang = [Vector3::zeros(); 18];
-        let mut plin = [Vector3::zeros(); 18];
-        let mut pang = [Vector3::zeros(); 18];
-        for b in 0..self.links.len() {
-            let cols = &self.cols[b];
-            let k = cols.len();
-            if k > lin.len() {
-                // Deeper trees than the biped's: not supported by the fixed buffers.
-                return false;
-            }
-            let cb = self.c[b];
-            for (i, &dof) in cols.iter().enumerate() {
-                let (l, a) = if dof < self.off {
-                    if dof < 3 {
-                        (Vector3::ith(dof, 1.0), Vector3::zeros())
-                    } else {
-                        let e = Vector3::ith(dof - 3, 1.0);
-                        (e.cross(&(cb - c0)), e)
-                    }
-                } else {
-                    let jb = self.joint_body[dof - self.off];
-                    let a = self.axis_w[jb];
-                    (a.cross(&(cb - self.pose[jb].translation.vector)), a)
-                };
-                lin[i] = l;
-                ang[i] = a;
-            }
-            if self.contact_body[b] {
-                let js = self.jac[b].as_mut_slice();
-                for (i, &dof) in cols.iter().enumerate() {
-                    let c = &mut js[6 * dof..6 * dof + 6];
-                    c[..3].copy_from_slice(lin[i].as_slice());
-                    c[3..].copy_from_slice(ang[i].as_slice());
-                }
-            }
+        // Composite rigid bodies (Featherstone's CRBA), about the root's mass centre r0 (not
+        // the world origin, so that no large lever arms cancel): the mass, first moment and
+        // rotational inertia of every subtree, summed leaves to root.
+        let r0 = self.c[0];
+        for b in 0..nb {
             let m = self.mass[b];
-            let iw = self.iw[b];
-            for i in 0..k {
-                plin[i] = lin[i] * m;
-                pang[i] = iw * ang[i];
-            }
-            for i in 0..k {
-                let row = cols[i] * n;
-                for j in i..k {
-                    self.m[row + cols[j]] += lin[i].dot(&plin[j]) + ang[i].dot(&pang[j]);
+            let d = self.c[b] - r0;
+            self.cm[b] = m;
+            self.ch[b] = d * m;
+            self.ci[b] =
+                self.iw[b] + (Matrix3::identity() * d.norm_squared() - d * d.transpose()) * m;
+        }
+        for b in (1..nb).rev() {
+            let p = self.links[b].parent().unwrap_or(0);
+            let (m, h, i) = (self.cm[b], self.ch[b], self.ci[b]);
+            self.cm[p] += m;
+            self.ch[p] += h;
+            self.ci[p] += i;
+        }
+        // The unit twist of every dof: angular velocity and the velocity of the point r0.
+        for d in 0..n {
+            self.s_w[d] = Vector3::zeros();
+            self.s_v[d] = Vector3::zeros();
+            if d < self.off {
+                if d < 3 {
+                    self.s_v[d][d] = 1.0;
+                } else {
+                    self.s_w[d][d - 3] = 1.0;
                 }
+            } else {
+                let jb = self.joint_body[d - self.off];
+                let a = self.axis_w[jb];
+                self.s_w[d] = a;
+                self.s_v[d] = a.cross(&(r0 - self.pose[jb].translation.vector));
             }
         }
-        // cols are increasing, so every entry written is on or above the diagonal.
+        // M[i][j] = s_iᵀ·I_c(j)·s_j for dof i on the path from the root to dof j (upper
+        // triangle; M is zero elsewhere): the composite of j's body moving with j's unit twist
+        // has momentum P = m·v + ω × h, angular momentum about r0 L = I·ω + h × v, and dof i
+        // feels P·v_i + L·ω_i.
+        for d in 0..n {
+            let b = self.dof_body[d];
+            let (m, h, ci) = (self.cm[b], self.ch[b], self.ci[b]);
+            let (w, v) = (self.s_w[d], self.s_v[d]);
+            let p = v * m + w.cross(&h);
+            let l = ci * w + h.cross(&v);
+            for &i in self.cols[b].iter().take_while(|&&i| i <= d) {
+                self.m[i * n + d] = p.dot(&self.s_v[i]) + l.dot(&self.s_w[i]);
+            }
+        }
+        // The Jacobians of the contact bodies (mass-centre velocity, angular velocity).
+        for b in 0..nb {
+            if !self.contact_body[b] {
+                continue;
+            }
+            let cb = self.c[b];
+            let js = self.jac[b].as_mut_slice();
+            for &d in &self.cols[b] {
+                let (w, v) = (self.s_w[d], self.s_v[d]);
+                // Velocity of the point c_b: v(r0) + ω × (c_b − r0).
+                let lin = v + w.cross(&(cb - r0));
+                let c = &mut js[6 * d..6 * d + 6];
+                c[..3].copy_from_slice(lin.as_slice());
+                c[3..].copy_from_slice(w.as_slice());
+            }
+        }
         for k in 0..self.kp.len() {
             let d = (self.off + k) * (n + 1);
             self.m[d] += dt * self.kd[k] + dt * dt * self.kp[k];
@@ -565,6 +599,61 @@ fn forward_solve(l: &[f64], n: usize, b: &mut [f64]) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use model::RobotModel;
+
+    /// The composite-rigid-body M equals the kinetic-energy metric of the tree's own velocity
+    /// recursion, entry by entry: vᵀ·M·v = Σ_b m_b·|v_b|² + ω_bᵀ·I_b·ω_b for v = e_i and
+    /// v = e_i + e_j (polarisation), on the biped in a skewed posture far from the origin.
+    #[test]
+    fn mass_matrix_is_the_kinetic_energy_metric_of_the_velocity_recursion() {
+        let model = RobotModel::default_biped();
+        let mech = Mechanism::from_model(&model, false);
+        let nq = mech.revolute_bodies().len();
+        let q0: Vec<f64> = (0..nq).map(|k| 0.5 * ((k as f64) * 1.9).sin()).collect();
+        let root = Isometry3::from_parts(
+            Translation3::new(4.0, -1.5, 0.9),
+            UnitQuaternion::from_euler_angles(0.2, -0.3, 1.1),
+        );
+        let mut t = Tree::new(&mech, &root, &q0);
+        assert!(t.prepare(0.0));
+        let n = t.ndofs();
+        // M = L·Lᵀ from the factor's lower triangle.
+        let l = DMatrix::from_fn(n, n, |i, j| if j <= i { t.m[i * n + j] } else { 0.0 });
+        let m = &l * l.transpose();
+        let two_ke = |t: &mut Tree, v: &[f64]| -> f64 {
+            let lin = Vector3::new(v[0], v[1], v[2]);
+            let ang = Vector3::new(v[3], v[4], v[5]);
+            t.set_velocities(&lin, &ang, &v[6..]);
+            (0..t.links.len())
+                .map(|b| {
+                    let (vc, w) = t.body_velocity(b);
+                    t.mass[b] * vc.norm_squared() + w.dot(&(t.iw[b] * w))
+                })
+                .sum()
+        };
+        let scale = m.amax();
+        let mut worst = 0.0f64;
+        let mut v = vec![0.0; n];
+        for i in 0..n {
+            v.fill(0.0);
+            v[i] = 1.0;
+            let kii = two_ke(&mut t, &v);
+            worst = worst.max((kii - m[(i, i)]).abs());
+            for j in i + 1..n {
+                v.fill(0.0);
+                v[j] = 1.0;
+                let kjj = two_ke(&mut t, &v);
+                v[i] = 1.0;
+                let kij = (two_ke(&mut t, &v) - kii - kjj) / 2.0;
+                worst = worst.max((kij - m[(i, j)]).abs());
+            }
+        }
+        println!(
+            "M from CRBA vs the kinetic energy: largest difference {:.2e} of max|M| {scale:.3}",
+            worst / scale
+        );
+        assert!(worst <= 1e-12 * scale, "{worst:e} of {scale}");
+    }
 
     #[test]
     fn cholesky_solves_a_spd_system() {
