@@ -174,9 +174,9 @@ fn same_inputs_same_bytes() {
 /// physics, planner, controller or log-format change), paste the printed values here and say
 /// why in the commit. (Floating point through the C library's sin / cos: a new toolchain or
 /// libm may change the last bits and so the digest; the determinism test above still holds.)
-const GOLDEN_MCAP_SHA256: &str = "7e2d51a8ecdcdd8e579fc81135ff5b6992d6a8e182574d8197b5642bb049dd13";
+const GOLDEN_MCAP_SHA256: &str = "a5ec79425c7bbcb46bad27471401000405888af177787bd71b4601fb0543c96b";
 const GOLDEN_SUMMARY_SHA256: &str =
-    "fcec918f7db3e3158b8fee27dfa1c4d4acfd4438d68b07fc487d573d15ef9957";
+    "67fb74ec8d48303ad1540225caec3bd03eeea9416df4251da447dbc9f3b4251b";
 
 #[test]
 fn golden_digest_of_a_short_default_walk() {

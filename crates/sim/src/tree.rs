@@ -107,6 +107,13 @@ pub(crate) struct Tree {
     tau: Vec<f64>,
 
     // Dynamics buffers.
+    /// Strict ancestors of each dof, increasing (the root's dofs are a chain 0 → 5).
+    anc: Vec<Vec<usize>>,
+    /// The same as contiguous ranges of dof indices (two for a leg dof: the root's and the
+    /// leg's part above it), so the factor's loops run on slices.
+    anc_ranges: Vec<Vec<std::ops::Range<usize>>>,
+    /// `cols[b]` as contiguous ranges.
+    path_ranges: Vec<Vec<std::ops::Range<usize>>>,
     /// Body owning each dof (the root for the root's six).
     dof_body: Vec<usize>,
     /// Composite (subtree) mass, first moment and rotational inertia about the root's mass
@@ -117,12 +124,16 @@ pub(crate) struct Tree {
     /// Unit twist of each dof: angular velocity and velocity of the root's mass centre point.
     s_w: Vec<Vector3<f64>>,
     s_v: Vec<Vector3<f64>>,
+    /// The same packed as (ω, v).
+    tw: Vec<[f64; 6]>,
     /// Whether body `b` carries contact spheres (only those bodies' Jacobians are kept).
     contact_body: Vec<bool>,
     /// Body Jacobians of the contact bodies, 6 × n (rows: mass-centre velocity, angular
     /// velocity); the columns outside `cols[b]` stay zero.
     jac: Vec<DMatrix<f64>>,
-    /// M̃, row-major n × n; then its Cholesky factor L (lower triangle).
+    /// M̃ and then its factor U (M̃ = U·Uᵀ), stored by columns: `m[j·n + i]` = entry (i, j)
+    /// for i an ancestor of j or i = j (M̃'s upper triangle and U's pattern); other entries
+    /// are never read.
     m: Vec<f64>,
     factored: bool,
     /// Velocity-product accelerations of each body: angular, mass-centre linear.
@@ -187,9 +198,20 @@ impl Tree {
         let nj = joint_body.len();
         let n = off + nj;
         let z3 = Vector3::zeros();
-        let dof_body = (0..n)
+        let dof_body: Vec<usize> = (0..n)
             .map(|d| if d < off { 0 } else { joint_body[d - off] })
             .collect();
+        let anc: Vec<Vec<usize>> = (0..n)
+            .map(|d| {
+                cols[dof_body[d]]
+                    .iter()
+                    .copied()
+                    .take_while(|&i| i < d)
+                    .collect()
+            })
+            .collect();
+        let anc_ranges = anc.iter().map(|a: &Vec<usize>| ranges(a)).collect();
+        let path_ranges = cols.iter().map(|c| ranges(c)).collect();
         let mut t = Tree {
             links,
             mass: mech.bodies.iter().map(|b| b.mass).collect(),
@@ -215,12 +237,16 @@ impl Tree {
             force: vec![z3; nb],
             torque: vec![z3; nb],
             tau: vec![0.0; nj],
+            anc,
+            anc_ranges,
+            path_ranges,
             dof_body,
             cm: vec![0.0; nb],
             ch: vec![z3; nb],
             ci: vec![Matrix3::zeros(); nb],
             s_w: vec![z3; n],
             s_v: vec![z3; n],
+            tw: vec![[0.0; 6]; n],
             contact_body: mech.bodies.iter().map(|b| !b.spheres.is_empty()).collect(),
             jac: vec![DMatrix::zeros(6, n); nb],
             m: vec![0.0; n * n],
@@ -303,7 +329,6 @@ impl Tree {
         self.tau.fill(0.0);
         let n = self.n;
         let nb = self.links.len();
-        self.m.fill(0.0);
         // Composite rigid bodies (Featherstone's CRBA), about the root's mass centre r0 (not
         // the world origin, so that no large lever arms cancel): the mass, first moment and
         // rotational inertia of every subtree, summed leaves to root.
@@ -340,19 +365,30 @@ impl Tree {
                 self.s_v[d] = a.cross(&(r0 - self.pose[jb].translation.vector));
             }
         }
+        // The twists packed (ω, v) per dof for the products below.
+        for d in 0..n {
+            let t = &mut self.tw[d];
+            t[..3].copy_from_slice(self.s_w[d].as_slice());
+            t[3..].copy_from_slice(self.s_v[d].as_slice());
+        }
         // M[i][j] = s_iᵀ·I_c(j)·s_j for dof i on the path from the root to dof j (upper
         // triangle; M is zero elsewhere): the composite of j's body moving with j's unit twist
         // has momentum P = m·v + ω × h, angular momentum about r0 L = I·ω + h × v, and dof i
-        // feels P·v_i + L·ω_i.
+        // feels L·ω_i + P·v_i.
         for d in 0..n {
             let b = self.dof_body[d];
             let (m, h, ci) = (self.cm[b], self.ch[b], self.ci[b]);
             let (w, v) = (self.s_w[d], self.s_v[d]);
             let p = v * m + w.cross(&h);
             let l = ci * w + h.cross(&v);
-            for &i in self.cols[b].iter().take_while(|&&i| i <= d) {
-                self.m[i * n + d] = p.dot(&self.s_v[i]) + l.dot(&self.s_w[i]);
+            let f = [l.x, l.y, l.z, p.x, p.y, p.z];
+            let md = &mut self.m[d * n..d * n + n];
+            for r in &self.anc_ranges[d] {
+                for (x, t) in md[r.clone()].iter_mut().zip(&self.tw[r.clone()]) {
+                    *x = dot6(&f, t);
+                }
             }
+            md[d] = dot6(&f, &self.tw[d]);
         }
         // The Jacobians of the contact bodies (mass-centre velocity, angular velocity).
         for b in 0..nb {
@@ -374,14 +410,17 @@ impl Tree {
             let d = (self.off + k) * (n + 1);
             self.m[d] += dt * self.kd[k] + dt * dt * self.kp[k];
         }
-        self.factored = cholesky(&mut self.m, n);
+        self.factored = self.factor();
         self.factored
     }
 
     /// The body-space inverse inertia W = J·M̃⁻¹·Jᵀ of `bodies` (6 rows each: mass-centre
-    /// velocity, angular velocity) into `wb` (6·len × 6·len), as Yᵀ·Y with Y = L⁻¹·Jᵀ (one
-    /// forward substitution per column, symmetric by construction); `y` is scratch of at least
-    /// 6·len·n. Returns `false` without a factor of this state.
+    /// velocity, angular velocity) into `wb` (6·len × 6·len), as Yᵀ·Y with Y = U⁻¹·Jᵀ
+    /// (M̃ = U·Uᵀ, [`Tree::factor`]). A Jacobian column of body b is non-zero only on b's path
+    /// from the root (`cols[b]`), and so is its column of Y (U has the tree's sparsity), so the
+    /// substitution runs on that path and the product of two columns on the paths' common
+    /// part. `y` is scratch of at least 6·len·n. Returns `false` without a factor of this
+    /// state.
     pub(crate) fn inverse_inertia(
         &self,
         bodies: &[usize],
@@ -393,26 +432,126 @@ impl Tree {
         if !self.factored || y.len() < m * n || wb.nrows() != m || wb.ncols() != m {
             return false;
         }
+        // Y of body k: n rows of 6 (row d: the six Jacobian columns' entries at dof d, which
+        // is how the column-major 6 × n Jacobian lies in memory), so every operation below
+        // works on six columns at once.
         for (k, &b) in bodies.iter().enumerate() {
             let jac = self.jac[b].as_slice();
-            for r in 0..6 {
-                let col = &mut y[(6 * k + r) * n..(6 * k + r + 1) * n];
-                for (d, c) in col.iter_mut().enumerate() {
-                    *c = jac[6 * d + r];
+            let yk = &mut y[6 * n * k..6 * n * (k + 1)];
+            for r in &self.path_ranges[b] {
+                yk[6 * r.start..6 * r.end].copy_from_slice(&jac[6 * r.start..6 * r.end]);
+            }
+            for &j in self.cols[b].iter().rev() {
+                let uj = &self.m[j * n..j * n + n];
+                let inv = 1.0 / uj[j];
+                let mut z = [0.0; 6];
+                for (zr, yr) in z.iter_mut().zip(&mut yk[6 * j..6 * j + 6]) {
+                    *yr *= inv;
+                    *zr = *yr;
                 }
-                forward_solve(&self.m, n, col);
+                for r in &self.anc_ranges[j] {
+                    for (yi, &u) in yk[6 * r.start..6 * r.end]
+                        .chunks_exact_mut(6)
+                        .zip(&uj[r.clone()])
+                    {
+                        for (a, zr) in yi.iter_mut().zip(&z) {
+                            *a -= u * zr;
+                        }
+                    }
+                }
             }
         }
-        for i in 0..m {
-            let yi = &y[i * n..(i + 1) * n];
-            for j in i..m {
-                let yj = &y[j * n..(j + 1) * n];
-                let w: f64 = yi.iter().zip(yj).map(|(a, b)| a * b).sum();
-                wb[(i, j)] = w;
-                wb[(j, i)] = w;
+        // W(k1, k2) = Σ_d Y_k1[d]ᵀ·Y_k2[d] over the dofs on both bodies' paths (a common
+        // prefix of the two root-first paths; Y is zero elsewhere).
+        for (k1, &b1) in bodies.iter().enumerate() {
+            for (k2, &b2) in bodies.iter().enumerate().skip(k1) {
+                let (p1, p2) = (&self.cols[b1], &self.cols[b2]);
+                let mut left = p1.iter().zip(p2).take_while(|(a, b)| a == b).count();
+                let mut w = [[0.0; 6]; 6];
+                for r in &self.path_ranges[b1] {
+                    if left == 0 {
+                        break;
+                    }
+                    let end = r.end.min(r.start + left);
+                    left -= end - r.start;
+                    let y1 = &y[6 * n * k1 + 6 * r.start..6 * n * k1 + 6 * end];
+                    let y2 = &y[6 * n * k2 + 6 * r.start..6 * n * k2 + 6 * end];
+                    for (a, c) in y1.chunks_exact(6).zip(y2.chunks_exact(6)) {
+                        for (wr, &ar) in w.iter_mut().zip(a) {
+                            for (x, &cr) in wr.iter_mut().zip(c) {
+                                *x += ar * cr;
+                            }
+                        }
+                    }
+                }
+                for (r1, wr) in w.iter().enumerate() {
+                    for (r2, &x) in wr.iter().enumerate() {
+                        wb[(6 * k1 + r1, 6 * k2 + r2)] = x;
+                        wb[(6 * k2 + r2, 6 * k1 + r1)] = x;
+                    }
+                }
             }
         }
         true
+    }
+
+    /// Factorises M̃ = U·Uᵀ in place, U upper triangular, eliminating from the last dof (a
+    /// leaf) to the first (the root): U[i][j] is non-zero only where M̃'s upper triangle is,
+    /// i an ancestor of j or j itself, so there is no fill-in and the work is Σ_j |anc(j)|²/2
+    /// (the order of Featherstone's LTL and of MuJoCo's `mj_factorM`). Reads and writes only
+    /// those entries. Returns `false` if M̃ is not positive definite.
+    fn factor(&mut self) -> bool {
+        let n = self.n;
+        for j in (0..n).rev() {
+            let d = self.m[j * n + j];
+            if d.is_nan() || d <= 0.0 {
+                return false;
+            }
+            let d = d.sqrt();
+            self.m[j * n + j] = d;
+            for r in &self.anc_ranges[j] {
+                for x in &mut self.m[j * n + r.start..j * n + r.end] {
+                    *x /= d;
+                }
+            }
+            // Column i of the ancestor block loses U[k][j]·U[i][j] for k ≤ i, k ancestor of j
+            // (column i lies before column j in memory: i < j).
+            let (head, tail) = self.m.split_at_mut(j * n);
+            let uj = &tail[..n];
+            for &i in &self.anc[j] {
+                let uij = uj[i];
+                let ui = &mut head[i * n..i * n + n];
+                for r in &self.anc_ranges[j] {
+                    let end = r.end.min(i + 1);
+                    if r.start < end {
+                        axpy(&mut ui[r.start..end], -uij, &uj[r.start..end]);
+                    }
+                }
+            }
+        }
+        true
+    }
+
+    /// Solves M̃·x = b in place with the factor of [`Tree::factor`]: U·z = b from the last
+    /// dof up, then Uᵀ·x = z from the first down.
+    fn solve(&self, b: &mut [f64]) {
+        let n = self.n;
+        for j in (0..n).rev() {
+            let uj = &self.m[j * n..j * n + n];
+            let z = b[j] / uj[j];
+            b[j] = z;
+            for r in &self.anc_ranges[j] {
+                axpy(&mut b[r.clone()], -z, &uj[r.clone()]);
+            }
+        }
+        for j in 0..n {
+            let uj = &self.m[j * n..j * n + n];
+            let s: f64 = self.anc_ranges[j]
+                .iter()
+                .map(|r| dot(&uj[r.clone()], &b[r.clone()]))
+                .sum();
+            b[j] = (b[j] - s) / uj[j];
+        }
     }
 
     /// Adds the force `f` acting at the world point `p` of body `b`.
@@ -481,7 +620,9 @@ impl Tree {
                 - self.kp[k] * (self.q[k] - self.q_ref[k])
                 - dt * self.kp[k] * qd;
         }
-        cholesky_solve(&self.m, self.n, &mut self.qf);
+        let mut qf = std::mem::take(&mut self.qf);
+        self.solve(&mut qf);
+        self.qf = qf;
         for (v, a) in self.v.iter_mut().zip(&self.qf) {
             *v += dt * a;
         }
@@ -547,53 +688,33 @@ impl Tree {
     }
 }
 
-/// Cholesky factorisation A = L·Lᵀ in place of the row-major symmetric `n × n` matrix `a`,
-/// read from its upper triangle; L is written to the lower triangle and Lᵀ to the upper one
-/// (both contiguous by rows for the two substitutions). Returns `false` if `a` is not positive
-/// definite.
-fn cholesky(a: &mut [f64], n: usize) -> bool {
-    for j in 0..n {
-        let mut d = a[j * n + j];
-        for k in 0..j {
-            d -= a[j * n + k] * a[j * n + k];
-        }
-        if d.is_nan() || d <= 0.0 {
-            return false;
-        }
-        let d = d.sqrt();
-        a[j * n + j] = d;
-        for i in j + 1..n {
-            let (upper, lower) = a.split_at_mut(i * n);
-            let row_j = &upper[j * n..j * n + j];
-            let row_i = &lower[..j];
-            let s: f64 = row_i.iter().zip(row_j).map(|(x, y)| x * y).sum();
-            let l = (upper[j * n + i] - s) / d;
-            lower[j] = l;
-            // Lᵀ in the upper triangle (row j of it is column j of L), read by the back
-            // substitution row by row; this entry of A is not read again.
-            upper[j * n + i] = l;
+/// `idx` (increasing) as contiguous ranges.
+fn ranges(idx: &[usize]) -> Vec<std::ops::Range<usize>> {
+    let mut out: Vec<std::ops::Range<usize>> = Vec::new();
+    for &i in idx {
+        match out.last_mut() {
+            Some(r) if r.end == i => r.end = i + 1,
+            _ => out.push(i..i + 1),
         }
     }
-    true
+    out
 }
 
-/// Solves L·Lᵀ·x = b in place with the factor of [`cholesky`].
-fn cholesky_solve(l: &[f64], n: usize, b: &mut [f64]) {
-    forward_solve(l, n, b);
-    for i in (0..n).rev() {
-        let row = &l[i * n + i + 1..i * n + n];
-        let s: f64 = row.iter().zip(&b[i + 1..n]).map(|(x, y)| x * y).sum();
-        b[i] = (b[i] - s) / l[i * n + i];
+/// y += a·x.
+fn axpy(y: &mut [f64], a: f64, x: &[f64]) {
+    for (y, x) in y.iter_mut().zip(x) {
+        *y += a * x;
     }
 }
 
-/// Solves L·y = b in place (the forward half of [`cholesky_solve`]).
-fn forward_solve(l: &[f64], n: usize, b: &mut [f64]) {
-    for i in 0..n {
-        let row = &l[i * n..i * n + i];
-        let s: f64 = row.iter().zip(&b[..i]).map(|(x, y)| x * y).sum();
-        b[i] = (b[i] - s) / l[i * n + i];
-    }
+/// x·y of 6-vectors.
+fn dot6(x: &[f64; 6], y: &[f64; 6]) -> f64 {
+    x[0] * y[0] + x[1] * y[1] + x[2] * y[2] + x[3] * y[3] + x[4] * y[4] + x[5] * y[5]
+}
+
+/// x·y.
+fn dot(x: &[f64], y: &[f64]) -> f64 {
+    x.iter().zip(y).map(|(a, b)| a * b).sum()
 }
 
 #[cfg(test)]
@@ -617,9 +738,15 @@ mod tests {
         let mut t = Tree::new(&mech, &root, &q0);
         assert!(t.prepare(0.0));
         let n = t.ndofs();
-        // M = L·Lᵀ from the factor's lower triangle.
-        let l = DMatrix::from_fn(n, n, |i, j| if j <= i { t.m[i * n + j] } else { 0.0 });
-        let m = &l * l.transpose();
+        // M = U·Uᵀ from the factor (U on the tree's pattern: i an ancestor of j, or i = j).
+        let u = DMatrix::from_fn(n, n, |i, j| {
+            if i == j || t.anc[j].contains(&i) {
+                t.m[j * n + i]
+            } else {
+                0.0
+            }
+        });
+        let m = &u * u.transpose();
         let two_ke = |t: &mut Tree, v: &[f64]| -> f64 {
             let lin = Vector3::new(v[0], v[1], v[2]);
             let ang = Vector3::new(v[3], v[4], v[5]);
@@ -653,26 +780,39 @@ mod tests {
             worst / scale
         );
         assert!(worst <= 1e-12 * scale, "{worst:e} of {scale}");
-    }
 
-    #[test]
-    fn cholesky_solves_a_spd_system() {
-        let n = 4;
-        let b = DMatrix::<f64>::from_fn(n, n, |i, j| ((i * 5 + j * 3) as f64 * 0.7).sin());
-        let a = &b * b.transpose() + DMatrix::identity(n, n);
-        let mut f: Vec<f64> = (0..n * n).map(|k| a[(k / n, k % n)]).collect();
-        // Garbage in the lower triangle must not matter.
-        f[n] = 1e9;
-        assert!(cholesky(&mut f, n));
-        let x: Vec<f64> = (0..n).map(|i| 1.0 + i as f64).collect();
-        let mut rhs: Vec<f64> = (0..n)
-            .map(|i| (0..n).map(|j| a[(i, j)] * x[j]).sum())
-            .collect();
-        cholesky_solve(&f, n, &mut rhs);
-        for i in 0..n {
-            assert!((rhs[i] - x[i]).abs() < 1e-12, "{rhs:?}");
+        // The sparse solve inverts M, and W = J·M⁻¹·Jᵀ of both feet equals the dense product.
+        let b: Vec<f64> = (0..n).map(|k| ((k * 7) as f64 * 0.31).cos()).collect();
+        let mut x = b.clone();
+        t.solve(&mut x);
+        let r = &m * DMatrix::from_column_slice(n, 1, &x) - DMatrix::from_column_slice(n, 1, &b);
+        assert!(r.amax() <= 1e-12 * scale, "solve residual {:e}", r.amax());
+        let feet: Vec<usize> = model.feet.to_vec();
+        let mut y = vec![0.0; 12 * n];
+        let mut wb = DMatrix::<f64>::zeros(12, 12);
+        assert!(t.inverse_inertia(&feet, &mut y, &mut wb.view_mut((0, 0), (12, 12))));
+        let mut jac = DMatrix::<f64>::zeros(12, n);
+        for (k, &f) in feet.iter().enumerate() {
+            jac.view_mut((6 * k, 0), (6, n)).copy_from(&t.jac[f]);
         }
-        let mut bad = vec![1.0, 2.0, 2.0, 1.0];
-        assert!(!cholesky(&mut bad, 2));
+        // J·v is the feet's velocity from the velocity recursion.
+        let v: Vec<f64> = (0..n).map(|k| ((k * 3) as f64 * 0.77).sin()).collect();
+        t.set_velocities(
+            &Vector3::new(v[0], v[1], v[2]),
+            &Vector3::new(v[3], v[4], v[5]),
+            &v[6..],
+        );
+        let jv = &jac * DMatrix::from_column_slice(n, 1, &v);
+        for (k, &f) in feet.iter().enumerate() {
+            let (vc, w) = t.body_velocity(f);
+            for r in 0..3 {
+                assert!((jv[6 * k + r] - vc[r]).abs() < 1e-12, "{jv} {vc}");
+                assert!((jv[6 * k + 3 + r] - w[r]).abs() < 1e-12, "{jv} {w}");
+            }
+        }
+        let dense = &jac * m.clone().cholesky().unwrap().solve(&jac.transpose());
+        let err = (&wb - &dense).amax() / dense.amax();
+        println!("W of both feet vs the dense J·M⁻¹·Jᵀ: {err:.2e} of its largest entry");
+        assert!(err <= 1e-12, "{err:e}");
     }
 }
