@@ -678,7 +678,7 @@ def run_check(a: argparse.Namespace) -> int:
         print(f"  {jn:<14} {js['median']:>11.4g} {js['p99']:>10.4g} {js['max']:>10.4g} {js['rms_torque']:>11.3f} "
               f"{js['median_pct_rms']:>10.4f}% {SI['joints'][jn]['median']:>10.3g} {SI['joints'][jn]['p99']:>9.3g}")
     sf, sm = SI["base_force"], SI["base_moment"]
-    print(f"  A+ (same, plus rapier's semi-implicit Coriolis/gyroscopic term dt·(∂bias/∂v)·a, see README): base force "
+    print(f"  A+ (same, plus rapier's semi-implicit Coriolis/gyroscopic term dt·(∂bias/∂v)·a; for logs of sim.engine = rapier, see README): base force "
           f"median {sf['median']:.3g} / p99 {sf['p99']:.3g} / max {sf['max']:.3g} N, base moment median "
           f"{sm['median']:.3g} / p99 {sm['p99']:.3g} / max {sm['max']:.3g} N·m")
     fa_ = np.linalg.norm(res["A"][:, :3], axis=1)

@@ -98,23 +98,29 @@ fn bench(c: &mut Criterion) {
         })
     });
 
-    // rapier alone: the same 13 bodies and 12 multibody joints, no contact spheres, no
-    // gravity (so nothing falls), zero torques.
+    // Each engine alone: the same 13 bodies and 12 joints, no contact spheres, no gravity (so
+    // nothing falls), zero torques.
     let mut mech = Mechanism::from_model(&model, false);
     for b in &mut mech.bodies {
         b.spheres.clear();
     }
-    let mut w = World::new(
-        &mech,
-        &Terrain::flat(),
-        sim::ContactParams::default(),
-        sim::DEFAULT_DT,
-        0.0,
-        &Isometry3::translation(0.0, 0.0, 0.9),
-        &crouch(),
-    )
-    .expect("world builds");
-    c.bench_function("rapier_only/world_step", |b| b.iter(|| w.step(&zero)));
+    for (name, engine) in [
+        ("tree_only/world_step", sim::Engine::Tree),
+        ("rapier_only/world_step", sim::Engine::Rapier),
+    ] {
+        let mut w = World::new_with(
+            engine,
+            &mech,
+            &Terrain::flat(),
+            sim::ContactParams::default(),
+            sim::DEFAULT_DT,
+            0.0,
+            &Isometry3::translation(0.0, 0.0, 0.9),
+            &crouch(),
+        )
+        .expect("world builds");
+        c.bench_function(name, |b| b.iter(|| w.step(&zero)));
+    }
 }
 
 #[allow(

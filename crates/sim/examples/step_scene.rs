@@ -2,7 +2,8 @@
 //! process (`perf stat`, `valgrind --tool=callgrind`):
 //!
 //! `cargo build --release -p sim --example step_scene`, then
-//! `target/release/examples/step_scene <implicit|explicit|implicit-servo|sway|rapier|none> [steps]`.
+//! `target/release/examples/step_scene <implicit|explicit|implicit-servo|sway|tree|rapier|none> [steps]`
+//! (`tree`, `rapier`: that engine alone, without contact spheres or gravity).
 
 use model::{LegJoint, NUM_JOINTS, RobotModel, Side, Terrain};
 use nalgebra::Isometry3;
@@ -38,12 +39,18 @@ fn main() {
     let hold = crouch();
     match mode {
         "none" => {}
-        "rapier" => {
+        "tree" | "rapier" => {
+            let engine = if mode == "tree" {
+                sim::Engine::Tree
+            } else {
+                sim::Engine::Rapier
+            };
             let mut mech = Mechanism::from_model(&model, false);
             for b in &mut mech.bodies {
                 b.spheres.clear();
             }
-            let mut w = World::new(
+            let mut w = World::new_with(
+                engine,
                 &mech,
                 &Terrain::flat(),
                 ContactParams::default(),

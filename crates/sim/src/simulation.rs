@@ -303,6 +303,12 @@ impl Simulation {
         let s = &self.state;
         let t = s.t;
         let lim = &self.cfg.fall;
+        if let Some(reason) = self.world.failure() {
+            return Some(SimError::Diverged {
+                t,
+                reason: reason.into(),
+            });
+        }
         let finite = s.q.iter().chain(s.qd.iter()).all(|v| v.is_finite())
             && s.world_from_trunk
                 .translation

@@ -144,6 +144,9 @@ pub struct World {
     steps: u64,
     implicit_solves: u64,
     newton_iterations: u64,
+    /// Why the last step could not be taken (the tree engine's mass matrix not positive
+    /// definite, as from a non-finite state); the state is then the one before that step.
+    failure: Option<&'static str>,
     scratch: Scratch,
 }
 
@@ -310,6 +313,7 @@ impl World {
             steps: 0,
             implicit_solves: 0,
             newton_iterations: 0,
+            failure: None,
             scratch,
         };
         if let Dynamics::Tree(t) = &mut world.dynamics
@@ -366,6 +370,12 @@ impl World {
     /// last step, computed from the poses at the start of that step.
     pub fn contacts(&self) -> &[ContactPoint] {
         &self.contacts
+    }
+
+    /// Why the last [`World::step`] could not be taken, if it could not (the state is then the
+    /// one before it, and the time did not advance).
+    pub fn failure(&self) -> Option<&'static str> {
+        self.failure
     }
 
     /// Diagnostics of the semi-implicit damping: (number of contact-space solves, total
@@ -570,6 +580,7 @@ impl World {
             // M̃ and the Jacobians at the start-of-step state, for the contact solve and the
             // step. A mass matrix that is not positive definite leaves the state unchanged.
             if !t.prepare(self.dt) {
+                self.failure = Some("the joint-space mass matrix is not positive definite");
                 return;
             }
         } else if let Dynamics::Rapier(r) = &mut self.dynamics {

@@ -381,3 +381,43 @@ fn implicit_joint_spring_is_backward_euler() {
     let tau = kp * (q_ref - w.q(0)) - kd * v1;
     assert!((tau - ip * v1 / dt).abs() < 1e-6 * tau.abs());
 }
+
+/// A tree whose mass matrix is singular (a massless, inertia-free bob) is refused by the tree
+/// engine with a reason; a step from a non-finite state is refused with its reason, the time
+/// staying where it was.
+#[test]
+fn a_singular_mass_matrix_stops_the_step_with_a_reason() {
+    let mech = pendulum(0.0, 0.5, 0.0);
+    let err = World::new(
+        &mech,
+        &Terrain::flat(),
+        ContactParams::default(),
+        1e-3,
+        G,
+        &Isometry3::identity(),
+        &[0.3],
+    )
+    .err()
+    .expect("the world is refused at construction");
+    assert!(format!("{err}").contains("positive definite"), "{err}");
+    // A non-finite torque makes the state non-finite; the next step is refused with the reason.
+    let mut w = World::new(
+        &pendulum(2.0, 0.5, 0.01),
+        &Terrain::flat(),
+        ContactParams::default(),
+        1e-3,
+        G,
+        &Isometry3::identity(),
+        &[0.3],
+    )
+    .unwrap();
+    w.step(&[f64::NAN]);
+    assert!(w.failure().is_none());
+    let t = w.t();
+    w.step(&[0.0]);
+    assert_eq!(
+        w.failure(),
+        Some("the joint-space mass matrix is not positive definite")
+    );
+    assert_eq!(w.t(), t);
+}
