@@ -54,6 +54,30 @@ impl CdrWriter {
         &self.buf
     }
 
+    /// Bytes written so far, encapsulation header included.
+    pub(crate) fn len(&self) -> usize {
+        self.buf.len()
+    }
+
+    /// Replaces the message by `bytes` (a whole message, encapsulation header included).
+    pub(crate) fn load(&mut self, bytes: &[u8]) {
+        self.buf.clear();
+        self.buf.extend_from_slice(bytes);
+    }
+
+    /// Overwrites the stamp written at byte `at` (as [`CdrWriter::stamp`] wrote it there).
+    pub(crate) fn put_stamp(&mut self, at: usize, stamp: Stamp) {
+        self.buf[at..at + 4].copy_from_slice(&stamp.sec.to_le_bytes());
+        self.buf[at + 4..at + 8].copy_from_slice(&stamp.nanosec.to_le_bytes());
+    }
+
+    /// Overwrites the `float64`s written back to back from byte `at`.
+    pub(crate) fn put_f64s(&mut self, at: usize, v: &[f64]) {
+        for (dst, x) in self.buf[at..at + 8 * v.len()].chunks_exact_mut(8).zip(v) {
+            dst.copy_from_slice(&x.to_le_bytes());
+        }
+    }
+
     /// Pads with zeros to a multiple of `n` bytes after the encapsulation header.
     fn align(&mut self, n: usize) {
         let pos = self.buf.len() - ENCAPSULATION_LE.len();
@@ -108,6 +132,7 @@ impl CdrWriter {
     }
 
     /// `float64[]`.
+    #[cfg(test)]
     pub(crate) fn f64_seq(&mut self, v: &[f64]) {
         self.seq_len(v.len());
         for &x in v {

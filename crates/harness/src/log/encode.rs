@@ -22,6 +22,7 @@ pub(crate) fn string(c: &mut CdrWriter, data: &str) {
 
 /// `tf2_msgs/msg/TFMessage` with one transform per link: the root from `world`, every other
 /// link from its parent, `parent_from_child = world_from_parent⁻¹ · world_from_child`.
+#[cfg(test)]
 pub(crate) fn tf(
     c: &mut CdrWriter,
     stamp: Stamp,
@@ -49,8 +50,112 @@ pub(crate) fn tf(
     }
 }
 
+/// A message of fixed layout (the same strings and sequence lengths every time, such as `/tf`
+/// of one robot or its joint states), encoded once with zeros and refilled in place: the bytes
+/// are those of encoding it afresh (test `a_refilled_layout_is_the_fresh_encoding`), without
+/// re-encoding its strings every tick.
+#[derive(Debug, Default)]
+pub(crate) struct Layout {
+    bytes: Vec<u8>,
+    /// Byte offset of each stamp.
+    stamps: Vec<usize>,
+    /// Byte offset of each run of back-to-back `float64`s.
+    runs: Vec<usize>,
+}
+
+/// Offset of the value just written (`n` bytes).
+fn last(c: &CdrWriter, n: usize) -> usize {
+    c.len() - n
+}
+
+impl Layout {
+    /// The layout of [`tf`] for links `names` with parents `parents`.
+    pub(crate) fn tf(names: &[String], parents: &[Option<usize>]) -> Layout {
+        let mut c = CdrWriter::default();
+        let mut l = Layout::default();
+        c.begin();
+        c.seq_len(names.len());
+        for (li, name) in names.iter().enumerate() {
+            let frame = parents[li].map_or(WORLD_FRAME, |p| names[p].as_str());
+            c.stamp(Stamp { sec: 0, nanosec: 0 });
+            l.stamps.push(last(&c, 8));
+            c.string(frame);
+            c.string(name);
+            c.f64(0.0);
+            l.runs.push(last(&c, 8));
+            for _ in 0..6 {
+                c.f64(0.0);
+            }
+        }
+        l.bytes = c.bytes().to_vec();
+        l
+    }
+
+    /// The layout of [`joint_state`].
+    pub(crate) fn joint_state() -> Layout {
+        let mut c = CdrWriter::default();
+        let mut l = Layout::default();
+        c.begin();
+        c.stamp(Stamp { sec: 0, nanosec: 0 });
+        l.stamps.push(last(&c, 8));
+        c.string("");
+        c.seq_len(JOINT_NAMES.len());
+        for n in JOINT_NAMES {
+            c.string(n);
+        }
+        for _ in 0..3 {
+            c.seq_len(NUM_JOINTS);
+            c.f64(0.0);
+            l.runs.push(last(&c, 8));
+            for _ in 1..NUM_JOINTS {
+                c.f64(0.0);
+            }
+        }
+        l.bytes = c.bytes().to_vec();
+        l
+    }
+}
+
+/// [`tf`] through its [`Layout::tf`].
+pub(crate) fn tf_in(
+    c: &mut CdrWriter,
+    l: &Layout,
+    stamp: Stamp,
+    parents: &[Option<usize>],
+    world_from_link: &[Isometry3<f64>],
+) {
+    c.load(&l.bytes);
+    for (li, (&at, &run)) in l.stamps.iter().zip(&l.runs).enumerate() {
+        let parent_from_child = match parents[li] {
+            Some(p) => world_from_link[p].inv_mul(&world_from_link[li]),
+            None => world_from_link[li],
+        };
+        let t = parent_from_child.translation.vector;
+        let q = parent_from_child.rotation.coords; // x, y, z, w
+        c.put_stamp(at, stamp);
+        c.put_f64s(run, &[t.x, t.y, t.z, q.x, q.y, q.z, q.w]);
+    }
+}
+
+/// [`joint_state`] through its [`Layout::joint_state`].
+pub(crate) fn joint_state_in(
+    c: &mut CdrWriter,
+    l: &Layout,
+    stamp: Stamp,
+    position: &[f64; NUM_JOINTS],
+    velocity: &[f64; NUM_JOINTS],
+    effort: Option<&[f64; NUM_JOINTS]>,
+) {
+    c.load(&l.bytes);
+    c.put_stamp(l.stamps[0], stamp);
+    c.put_f64s(l.runs[0], position);
+    c.put_f64s(l.runs[1], velocity);
+    c.put_f64s(l.runs[2], effort.unwrap_or(&[f64::NAN; NUM_JOINTS]));
+}
+
 /// `sensor_msgs/msg/JointState` for the 12 joints; `effort` all NaN when `None` (readers
 /// expect the three arrays to be as long as `name`).
+#[cfg(test)]
 pub(crate) fn joint_state(
     c: &mut CdrWriter,
     stamp: Stamp,
@@ -176,4 +281,50 @@ pub(crate) fn log(c: &mut CdrWriter, stamp: Stamp, level: Level, name: &str, msg
     c.string(""); // file
     c.string(""); // function
     c.u32(0); // line
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{Translation3, UnitQuaternion};
+
+    /// The refilled layouts give exactly the bytes of the fresh encoders, for any values.
+    #[test]
+    fn a_refilled_layout_is_the_fresh_encoding() {
+        let names: Vec<String> = ["trunk", "l_hip", "l_knee", "r_hip", "r_foot_link"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+        let parents = [None, Some(0), Some(1), Some(0), Some(3)];
+        let tf_layout = Layout::tf(&names, &parents);
+        let js_layout = Layout::joint_state();
+        let (mut fresh, mut refilled) = (CdrWriter::default(), CdrWriter::default());
+        for k in 0..5 {
+            let x = k as f64;
+            let stamp = Stamp {
+                sec: 1_700_000_000 + k,
+                nanosec: 123_456_789 * k as u32 % 1_000_000_000,
+            };
+            let poses: Vec<Isometry3<f64>> = (0..names.len())
+                .map(|i| {
+                    let a = x + i as f64;
+                    Isometry3::from_parts(
+                        Translation3::new(0.1 * a, -0.3 * a.sin(), 0.7 + a.cos()),
+                        UnitQuaternion::from_euler_angles(0.2 * a, -0.1 * a, 0.05 * a * a),
+                    )
+                })
+                .collect();
+            tf(&mut fresh, stamp, &names, &parents, &poses);
+            tf_in(&mut refilled, &tf_layout, stamp, &parents, &poses);
+            assert_eq!(fresh.bytes(), refilled.bytes(), "tf, sample {k}");
+            let q: [f64; NUM_JOINTS] = std::array::from_fn(|i| (x + i as f64).sin());
+            let qd: [f64; NUM_JOINTS] = std::array::from_fn(|i| (x * i as f64).cos());
+            let tau: [f64; NUM_JOINTS] = std::array::from_fn(|i| 100.0 * x - i as f64);
+            for effort in [Some(&tau), None] {
+                joint_state(&mut fresh, stamp, &q, &qd, effort);
+                joint_state_in(&mut refilled, &js_layout, stamp, &q, &qd, effort);
+                assert_eq!(fresh.bytes(), refilled.bytes(), "joint state, sample {k}");
+            }
+        }
+    }
 }

@@ -41,6 +41,9 @@ pub struct Recorder<W: Write + Seek + Send + 'static> {
     link_names: Vec<String>,
     /// Parent link of each link; `None` for the root.
     link_parent: Vec<Option<usize>>,
+    /// `/tf` and the joint states, encoded once and refilled every tick.
+    tf_layout: encode::Layout,
+    joint_state_layout: encode::Layout,
     /// Mass (kg) and centre of mass (link frame, m) of each link, for `/com`.
     link_mass: Vec<(f64, Vector3<f64>)>,
     /// Frame name of each foot `[left, right]`.
@@ -121,11 +124,12 @@ impl<W: Write + Seek + Send + 'static> Recorder<W> {
         }
 
         let link_names: Vec<String> = model.links.iter().map(|l| l.name.clone()).collect();
-        let link_parent = model
+        let link_parent: Vec<Option<usize>> = model
             .links
             .iter()
             .map(|l| l.parent_joint.map(|j| model.joints[j].parent))
             .collect();
+        let tf_layout = encode::Layout::tf(&link_names, &link_parent);
         let link_mass = model.links.iter().map(|l| (l.mass, l.com)).collect();
         let foot_frame = Side::BOTH.map(|s| model.links[model.feet[s.index()]].name.clone());
         let effort_limit = std::array::from_fn(|i| model.actuated_joint(i).effort);
@@ -138,6 +142,8 @@ impl<W: Write + Seek + Send + 'static> Recorder<W> {
             text: String::with_capacity(256),
             link_names,
             link_parent,
+            tf_layout,
+            joint_state_layout: encode::Layout::joint_state(),
             link_mass,
             foot_frame,
             effort_limit,
@@ -179,19 +185,28 @@ impl<W: Write + Seek + Send + 'static> Recorder<W> {
             Some(period) => due(ns, period, &mut self.next_tf_ns),
         };
         if tf_due {
-            encode::tf(
+            encode::tf_in(
                 &mut self.cdr,
+                &self.tf_layout,
                 stamp,
-                &self.link_names,
                 &self.link_parent,
                 tick.world_from_link,
             );
             self.write(Topic::Tf, ns)?;
         }
 
-        encode::joint_state(&mut self.cdr, stamp, tick.q, tick.qd, Some(tick.tau));
+        let js = &self.joint_state_layout;
+        encode::joint_state_in(&mut self.cdr, js, stamp, tick.q, tick.qd, Some(tick.tau));
         self.write(Topic::JointStates, ns)?;
-        encode::joint_state(&mut self.cdr, stamp, tick.q_planned, tick.qd_planned, None);
+        let js = &self.joint_state_layout;
+        encode::joint_state_in(
+            &mut self.cdr,
+            js,
+            stamp,
+            tick.q_planned,
+            tick.qd_planned,
+            None,
+        );
         self.write(Topic::JointStatesPlanned, ns)?;
 
         if let Some(z) = &tick.zmp_measured {
