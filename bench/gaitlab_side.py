@@ -13,6 +13,7 @@ us_per_step=... kir_per_step=...` lines for bench/compare.py. Standard library o
 from __future__ import annotations
 
 import json
+import os
 import re
 import shutil
 import subprocess
@@ -35,6 +36,11 @@ def main() -> None:
     if abs(law["R"] - 0.02) > 1e-12:
         print(f"gaitlab side: note: gaitlab takes R from the URDF spheres (0.02 m), MuJoCo ran R = {law['R']}",
               file=sys.stderr)
+    # BENCH_ENGINE=rapier: the same replay on the second engine (the engine before issue 14's
+    # round three), for a before -> after in one run of bench/run.sh.
+    engine = os.environ.get("BENCH_ENGINE")
+    if engine:
+        common += ["--engine", engine]
     cases = [f"{name}={path}" for name, path in mj["plans"].items()]
     cmd = [exe] + sum((["--case", c] for c in cases), []) + ["--dt", ",".join(map(repr, dts)),
                                                             "--runs", str(runs)] + common

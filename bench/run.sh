@@ -84,6 +84,12 @@ if [ "${SKIP_GAITLAB:-0}" != 1 ] && command -v cargo >/dev/null 2>&1; then
       2>"$OUT/replay_build.log"; then
     "$VENV/bin/python" bench/gaitlab_side.py "$OUT/mujoco_results.json" target/release/gaitlab-replay-bench \
       | tee -a "$RUST_OUT"
+    # The same replay on the second engine, rapier's multibody (gaitlab's engine before issue
+    # 14's round three): before -> after in this one run. Kept out of $RUST_OUT (compare.py
+    # compares the default engine with MuJoCo).
+    echo "== gaitlab side, second engine (sim.engine = rapier): the same replay"
+    BENCH_ENGINE=rapier "$VENV/bin/python" bench/gaitlab_side.py "$OUT/mujoco_results.json" \
+      target/release/gaitlab-replay-bench | tee "$OUT/gaitlab_rapier.txt"
   else
     echo "   bench/gaitlab_replay did not build against the current crates (see $OUT/replay_build.log)"
   fi

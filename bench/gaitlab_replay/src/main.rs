@@ -10,6 +10,7 @@
 //!
 //!     gaitlab-replay-bench --case standing=plan_stand.csv --case walking=plan.csv
 //!         [--dt 0.001,0.0005] [--runs 3] [--duration s] [--kp 12 values] [--kd 12 values]
+//!         [--engine tree|rapier]
 //!         [--E 1e7] [--Cr 0.5] [--vt 0.1] [--mu 0.8] [--kb 5e4] [--cb 300]
 
 use std::process::ExitCode;
@@ -166,6 +167,13 @@ fn run() -> Result<(), String> {
             }
             "--cb" => {
                 base.contact.friction.damping = v()?.parse().map_err(|e| format!("--cb: {e}"))?
+            }
+            "--engine" => {
+                base.engine = match v()?.as_str() {
+                    "tree" => sim::Engine::Tree,
+                    "rapier" => sim::Engine::Rapier,
+                    e => return Err(format!("--engine: {e} is not tree or rapier")),
+                }
             }
             _ => return Err(format!("unknown option {a}")),
         }

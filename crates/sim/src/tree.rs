@@ -1,7 +1,7 @@
 //! gaitlab's own rigid-body-tree dynamics: the reduced-coordinate equations of motion of a
-//! [`Mechanism`] (a free or welded root and revolute / fixed joints), written for the 13-link
-//! biped and nothing more general, so that a step costs what the robot needs
-//! (`docs/simulator.md`, *The tree engine*).
+//! [`Mechanism`] (a free or welded root and revolute / fixed joints), written for trees like the
+//! 13-link biped and nothing more general, so that a step costs what the robot needs
+//! (`docs/simulator.md`, *Two engines*; `docs/performance.md`, *Round three*).
 //!
 //! Coordinates: the root pose `world_from_root` and one angle per revolute joint. Generalised
 //! velocity `v` (the same convention as rapier's multibody, so both engines read the same):
@@ -11,11 +11,13 @@
 //!
 //! One step of length `dt` (semi-implicit Euler, the scheme MuJoCo's default integrator uses):
 //!
-//! 1. at the start-of-step state, the joint-space mass matrix `M = Σ_b J_bᵀ·diag(m_b·I, I_b)·J_b`
-//!    from the body Jacobians `J_b` (mass-centre velocity and angular velocity of body `b`,
-//!    world frame), augmented by the implicit joint springs and dampers,
-//!    `M̃ = M + dt·diag(k_d) + dt²·diag(k_p)`, and factorised by Cholesky
-//!    ([`Tree::prepare`]; the contact solve reads `J_b` and `M̃⁻¹` from here);
+//! 1. at the start-of-step state, the joint-space mass matrix
+//!    `M = Σ_b J_bᵀ·diag(m_b·I, I_b)·J_b` (`J_b`: mass-centre velocity and angular velocity of
+//!    body `b`, world frame), computed by composite rigid bodies (Featherstone's CRBA, about the
+//!    root's mass centre), augmented by the implicit joint springs and dampers,
+//!    `M̃ = M + dt·diag(k_d) + dt²·diag(k_p)`, and factorised as `M̃ = U·Uᵀ` from the leaves to
+//!    the root on the tree's sparsity pattern, without fill-in ([`Tree::prepare`]; the contact
+//!    solve takes the contact bodies' `J_b·M̃⁻¹·J_bᵀ` from here, [`Tree::inverse_inertia`]);
 //! 2. the generalised force `Q = Σ_b J_bᵀ·w_b + τ − k_d·q̇ − k_p·(q − q_ref) − dt·k_p·q̇`, where
 //!    `w_b = (F_b + m_b·g − m_b·a_b, T_b − ω_b × I_b·ω_b − I_b·α_b)` carries the applied force
 //!    `F_b` and torque `T_b` about the mass centre and the velocity-product (Coriolis and
@@ -98,6 +100,7 @@ pub(crate) struct Tree {
     iw: Vec<Matrix3<f64>>,
     /// World axis of the body's revolute joint (zero for other bodies).
     axis_w: Vec<Vector3<f64>>,
+    /// Mass-centre velocity and angular velocity, world frame.
     lin: Vec<Vector3<f64>>,
     ang: Vec<Vector3<f64>>,
 
@@ -106,7 +109,7 @@ pub(crate) struct Tree {
     torque: Vec<Vector3<f64>>,
     tau: Vec<f64>,
 
-    // Dynamics buffers.
+    // More structure (depends only on the tree, listed once).
     /// Strict ancestors of each dof, increasing (the root's dofs are a chain 0 → 5).
     anc: Vec<Vec<usize>>,
     /// The same as contiguous ranges of dof indices (two for a leg dof: the root's and the
@@ -116,6 +119,7 @@ pub(crate) struct Tree {
     path_ranges: Vec<Vec<std::ops::Range<usize>>>,
     /// Body owning each dof (the root for the root's six).
     dof_body: Vec<usize>,
+    // Buffers of a step.
     /// Composite (subtree) mass, first moment and rotational inertia about the root's mass
     /// centre, per body.
     cm: Vec<f64>,

@@ -397,8 +397,7 @@ fn a_singular_mass_matrix_stops_the_step_with_a_reason() {
         &Isometry3::identity(),
         &[0.3],
     )
-    .err()
-    .expect("the world is refused at construction");
+    .expect_err("the world is refused at construction");
     assert!(format!("{err}").contains("positive definite"), "{err}");
     // A non-finite torque makes the state non-finite; the next step is refused with the reason.
     let mut w = World::new(
