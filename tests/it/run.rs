@@ -153,6 +153,7 @@ fn default_walk_completes_and_logs() {
         json["urdf_sha256"],
         harness::sha256_hex(model::DEFAULT_URDF.as_bytes())
     );
+    assert_eq!(json["sim_engine"], "tree");
 }
 
 #[test]
@@ -176,7 +177,7 @@ fn same_inputs_same_bytes() {
 /// libm may change the last bits and so the digest; the determinism test above still holds.)
 const GOLDEN_MCAP_SHA256: &str = "a5ec79425c7bbcb46bad27471401000405888af177787bd71b4601fb0543c96b";
 const GOLDEN_SUMMARY_SHA256: &str =
-    "67fb74ec8d48303ad1540225caec3bd03eeea9416df4251da447dbc9f3b4251b";
+    "330d7b3e98061958df7512de5b74bdbd075840c575e140c73e09cebc91eb34b0";
 
 #[test]
 fn golden_digest_of_a_short_default_walk() {
@@ -643,6 +644,10 @@ fn the_tree_engine_walks_the_default_walk_as_rapier_does() {
         out.push(r.summary);
     }
     let (t, r) = (&out[0], &out[1]);
+    assert_eq!(
+        (t.sim_engine.as_str(), r.sim_engine.as_str()),
+        ("tree", "rapier")
+    );
     for s in [t, r] {
         assert!(!s.fell, "{:?} at {:?}", s.fall_reason, s.fall_time_s);
         assert_eq!(s.steps_completed, s.steps_planned);

@@ -466,6 +466,11 @@ fn summarize(
         scenario: r.name.clone(),
         scenario_sha256: sha256_hex(sc.text.as_bytes()),
         urdf_sha256: sha256_hex(model.urdf.as_bytes()),
+        sim_engine: match r.sim.engine {
+            sim::Engine::Tree => "tree",
+            sim::Engine::Rapier => "rapier",
+        }
+        .to_string(),
         fell: m.fall_time.is_some(),
         fall_time_s: m.fall_time,
         fall_reason: m.fall_reason,

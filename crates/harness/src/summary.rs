@@ -70,7 +70,7 @@ pub struct JointSummary {
 }
 
 /// The whole `summary.json`. Keys and their order are part of the interface: the keys of
-/// issue 5 plus the two content hashes of issue 7.
+/// issue 5 plus the two content hashes of issue 7 and the engine of issue 14.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct Summary {
     /// `gaitlab` version that produced it.
@@ -81,6 +81,8 @@ pub struct Summary {
     pub scenario_sha256: String,
     /// SHA-256 of the URDF text.
     pub urdf_sha256: String,
+    /// The dynamics engine that stepped the run: `"tree"` or `"rapier"` (`sim.engine`).
+    pub sim_engine: String,
     /// Whether the robot fell (or the simulation diverged).
     pub fell: bool,
     /// When, s.
