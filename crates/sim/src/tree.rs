@@ -110,10 +110,9 @@ pub(crate) struct Tree {
     tau: Vec<f64>,
 
     // More structure (depends only on the tree, listed once).
-    /// Strict ancestors of each dof, increasing (the root's dofs are a chain 0 → 5).
-    anc: Vec<Vec<usize>>,
-    /// The same as contiguous ranges of dof indices (two for a leg dof: the root's and the
-    /// leg's part above it), so the factor's loops run on slices.
+    /// Strict ancestors of each dof (the root's dofs are a chain 0 → 5), as increasing
+    /// contiguous ranges of dof indices (two for a leg dof: the root's and the leg's part above
+    /// it), so the factor's loops run on slices.
     anc_ranges: Vec<Vec<std::ops::Range<usize>>>,
     /// `cols[b]` as contiguous ranges.
     path_ranges: Vec<Vec<std::ops::Range<usize>>>,
@@ -125,10 +124,8 @@ pub(crate) struct Tree {
     cm: Vec<f64>,
     ch: Vec<Vector3<f64>>,
     ci: Vec<Matrix3<f64>>,
-    /// Unit twist of each dof: angular velocity and velocity of the root's mass centre point.
-    s_w: Vec<Vector3<f64>>,
-    s_v: Vec<Vector3<f64>>,
-    /// The same packed as (ω, v).
+    /// Unit twist of each dof, packed (ω, v): angular velocity and velocity of the root's mass
+    /// centre point.
     tw: Vec<[f64; 6]>,
     /// Whether body `b` carries contact spheres (only those bodies' Jacobians are kept).
     contact_body: Vec<bool>,
@@ -205,16 +202,16 @@ impl Tree {
         let dof_body: Vec<usize> = (0..n)
             .map(|d| if d < off { 0 } else { joint_body[d - off] })
             .collect();
-        let anc: Vec<Vec<usize>> = (0..n)
+        let anc_ranges = (0..n)
             .map(|d| {
-                cols[dof_body[d]]
+                let anc: Vec<usize> = cols[dof_body[d]]
                     .iter()
                     .copied()
                     .take_while(|&i| i < d)
-                    .collect()
+                    .collect();
+                ranges(&anc)
             })
             .collect();
-        let anc_ranges = anc.iter().map(|a: &Vec<usize>| ranges(a)).collect();
         let path_ranges = cols.iter().map(|c| ranges(c)).collect();
         let mut t = Tree {
             links,
@@ -241,15 +238,12 @@ impl Tree {
             force: vec![z3; nb],
             torque: vec![z3; nb],
             tau: vec![0.0; nj],
-            anc,
             anc_ranges,
             path_ranges,
             dof_body,
             cm: vec![0.0; nb],
             ch: vec![z3; nb],
             ci: vec![Matrix3::zeros(); nb],
-            s_w: vec![z3; n],
-            s_v: vec![z3; n],
             tw: vec![[0.0; 6]; n],
             contact_body: mech.bodies.iter().map(|b| !b.spheres.is_empty()).collect(),
             jac: vec![DMatrix::zeros(6, n); nb],
@@ -354,26 +348,21 @@ impl Tree {
         }
         // The unit twist of every dof: angular velocity and the velocity of the point r0.
         for d in 0..n {
-            self.s_w[d] = Vector3::zeros();
-            self.s_v[d] = Vector3::zeros();
-            if d < self.off {
+            let (w, v) = if d < self.off {
+                let e = Vector3::ith(d % 3, 1.0);
                 if d < 3 {
-                    self.s_v[d][d] = 1.0;
+                    (Vector3::zeros(), e)
                 } else {
-                    self.s_w[d][d - 3] = 1.0;
+                    (e, Vector3::zeros())
                 }
             } else {
                 let jb = self.joint_body[d - self.off];
                 let a = self.axis_w[jb];
-                self.s_w[d] = a;
-                self.s_v[d] = a.cross(&(r0 - self.pose[jb].translation.vector));
-            }
-        }
-        // The twists packed (ω, v) per dof for the products below.
-        for d in 0..n {
+                (a, a.cross(&(r0 - self.pose[jb].translation.vector)))
+            };
             let t = &mut self.tw[d];
-            t[..3].copy_from_slice(self.s_w[d].as_slice());
-            t[3..].copy_from_slice(self.s_v[d].as_slice());
+            t[..3].copy_from_slice(w.as_slice());
+            t[3..].copy_from_slice(v.as_slice());
         }
         // M[i][j] = s_iᵀ·I_c(j)·s_j for dof i on the path from the root to dof j (upper
         // triangle; M is zero elsewhere): the composite of j's body moving with j's unit twist
@@ -382,7 +371,7 @@ impl Tree {
         for d in 0..n {
             let b = self.dof_body[d];
             let (m, h, ci) = (self.cm[b], self.ch[b], self.ci[b]);
-            let (w, v) = (self.s_w[d], self.s_v[d]);
+            let (w, v) = twist(&self.tw[d]);
             let p = v * m + w.cross(&h);
             let l = ci * w + h.cross(&v);
             let f = [l.x, l.y, l.z, p.x, p.y, p.z];
@@ -402,7 +391,7 @@ impl Tree {
             let cb = self.c[b];
             let js = self.jac[b].as_mut_slice();
             for &d in &self.cols[b] {
-                let (w, v) = (self.s_w[d], self.s_v[d]);
+                let (w, v) = twist(&self.tw[d]);
                 // Velocity of the point c_b: v(r0) + ω × (c_b − r0).
                 let lin = v + w.cross(&(cb - r0));
                 let c = &mut js[6 * d..6 * d + 6];
@@ -522,7 +511,7 @@ impl Tree {
             // (column i lies before column j in memory: i < j).
             let (head, tail) = self.m.split_at_mut(j * n);
             let uj = &tail[..n];
-            for &i in &self.anc[j] {
+            for i in self.anc_ranges[j].iter().flat_map(|r| r.clone()) {
                 let uij = uj[i];
                 let ui = &mut head[i * n..i * n + n];
                 for r in &self.anc_ranges[j] {
@@ -711,6 +700,14 @@ fn axpy(y: &mut [f64], a: f64, x: &[f64]) {
     }
 }
 
+/// The angular and the linear part of a packed twist.
+fn twist(t: &[f64; 6]) -> (Vector3<f64>, Vector3<f64>) {
+    (
+        Vector3::new(t[0], t[1], t[2]),
+        Vector3::new(t[3], t[4], t[5]),
+    )
+}
+
 /// x·y of 6-vectors.
 fn dot6(x: &[f64; 6], y: &[f64; 6]) -> f64 {
     x[0] * y[0] + x[1] * y[1] + x[2] * y[2] + x[3] * y[3] + x[4] * y[4] + x[5] * y[5]
@@ -744,7 +741,7 @@ mod tests {
         let n = t.ndofs();
         // M = U·Uᵀ from the factor (U on the tree's pattern: i an ancestor of j, or i = j).
         let u = DMatrix::from_fn(n, n, |i, j| {
-            if i == j || t.anc[j].contains(&i) {
+            if i == j || t.anc_ranges[j].iter().any(|r| r.contains(&i)) {
                 t.m[j * n + i]
             } else {
                 0.0

@@ -21,6 +21,9 @@ use crate::error::SimError;
 use crate::mechanism::{JointSpec, Mechanism};
 use crate::tree::Tree;
 
+/// Why the tree engine refuses a state ([`World::failure`], and at construction).
+const NOT_POSITIVE_DEFINITE: &str = "the joint-space mass matrix is not positive definite";
+
 /// A revolute joint as the world drives it.
 #[derive(Debug, Clone, Copy)]
 struct RevJoint {
@@ -73,7 +76,7 @@ struct Scratch {
     /// Body Jacobian rows (6 per body: mass-centre velocity, angular velocity) × generalised
     /// velocities.
     jac: DMatrix<f64>,
-    /// M⁻¹·J_bᵀ (rapier), L⁻¹·J_bᵀ column by column (tree).
+    /// M⁻¹·J_bᵀ (rapier); the tree's scratch for U⁻¹·J_bᵀ ([`Tree::inverse_inertia`]).
     minv_jt: DMatrix<f64>,
     /// Body-space inverse inertia J_b·M⁻¹·J_bᵀ.
     wb: DMatrix<f64>,
@@ -321,7 +324,7 @@ impl World {
         {
             return Err(SimError::Mechanism {
                 body: 0,
-                message: "the joint-space mass matrix is not positive definite".into(),
+                message: NOT_POSITIVE_DEFINITE.into(),
             });
         }
         world.update_geometry();
@@ -580,7 +583,7 @@ impl World {
             // M̃ and the Jacobians at the start-of-step state, for the contact solve and the
             // step. A mass matrix that is not positive definite leaves the state unchanged.
             if !t.prepare(self.dt) {
-                self.failure = Some("the joint-space mass matrix is not positive definite");
+                self.failure = Some(NOT_POSITIVE_DEFINITE);
                 return;
             }
         } else if let Dynamics::Rapier(r) = &mut self.dynamics {

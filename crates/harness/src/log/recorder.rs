@@ -37,8 +37,6 @@ pub struct Recorder<W: Write + Seek + Send + 'static> {
     cdr: CdrWriter,
     /// Event text, reused.
     text: String,
-    /// Link (frame) names, indexed like `RobotModel::links`.
-    link_names: Vec<String>,
     /// Parent link of each link; `None` for the root.
     link_parent: Vec<Option<usize>>,
     /// `/tf` and the joint states, encoded once and refilled every tick.
@@ -67,7 +65,7 @@ pub struct Recorder<W: Write + Seek + Send + 'static> {
 impl<W: Write + Seek + Send + 'static> std::fmt::Debug for Recorder<W> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Recorder")
-            .field("links", &self.link_names.len())
+            .field("links", &self.link_parent.len())
             .field("ticks", &self.ticks)
             .field("last_tick_s", &(self.last_tick_ns as f64 * 1e-9))
             .finish_non_exhaustive()
@@ -140,7 +138,6 @@ impl<W: Write + Seek + Send + 'static> Recorder<W> {
             sequence: [0; Topic::COUNT],
             cdr: CdrWriter::with_capacity(model.urdf.len() + 16),
             text: String::with_capacity(256),
-            link_names,
             link_parent,
             tf_layout,
             joint_state_layout: encode::Layout::joint_state(),
@@ -170,10 +167,10 @@ impl<W: Write + Seek + Send + 'static> Recorder<W> {
     /// centre of mass, contact wrenches, margins, and at the viz rate `/viz/zmp` and the support polygons.
     /// Absent measured values (`None`) are not written.
     pub fn tick(&mut self, tick: &LogTick<'_>) -> Result<(), LogError> {
-        if tick.world_from_link.len() != self.link_names.len() {
+        if tick.world_from_link.len() != self.link_parent.len() {
             return Err(LogError::LinkCount {
                 t_s: tick.t,
-                expected: self.link_names.len(),
+                expected: self.link_parent.len(),
                 got: tick.world_from_link.len(),
             });
         }
