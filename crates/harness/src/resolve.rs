@@ -833,11 +833,14 @@ fn resolve_sim(c: &Checker<'_>, model: &RobotModel) -> Result<sim::SimConfig, Ha
             ("report", sim::EffortLimit::Report),
         ],
     )?;
-    cfg.engine = c.word(
-        "sim.engine",
-        &f.sim.engine,
-        &[("tree", sim::Engine::Tree), ("rapier", sim::Engine::Rapier)],
-    )?;
+    // Unset: the simulator's own default (`sim::Engine::default`), not the first word.
+    if f.sim.engine.is_some() {
+        cfg.engine = c.word(
+            "sim.engine",
+            &f.sim.engine,
+            &[("tree", sim::Engine::Tree), ("rapier", sim::Engine::Rapier)],
+        )?;
+    }
     let k = &f.contact;
     let d = cfg.contact;
     cfg.contact.e_m = c.num(
