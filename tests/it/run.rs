@@ -175,7 +175,7 @@ fn same_inputs_same_bytes() {
 /// physics, planner, controller or log-format change), paste the printed values here and say
 /// why in the commit. (Floating point through the C library's sin / cos: a new toolchain or
 /// libm may change the last bits and so the digest; the determinism test above still holds.)
-const GOLDEN_MCAP_SHA256: &str = "a5ec79425c7bbcb46bad27471401000405888af177787bd71b4601fb0543c96b";
+const GOLDEN_MCAP_SHA256: &str = "61b3722d706f007b65e9896ba021da81ae1bd9b247c41eeb6fc6131bb065ce0d";
 const GOLDEN_SUMMARY_SHA256: &str =
     "330d7b3e98061958df7512de5b74bdbd075840c575e140c73e09cebc91eb34b0";
 

@@ -933,30 +933,39 @@ impl Seek for Full {
     }
 }
 
-/// The writer thread's I/O error reaches the caller: at a later tick, or at `finish`.
+/// The writer thread's I/O error reaches the caller: at a later tick, or at `finish`; with and
+/// without compression (the lz4 encoder sits behind an input buffer: vendor/README.md).
 #[test]
 fn a_write_error_of_the_writer_thread_is_returned() {
     let model = RobotModel::default_biped();
-    let opts = RecorderOptions {
-        compression: LogCompression::None,
-        chunk_size: 64 << 10,
-        ..RecorderOptions::default()
-    };
-    let disk = Full {
-        inner: Cursor::new(Vec::new()),
-        room: 256 << 10,
-    };
-    let mut rec = Recorder::new(disk, &model, opts).unwrap();
-    let mut failed_at = None;
-    for k in 0..TICKS {
-        if let Err(e) = rec.tick(&Sample::new(&model, k).tick()) {
-            failed_at = Some((k, e.to_string()));
-            break;
+    for (compression, room) in [
+        (LogCompression::None, 256 << 10),
+        (LogCompression::Lz4, 16 << 10),
+    ] {
+        let opts = RecorderOptions {
+            compression,
+            chunk_size: 64 << 10,
+            ..RecorderOptions::default()
+        };
+        let disk = Full {
+            inner: Cursor::new(Vec::new()),
+            room,
+        };
+        let mut rec = Recorder::new(disk, &model, opts).unwrap();
+        let mut failed_at = None;
+        for k in 0..TICKS {
+            if let Err(e) = rec.tick(&Sample::new(&model, k).tick()) {
+                failed_at = Some((k, e.to_string()));
+                break;
+            }
         }
+        let message = match failed_at {
+            Some((_, m)) => m,
+            None => rec.finish().unwrap_err().to_string(),
+        };
+        assert!(
+            message.contains("no space left on device"),
+            "{compression:?}: {message}"
+        );
     }
-    let message = match failed_at {
-        Some((_, m)) => m,
-        None => rec.finish().unwrap_err().to_string(),
-    };
-    assert!(message.contains("no space left on device"), "{message}");
 }
