@@ -54,15 +54,34 @@ pub fn bench(
         1e3 * median(plan_times)
     );
 
+    // The runs without and with the log alternate, so that a change of the machine's speed
+    // during the benchmark (a shared host) falls on both alike; the log's overhead is the
+    // median of the pairs' ratios.
     let mut sim_times = Vec::new();
+    let mut log_times = Vec::new();
+    let mut overheads = Vec::new();
     let mut sim_dur = 0.0;
     let mut steps = 0.0;
     for _ in 0..repeats {
         let t0 = Instant::now();
         let o = simulate(&sc, &r, &pattern, &RunOptions::default())?;
-        sim_times.push(t0.elapsed().as_secs_f64());
+        let bare = t0.elapsed().as_secs_f64();
         sim_dur = o.summary.duration_s;
         steps = (sim_dur / r.sim.dt).round();
+        let t0 = Instant::now();
+        simulate(
+            &sc,
+            &r,
+            &pattern,
+            &RunOptions {
+                mcap: Some(scratch.join("bench.mcap")),
+                ..RunOptions::default()
+            },
+        )?;
+        let logged = t0.elapsed().as_secs_f64();
+        sim_times.push(bare);
+        log_times.push(logged);
+        overheads.push(logged / bare - 1.0);
     }
     let t = median(sim_times);
     let _ = writeln!(
@@ -72,27 +91,16 @@ pub fn bench(
         1e6 * t / steps.max(1.0),
         sim_dur / t
     );
-
-    let mut log_times = Vec::new();
-    for _ in 0..repeats {
-        let mcap = scratch.join("bench.mcap");
-        let t0 = Instant::now();
-        simulate(
-            &sc,
-            &r,
-            &pattern,
-            &RunOptions {
-                mcap: Some(mcap),
-                ..RunOptions::default()
-            },
-        )?;
-        log_times.push(t0.elapsed().as_secs_f64());
-    }
     let tl = median(log_times);
     let _ = writeln!(
         out,
         "| default walk simulated with the MCAP log | {repeats} | {tl:.3} s wall, real-time factor {:.1} |",
         sim_dur / tl
+    );
+    let _ = writeln!(
+        out,
+        "| the log's overhead (runs without and with it alternating; median of the pairs) | {repeats} | {:+.1} % |",
+        100.0 * median(overheads)
     );
 
     let mut total = 0.0;
