@@ -4,6 +4,9 @@ use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 
 use crate::robot::{NUM_JOINTS, RobotModel};
 
+/// The identity rotation's quaternion coordinates (i, j, k, w), exactly.
+const IDENTITY_COORDS: nalgebra::Vector4<f64> = nalgebra::Vector4::new(0.0, 0.0, 0.0, 1.0);
+
 /// `world_from_link` for every link, indexed like [`RobotModel::links`].
 pub type LinkPoses = Vec<Isometry3<f64>>;
 
@@ -35,7 +38,18 @@ impl RobotModel {
                 continue;
             };
             let j = &self.joints[ji];
-            out[li] = out[j.parent] * self.joint_transform(ji, q);
+            out[li] = match j.actuated {
+                // A joint frame not turned from its parent's (every joint of the shipped biped):
+                // the product with the identity rotation, exact, is left out; same bits.
+                Some(i) if j.parent_from_joint.rotation.coords == IDENTITY_COORDS => {
+                    out[j.parent]
+                        * Isometry3::from_parts(
+                            j.parent_from_joint.translation,
+                            UnitQuaternion::from_axis_angle(&j.axis, q[i]),
+                        )
+                }
+                _ => out[j.parent] * self.joint_transform(ji, q),
+            };
         }
     }
 
