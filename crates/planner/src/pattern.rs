@@ -420,13 +420,16 @@ fn plan_at(
             .to_vec()
         }
     };
-    let (v_start, v_end) = std::thread::scope(|sc| {
+    let (v_start, v_end, walk_changes) = std::thread::scope(|sc| {
         let start = sc.spawn(tune_start);
         let v_end = tune_end();
+        // The whole-walk check's contact changes depend on the feet only: found here, while the
+        // start phase (the longer tune) is still being tuned on the other thread.
+        let changes = contact_changes(&kin, &feet, 0.0, timeline.t_end);
         let v_start = start
             .join()
             .unwrap_or_else(|e| std::panic::resume_unwind(e));
-        (v_start, v_end)
+        (v_start, v_end, changes)
     });
     let shape = initial.with_start(&v_start).with_end(&v_end);
     let hip = timeline.hip(&optimum, h_hmax, h_hmin, &shape);
@@ -445,7 +448,7 @@ fn plan_at(
         evaluations,
         spheres: Kin::sole_spheres(model),
     };
-    pattern.check_whole_walk(&kin)?;
+    pattern.check_whole_walk(&kin, &walk_changes)?;
     Ok(pattern)
 }
 
@@ -463,12 +466,13 @@ impl WalkingPattern {
         }
     }
 
-    /// IK and margin on the `margin_dt` grid plus the contact changes ([`contact_changes`]).
+    /// IK and margin on the `margin_dt` grid plus the contact changes `changes` (those of
+    /// [`contact_changes`] over the whole walk).
     ///
     /// The grid is scanned in two halves on two threads; the result is the one a single scan
     /// gives: the first IK failure in time, the smallest margin and the earliest instant of
     /// it (each half keeps its earliest minimum, and the first half wins a tie).
-    fn check_whole_walk(&mut self, kin: &Kin<'_>) -> Result<(), PlanError> {
+    fn check_whole_walk(&mut self, kin: &Kin<'_>, changes: &[f64]) -> Result<(), PlanError> {
         let t_end = self.duration();
         let dt = self.timeline.gait.margin_dt;
         let n = (t_end / dt).ceil() as usize;
@@ -487,7 +491,7 @@ impl WalkingPattern {
         let (mut min, mut tmin) = if b.0 < a.0 { b } else { a };
         let mut poses = Vec::new();
         let mut pts = Vec::new();
-        for tc in contact_changes(kin, &self.feet, 0.0, t_end) {
+        for &tc in changes {
             let mut fr: [Vec<LinkFrame>; 3] = Default::default();
             let mut bc = None;
             for (k, t) in [tc - dt, tc, tc + dt].into_iter().enumerate() {

@@ -356,7 +356,7 @@ impl State {
                 tx.send((odd, bound, first))
                     .expect("search worker alive while the search runs");
                 let mine = evaluate_run(pool.ev, &even, bound, first);
-                let theirs = rx.recv().expect("search worker answers every batch");
+                let theirs = recv_polling(rx).expect("search worker answers every batch");
                 let mut mine = mine.into_iter();
                 let mut theirs = theirs.into_iter();
                 (0..params.len())
@@ -398,6 +398,26 @@ impl State {
     }
 }
 
+/// Polls of a channel before a thread of the search blocks on it (some 100–300 µs).
+const POLLS: usize = 4096;
+
+/// Receives from `rx`, polling [`POLLS`] times before blocking. The two threads of the search
+/// hand batches to each other every few hundred µs; a thread that blocks lets its virtual CPU
+/// halt, and waking a halted one took up to a millisecond on the 2-vCPU machine where this was
+/// measured (docs/performance.md), longer than a batch.
+fn recv_polling<T>(rx: &std::sync::mpsc::Receiver<T>) -> Result<T, std::sync::mpsc::RecvError> {
+    for _ in 0..POLLS {
+        match rx.try_recv() {
+            Ok(v) => return Ok(v),
+            Err(std::sync::mpsc::TryRecvError::Disconnected) => {
+                return Err(std::sync::mpsc::RecvError);
+            }
+            Err(std::sync::mpsc::TryRecvError::Empty) => std::hint::spin_loop(),
+        }
+    }
+    rx.recv()
+}
+
 /// Candidates per batch of the exhaustive grid.
 const EXHAUSTIVE_BATCH: usize = 4096;
 
@@ -415,7 +435,7 @@ pub(crate) fn search(
         let (tx_res, rx_res) = std::sync::mpsc::channel::<Vec<Eval>>();
         sc.spawn(move || {
             let mut ev2 = copy;
-            for (params, bound, first) in rx_job {
+            while let Ok((params, bound, first)) = recv_polling(&rx_job) {
                 if tx_res
                     .send(evaluate_run(&mut ev2, &params, bound, first))
                     .is_err()
