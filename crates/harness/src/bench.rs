@@ -11,6 +11,16 @@ use crate::run::{RunOptions, plan, simulate};
 use crate::scenario::LoadedScenario;
 use crate::sweep::{BUILTIN_STUDIES, Sweep, SweepOptions, run_sweep};
 
+/// Time this thread has spent on a CPU, s (`/proc/thread-self/schedstat`, Linux; `None`
+/// elsewhere). Unlike the wall clock it leaves out the time the thread waited for a CPU, so
+/// it shows what the log costs the simulation thread itself: its own work and the slowdown
+/// from the writer thread beside it.
+fn thread_cpu_s() -> Option<f64> {
+    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    let ns: f64 = s.split_whitespace().next()?.parse().ok()?;
+    Some(ns * 1e-9)
+}
+
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
     v[v.len() / 2]
@@ -60,15 +70,16 @@ pub fn bench(
     let mut sim_times = Vec::new();
     let mut log_times = Vec::new();
     let mut overheads = Vec::new();
+    let mut cpu_overheads = Vec::new();
     let mut sim_dur = 0.0;
     let mut steps = 0.0;
     for _ in 0..repeats {
-        let t0 = Instant::now();
+        let (t0, c0) = (Instant::now(), thread_cpu_s());
         let o = simulate(&sc, &r, &pattern, &RunOptions::default())?;
-        let bare = t0.elapsed().as_secs_f64();
+        let (bare, bare_cpu) = (t0.elapsed().as_secs_f64(), thread_cpu_s());
         sim_dur = o.summary.duration_s;
         steps = (sim_dur / r.sim.dt).round();
-        let t0 = Instant::now();
+        let (t0, c1) = (Instant::now(), thread_cpu_s());
         simulate(
             &sc,
             &r,
@@ -78,7 +89,10 @@ pub fn bench(
                 ..RunOptions::default()
             },
         )?;
-        let logged = t0.elapsed().as_secs_f64();
+        let (logged, logged_cpu) = (t0.elapsed().as_secs_f64(), thread_cpu_s());
+        if let (Some(c0), Some(b), Some(c1), Some(l)) = (c0, bare_cpu, c1, logged_cpu) {
+            cpu_overheads.push((l - c1) / (b - c0) - 1.0);
+        }
         sim_times.push(bare);
         log_times.push(logged);
         overheads.push(logged / bare - 1.0);
@@ -102,6 +116,13 @@ pub fn bench(
         "| the log's overhead (runs without and with it alternating; median of the pairs) | {repeats} | {:+.1} % |",
         100.0 * median(overheads)
     );
+    if cpu_overheads.len() == repeats {
+        let _ = writeln!(
+            out,
+            "| the log's overhead on the simulation thread's CPU time (same pairs) | {repeats} | {:+.1} % |",
+            100.0 * median(cpu_overheads)
+        );
+    }
 
     let mut total = 0.0;
     for ((name, _), sweep) in BUILTIN_STUDIES.iter().zip(sweeps) {
