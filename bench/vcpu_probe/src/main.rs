@@ -136,4 +136,22 @@ fn main() {
     }
     drop(tx);
     echo.join().expect("echo thread");
+
+    // What the planner's search does before it blocks: 4096 polls of an empty channel.
+    let (_keep, quiet) = channel::<u64>();
+    let mut polls = Vec::new();
+    for _ in 0..50 {
+        let t = Instant::now();
+        for _ in 0..4096 {
+            if quiet.try_recv().is_ok() {
+                unreachable!("nothing is sent");
+            }
+            std::hint::spin_loop();
+        }
+        polls.push(t.elapsed().as_secs_f64() * 1e6);
+    }
+    println!(
+        "4096 polls of an empty channel: median {:.0} µs",
+        median(polls)
+    );
 }

@@ -398,13 +398,14 @@ impl State {
     }
 }
 
-/// Polls of a channel before a thread of the search blocks on it (some 100–300 µs).
+/// Polls of a channel before a thread of the search blocks on it (123 µs measured,
+/// `bench/vcpu_probe`).
 const POLLS: usize = 4096;
 
 /// Receives from `rx`, polling [`POLLS`] times before blocking. The two threads of the search
-/// hand batches to each other every few hundred µs; a thread that blocks lets its virtual CPU
-/// halt, and waking a halted one took up to a millisecond on the 2-vCPU machine where this was
-/// measured (docs/performance.md), longer than a batch.
+/// hand batches to each other every few hundred µs; a thread that has blocked must be woken,
+/// a round trip of 26–84 µs after a quiet spell on the 2-vCPU machine where this was measured
+/// (docs/performance.md, round four). The results do not depend on it.
 fn recv_polling<T>(rx: &std::sync::mpsc::Receiver<T>) -> Result<T, std::sync::mpsc::RecvError> {
     for _ in 0..POLLS {
         match rx.try_recv() {
