@@ -137,6 +137,32 @@ fn main() {
     drop(tx);
     echo.join().expect("echo thread");
 
+    // A thread blocked in `recv` woken while its waker keeps working (as a planner's main thread
+    // would hand work to a parked pool thread): the time from `send` to the woken thread running.
+    let (wake_tx, wake_rx) = channel::<Instant>();
+    let (seen_tx, seen_rx) = channel::<f64>();
+    let woken = std::thread::spawn(move || {
+        for t in wake_rx {
+            if seen_tx.send(t.elapsed().as_secs_f64() * 1e6).is_err() {
+                break;
+            }
+        }
+    });
+    let mut wakes = Vec::new();
+    for _ in 0..50 {
+        std::thread::sleep(Duration::from_millis(5));
+        wake_tx.send(Instant::now()).expect("woken thread");
+        black_box(alu(2_000_000));
+        wakes.push(seen_rx.recv().expect("woken thread"));
+    }
+    drop(wake_tx);
+    woken.join().expect("woken thread");
+    wakes.sort_by(f64::total_cmp);
+    println!(
+        "a blocked thread woken while its waker keeps working runs after: median {:.0} µs, 90th percentile {:.0} µs, largest {:.0} µs",
+        wakes[25], wakes[45], wakes[49]
+    );
+
     // What the planner's search does before it blocks: 4096 polls of an empty channel.
     let (_keep, quiet) = channel::<u64>();
     let mut polls = Vec::new();
