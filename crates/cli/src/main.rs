@@ -144,6 +144,8 @@ enum SweepCommand {
 }
 
 fn main() -> ExitCode {
+    // The planner's threads start while the arguments, the scenario and the URDF are read.
+    planner::warm_threads();
     let cli = Cli::parse();
     match run(cli) {
         Ok(code) => code,

@@ -27,7 +27,7 @@ pub use params::{
 };
 pub use pattern::{
     FootPlan, FootSample, MAX_FOOT_ANGLE_RAD, PatternSample, Planner, SampleScratch, Support,
-    WalkingPattern, foot_trajectories, min_steps,
+    WalkingPattern, foot_trajectories, min_steps, warm_threads,
 };
 pub use phases::Phase;
 pub use spline::{End, Spline, SplineError, solve_cyclic, solve_tridiagonal};

@@ -207,6 +207,15 @@ fn validate(g: &GaitParams) -> Result<(), PlanError> {
     Ok(())
 }
 
+/// Starts the planner's threads (rayon's global pool, one per CPU) now instead of at the first
+/// plan: on a machine where a new thread can wait milliseconds for a CPU (`docs/performance.md`,
+/// round four), a program that plans soon after it starts calls this first. Harmless if the
+/// pool is already running.
+pub fn warm_threads() {
+    // An error means the pool exists already: nothing to do.
+    let _ = rayon::ThreadPoolBuilder::new().build_global();
+}
+
 impl Planner {
     /// Plans the walk: foot trajectories, the search of eq. (12) for the hip parameters, the
     /// start / steady / end hip trajectory, and a check of the IK and the margin over the
@@ -217,6 +226,17 @@ impl Planner {
         terrain: &Terrain,
     ) -> Result<WalkingPattern, PlanError> {
         validate(gait)?;
+        // The whole plan runs on a thread of rayon's pool, so that its parallel halves
+        // (`rayon::join`) go to an idle thread already running, or run in turn on this one;
+        // none waits for a thread to be started ([`warm_threads`]).
+        rayon::scope(|_| Self::plan_validated(model, gait, terrain))
+    }
+
+    fn plan_validated(
+        model: &RobotModel,
+        gait: &GaitParams,
+        terrain: &Terrain,
+    ) -> Result<WalkingPattern, PlanError> {
         match gait.hip_height {
             HipHeight::Fixed => plan_at(model, gait, terrain, gait.h_hmax, gait.h_hmin),
             HipHeight::Auto {
@@ -420,16 +440,11 @@ fn plan_at(
             .to_vec()
         }
     };
-    let (v_start, v_end, walk_changes) = std::thread::scope(|sc| {
-        let start = sc.spawn(tune_start);
+    // The whole-walk check's contact changes depend on the feet only: found beside the end
+    // phase's tune, while the start phase (the longer tune) is tuned on the other thread.
+    let (v_start, (v_end, walk_changes)) = rayon::join(tune_start, || {
         let v_end = tune_end();
-        // The whole-walk check's contact changes depend on the feet only: found here, while the
-        // start phase (the longer tune) is still being tuned on the other thread.
-        let changes = contact_changes(&kin, &feet, 0.0, timeline.t_end);
-        let v_start = start
-            .join()
-            .unwrap_or_else(|e| std::panic::resume_unwind(e));
-        (v_start, v_end, changes)
+        (v_end, contact_changes(&kin, &feet, 0.0, timeline.t_end))
     });
     let shape = initial.with_start(&v_start).with_end(&v_end);
     let hip = timeline.hip(&optimum, h_hmax, h_hmin, &shape);
@@ -479,14 +494,10 @@ impl WalkingPattern {
         let dt = t_end / n as f64;
         let split = n / 2;
         let this = &*self;
-        let (first, second) = std::thread::scope(|sc| {
-            let second = sc.spawn(|| this.scan_margins(kin, split + 1, n, dt));
-            let first = this.scan_margins(kin, 0, split, dt);
-            let second = second
-                .join()
-                .unwrap_or_else(|e| std::panic::resume_unwind(e));
-            (first, second)
-        });
+        let (first, second) = rayon::join(
+            || this.scan_margins(kin, 0, split, dt),
+            || this.scan_margins(kin, split + 1, n, dt),
+        );
         let (a, b) = (first?, second?);
         let (mut min, mut tmin) = if b.0 < a.0 { b } else { a };
         let mut poses = Vec::new();

@@ -16,8 +16,9 @@
 //!   incumbent's (checked first at the incumbent's worst instant), which gives the same
 //!   optimum as evaluating them fully.
 //! * Both run on two threads: each batch of candidates (a grid, a set of neighbours) is split
-//!   between this thread and a worker holding a copy of the evaluator, each cutting at its own
-//!   rising bound, and merged by the sequential rule (largest margin, ties to the smaller grid
+//!   in two halves, each with its own copy of the evaluator cutting at its own rising bound
+//!   (`rayon::join`: the second half runs on the other thread if it is free, else after the
+//!   first), and merged by the sequential rule (largest margin, ties to the smaller grid
 //!   index). The optimum and the number of candidates are those of one thread.
 //! * [`HipFamily::LateralMidKnot`] refines the paper's optimum in five parameters (y_ms added)
 //!   with [`tune`].
@@ -285,10 +286,6 @@ struct State {
     evals: usize,
 }
 
-/// A batch of candidates for the second thread: parameters, the incumbent's margin and its
-/// worst stencil.
-type Job = (Vec<HipParams>, f64, Option<usize>);
-
 /// Evaluates candidates in order, cutting each at the best margin seen so far in this run
 /// (starting from `bound`). The result of each is the one the sequential search would use: a
 /// cut candidate is below a margin that some candidate reaches, so it is never the optimum.
@@ -313,13 +310,10 @@ fn evaluate_run(
         .collect()
 }
 
-/// The search's evaluators: this thread's, and a channel to a second thread's copy.
+/// The search's evaluators: this thread's, and a copy for the second half of every batch.
 struct Pool<'e, 'a> {
     ev: &'e mut Evaluator<'a>,
-    worker: Option<(
-        std::sync::mpsc::Sender<Job>,
-        std::sync::mpsc::Receiver<Vec<Eval>>,
-    )>,
+    second: Option<&'e mut Evaluator<'a>>,
 }
 
 impl State {
@@ -349,14 +343,17 @@ impl State {
             Some((_, m, w, _)) => (*m, Some(*w)),
             None => (f64::NEG_INFINITY, None),
         };
-        let evals: Vec<Eval> = match &pool.worker {
-            Some((tx, rx)) if params.len() >= 2 => {
+        let Pool { ev, second } = pool;
+        let evals: Vec<Eval> = match second {
+            Some(ev2) if params.len() >= 2 => {
                 let odd: Vec<HipParams> = params.iter().skip(1).step_by(2).copied().collect();
                 let even: Vec<HipParams> = params.iter().step_by(2).copied().collect();
-                tx.send((odd, bound, first))
-                    .expect("search worker alive while the search runs");
-                let mine = evaluate_run(pool.ev, &even, bound, first);
-                let theirs = recv_polling(rx).expect("search worker answers every batch");
+                // The odd half goes to the other thread if it is free to take it in time, else
+                // this thread does it after its own: either way with its own evaluator and bound.
+                let (mine, theirs) = rayon::join(
+                    || evaluate_run(ev, &even, bound, first),
+                    || evaluate_run(ev2, &odd, bound, first),
+                );
                 let mut mine = mine.into_iter();
                 let mut theirs = theirs.into_iter();
                 (0..params.len())
@@ -370,7 +367,7 @@ impl State {
                     })
                     .collect()
             }
-            _ => evaluate_run(pool.ev, &params, bound, first),
+            _ => evaluate_run(ev, &params, bound, first),
         };
         for ((idx, p), e) in fresh.into_iter().zip(params).zip(evals) {
             self.record(idx, p, e);
@@ -398,60 +395,24 @@ impl State {
     }
 }
 
-/// Polls of a channel before a thread of the search blocks on it (123 µs measured,
-/// `bench/vcpu_probe`).
-const POLLS: usize = 4096;
-
-/// Receives from `rx`, polling [`POLLS`] times before blocking. The two threads of the search
-/// hand batches to each other every few hundred µs; a thread that has blocked must be woken,
-/// a round trip of 26–84 µs after a quiet spell on the 2-vCPU machine where this was measured
-/// (docs/performance.md, round four). The results do not depend on it.
-fn recv_polling<T>(rx: &std::sync::mpsc::Receiver<T>) -> Result<T, std::sync::mpsc::RecvError> {
-    for _ in 0..POLLS {
-        match rx.try_recv() {
-            Ok(v) => return Ok(v),
-            Err(std::sync::mpsc::TryRecvError::Disconnected) => {
-                return Err(std::sync::mpsc::RecvError);
-            }
-            Err(std::sync::mpsc::TryRecvError::Empty) => std::hint::spin_loop(),
-        }
-    }
-    rx.recv()
-}
-
 /// Candidates per batch of the exhaustive grid.
 const EXHAUSTIVE_BATCH: usize = 4096;
 
-/// Runs the search of eq. (12) on the evaluator's window, on two threads (the second with a
-/// copy of the evaluator); the result is the one a single thread gives.
+/// Runs the search of eq. (12) on the evaluator's window, each batch split in two halves that
+/// run on two threads when the second is free (the second half with a copy of the evaluator);
+/// the result is the one a single thread gives.
 pub(crate) fn search(
     ev: &mut Evaluator<'_>,
     sp: &SearchParams,
     x_upper: f64,
     y_upper: f64,
 ) -> SearchOutcome {
-    let copy = ev.clone();
-    std::thread::scope(|sc| {
-        let (tx_job, rx_job) = std::sync::mpsc::channel::<Job>();
-        let (tx_res, rx_res) = std::sync::mpsc::channel::<Vec<Eval>>();
-        sc.spawn(move || {
-            let mut ev2 = copy;
-            while let Ok((params, bound, first)) = recv_polling(&rx_job) {
-                if tx_res
-                    .send(evaluate_run(&mut ev2, &params, bound, first))
-                    .is_err()
-                {
-                    break;
-                }
-            }
-        });
-        let mut pool = Pool {
-            ev,
-            worker: Some((tx_job, rx_res)),
-        };
-        // Dropping the pool closes the job channel and ends the worker.
-        search_on(&mut pool, sp, x_upper, y_upper)
-    })
+    let mut copy = ev.clone();
+    let mut pool = Pool {
+        ev,
+        second: Some(&mut copy),
+    };
+    search_on(&mut pool, sp, x_upper, y_upper)
 }
 
 fn search_on(
@@ -753,7 +714,7 @@ mod tests {
             let mut one = ev.clone();
             let mut pool = Pool {
                 ev: &mut one,
-                worker: None,
+                second: None,
             };
             let a = search_on(&mut pool, &gait.search, x_up, y_up);
             let mut two = ev.clone();
