@@ -1,6 +1,7 @@
 //! Prints, for this machine: the slowdown of three kinds of work when a second copy runs on the
-//! other vCPU, the delay before a newly spawned thread runs, and the round trip of a message
-//! to a thread that waits in `recv` after an idle gap. Medians of repeated trials.
+//! other vCPU, the delay before a newly spawned thread runs, the round trip of a message to a
+//! thread that waits in `recv` after an idle gap, and how soon such a thread runs when woken
+//! while its waker keeps working. Medians of repeated trials.
 
 use std::hint::black_box;
 use std::sync::mpsc::channel;
@@ -161,23 +162,5 @@ fn main() {
     println!(
         "a blocked thread woken while its waker keeps working runs after: median {:.0} µs, 90th percentile {:.0} µs, largest {:.0} µs",
         wakes[25], wakes[45], wakes[49]
-    );
-
-    // What the planner's search does before it blocks: 4096 polls of an empty channel.
-    let (_keep, quiet) = channel::<u64>();
-    let mut polls = Vec::new();
-    for _ in 0..50 {
-        let t = Instant::now();
-        for _ in 0..4096 {
-            if quiet.try_recv().is_ok() {
-                unreachable!("nothing is sent");
-            }
-            std::hint::spin_loop();
-        }
-        polls.push(t.elapsed().as_secs_f64() * 1e6);
-    }
-    println!(
-        "4096 polls of an empty channel: median {:.0} µs",
-        median(polls)
     );
 }

@@ -38,18 +38,7 @@ impl RobotModel {
                 continue;
             };
             let j = &self.joints[ji];
-            out[li] = match j.actuated {
-                // A joint frame not turned from its parent's (every joint of the shipped biped):
-                // the product with the identity rotation, exact, is left out; same bits.
-                Some(i) if j.parent_from_joint.rotation.coords == IDENTITY_COORDS => {
-                    out[j.parent]
-                        * Isometry3::from_parts(
-                            j.parent_from_joint.translation,
-                            UnitQuaternion::from_axis_angle(&j.axis, q[i]),
-                        )
-                }
-                _ => out[j.parent] * self.joint_transform(ji, q),
-            };
+            out[li] = out[j.parent] * self.joint_transform(ji, q);
         }
     }
 
@@ -58,11 +47,14 @@ impl RobotModel {
         let j = &self.joints[ji];
         match j.actuated {
             Some(i) => {
-                j.parent_from_joint
-                    * Isometry3::from_parts(
-                        Translation3::identity(),
-                        UnitQuaternion::from_axis_angle(&j.axis, q[i]),
-                    )
+                let turn = UnitQuaternion::from_axis_angle(&j.axis, q[i]);
+                // A joint frame not turned from its parent's (every joint of the shipped biped):
+                // the product with the identity rotation, exact, is left out; same bits.
+                if j.parent_from_joint.rotation.coords == IDENTITY_COORDS {
+                    Isometry3::from_parts(j.parent_from_joint.translation, turn)
+                } else {
+                    j.parent_from_joint * Isometry3::from_parts(Translation3::identity(), turn)
+                }
             }
             None => j.parent_from_joint,
         }

@@ -212,7 +212,8 @@ fn validate(g: &GaitParams) -> Result<(), PlanError> {
 /// round four), a program that plans soon after it starts calls this first. Harmless if the
 /// pool is already running.
 pub fn warm_threads() {
-    // An error means the pool exists already: nothing to do.
+    // An error means the pool exists already, or its threads cannot be started now; in the
+    // second case rayon tries again at the first plan, as it would without this call.
     let _ = rayon::ThreadPoolBuilder::new().build_global();
 }
 
@@ -484,9 +485,10 @@ impl WalkingPattern {
     /// IK and margin on the `margin_dt` grid plus the contact changes `changes` (those of
     /// [`contact_changes`] over the whole walk).
     ///
-    /// The grid is scanned in two halves on two threads; the result is the one a single scan
-    /// gives: the first IK failure in time, the smallest margin and the earliest instant of
-    /// it (each half keeps its earliest minimum, and the first half wins a tie).
+    /// The grid is scanned in two halves (`rayon::join`: on two threads when the second is
+    /// free); the result is the one a single scan gives: the first IK failure in time, the
+    /// smallest margin and the earliest instant of it (each half keeps its earliest minimum,
+    /// and the first half wins a tie).
     fn check_whole_walk(&mut self, kin: &Kin<'_>, changes: &[f64]) -> Result<(), PlanError> {
         let t_end = self.duration();
         let dt = self.timeline.gait.margin_dt;
