@@ -306,6 +306,15 @@ impl Swing {
         }
     }
 
+    /// The ankle height `eval(t).z[0]`, without the rest of the state.
+    fn height(&self, t: f64) -> f64 {
+        let k = &self.knots;
+        match self.pivot {
+            PivotMode::FixedPivot if t <= k[1] || t >= k[3] => self.eval(t).z[0],
+            _ => self.z.eval(t)[0],
+        }
+    }
+
     /// Largest distance the toe edge moves from its flat position during toe-off, and the
     /// heel edge from its final position during heel strike, m (sampled at 1000 points).
     pub(crate) fn pivot_drift(&self) -> (f64, f64) {
@@ -335,7 +344,7 @@ impl Swing {
         let mut best = f64::NEG_INFINITY;
         for i in 0..=n {
             let t = k[0] + (k[4] - k[0]) * i as f64 / n as f64;
-            best = best.max(self.eval(t).z[0]);
+            best = best.max(self.height(t));
         }
         best - self.from.ground_z.max(self.to.ground_z)
     }

@@ -10,7 +10,7 @@ use crate::foot::{Contact, FootTrajectory};
 use crate::hip::{HipParams, HipTrajectory};
 use crate::params::{GaitParams, HipHeight, Stance};
 use crate::phases::{Phase, PhaseShape, Timeline};
-use crate::search::{Evaluator, search, tune};
+use crate::search::{Cut, Evaluator, search, tune};
 use crate::zmp::{LinkFrame, link_frames, zmp_from_frames};
 use model::polygon::{convex_hull, convex_hull_into, signed_margin};
 
@@ -402,7 +402,7 @@ fn plan_at(
             TUNE_LEVELS,
             |v, bound| {
                 let hip = base.with_start(&knots(&initial.with_start(v)).0);
-                evs.window_margin(&hip, bound)
+                evs.window_margin(&hip, Cut::NotAbove(bound))
             },
         )
         .0
@@ -420,8 +420,8 @@ fn plan_at(
         ];
         let mut objective = |v: &[f64], bound: f64| {
             let hip = base.with_end(&knots(&initial.with_end(v)).1);
-            let at_rest = rest.window_margin(&hip, bound + REST_LEAD)? - REST_LEAD;
-            let moving = eve.window_margin(&hip, bound)?;
+            let at_rest = rest.window_margin(&hip, Cut::Below(bound + REST_LEAD))? - REST_LEAD;
+            let moving = eve.window_margin(&hip, Cut::NotAbove(bound))?;
             Some(moving.min(at_rest))
         };
         let step = [0.04, 0.02, 0.02, 0.04];

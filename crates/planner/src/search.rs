@@ -43,6 +43,16 @@ pub(crate) struct Failure {
     pub(crate) source: IkError,
 }
 
+/// When an evaluation may stop: its running minimum below the bound (the search, where a tie
+/// with the incumbent can still win by grid order), or not above it (the phase tuner, which
+/// takes only strict improvements: a phase whose worst instant lies outside the knots being
+/// tuned ties with the incumbent at every step).
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum Cut {
+    Below(f64),
+    NotAbove(f64),
+}
+
 #[derive(Debug)]
 enum Eval {
     Feasible { margin: f64, worst: usize },
@@ -87,9 +97,15 @@ pub(crate) struct Evaluator<'a> {
     frames: Vec<Vec<LinkFrame>>,
     stamp: Vec<u64>,
     generation: u64,
-    /// The stencil that cut the last pruned candidate.
-    killer: Option<usize>,
+    /// The stencils that cut the last pruned candidates, the latest first (no repeats).
+    killers: [Option<usize>; KILLERS],
+    /// [`Evaluator::window_margin`]: the worst stencil of the last candidate evaluated in full.
+    incumbent_worst: Option<usize>,
 }
+
+/// How many recent cutting stencils an evaluator tries first: a candidate is usually cut by
+/// one of the few instants where its neighbours' margins were smallest.
+const KILLERS: usize = 4;
 
 impl std::fmt::Debug for Evaluator<'_> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -163,7 +179,8 @@ impl<'a> Evaluator<'a> {
             frames: (0..m).map(|_| Vec::new()).collect(),
             stamp: vec![0; m],
             generation: 0,
-            killer: None,
+            killers: [None; KILLERS],
+            incumbent_worst: None,
         }
     }
 
@@ -215,7 +232,7 @@ impl<'a> Evaluator<'a> {
 
     fn evaluate(&mut self, p: &HipParams, bound: f64, check_first: Option<usize>) -> Eval {
         let hip = SteadyHip::new(self.spec, p);
-        match self.evaluate_hip(&hip, bound, check_first) {
+        match self.evaluate_hip(&hip, Cut::Below(bound), check_first) {
             Eval::Infeasible(mut f) => {
                 f.params = *p;
                 Eval::Infeasible(f)
@@ -224,23 +241,30 @@ impl<'a> Evaluator<'a> {
         }
     }
 
-    fn evaluate_hip(
-        &mut self,
-        hip: &impl HipSource,
-        bound: f64,
-        check_first: Option<usize>,
-    ) -> Eval {
+    fn evaluate_hip(&mut self, hip: &impl HipSource, cut: Cut, check_first: Option<usize>) -> Eval {
+        let (bound, at_equal) = match cut {
+            Cut::Below(b) => (b, false),
+            Cut::NotAbove(b) => (b, true),
+        };
         self.generation += 1;
         let mut min = f64::INFINITY;
         let mut worst = 0;
-        // The incumbent's worst instant first, then the one that cut the last candidate, then
-        // the contact changes, then the grid. The order changes only how soon a candidate is
-        // cut, not the result: it is cut iff its minimum is below the bound.
-        let killer = self.killer;
-        let first = [check_first, killer.filter(|&k| Some(k) != check_first)];
-        let order = first.into_iter().flatten().chain(
-            (0..self.stencils.len()).filter(|&s| Some(s) != check_first && Some(s) != killer),
-        );
+        // The incumbent's worst instant first, then the ones that cut the last candidates
+        // (latest first), then the contact changes, then the grid. The order changes only how
+        // soon a candidate is cut, not the result: it is cut iff its minimum is below the bound
+        // (or, with `Cut::NotAbove`, not above it). Measured on the default plan (callgrind):
+        // one remembered killer 53.8 M instructions in the search, two 51.7 M, four 43.9 M,
+        // six to sixteen 43.3–43.5 M.
+        let mut first = [None; KILLERS + 1];
+        first[0] = check_first;
+        for (slot, k) in first[1..].iter_mut().zip(self.killers) {
+            *slot = k.filter(|&k| Some(k) != check_first);
+        }
+        let tried_first = |s: usize| first.contains(&Some(s));
+        let order = first
+            .into_iter()
+            .flatten()
+            .chain((0..self.stencils.len()).filter(|&s| !tried_first(s)));
         for s in order {
             let m = match self.stencil_margin(hip, s) {
                 Ok(m) => m,
@@ -250,8 +274,15 @@ impl<'a> Evaluator<'a> {
                 min = m;
                 worst = s;
             }
-            if min < bound {
-                self.killer = Some(s);
+            if min < bound || (at_equal && min == bound) {
+                // Move to the front (dropping the oldest if `s` is new).
+                let at = self
+                    .killers
+                    .iter()
+                    .position(|&k| k == Some(s))
+                    .unwrap_or(KILLERS - 1);
+                self.killers.copy_within(0..at, 1);
+                self.killers[0] = Some(s);
                 return Eval::Pruned;
             }
         }
@@ -612,7 +643,7 @@ fn refine_mid_knot(
         MID_KNOT_LEVELS,
         |v, bound| {
             evals += 1;
-            ev.window_margin(&SteadyHip::new(spec, &params(v)), bound)
+            ev.window_margin(&SteadyHip::new(spec, &params(v)), Cut::NotAbove(bound))
         },
     );
     match best {
@@ -626,7 +657,9 @@ const MAX_PASSES: usize = 2;
 
 /// Tunes free knot values `v` (each with its initial step, kept inside `bounds`) by
 /// coordinate search with halving steps, maximising `objective` (the minimum margin of a
-/// phase; `None` = pruned below the bound). Returns the best values and objective.
+/// phase; `None` = cut, not above the bound: only a strict improvement is taken, so an
+/// objective may stop as soon as a candidate cannot be one). Returns the best values and
+/// objective.
 pub(crate) fn tune<const N: usize>(
     mut v: [f64; N],
     mut step: [f64; N],
@@ -667,12 +700,18 @@ pub(crate) fn tune<const N: usize>(
 }
 
 impl Evaluator<'_> {
-    /// Minimum margin of a whole-walk hip over the window; `None` if below `bound`. An
+    /// Minimum margin of a whole-walk hip over the window; `None` if cut by `cut`. An
     /// infeasible hip scores `−1 − excess` (below any feasible margin), so that a tuner
     /// started from an infeasible point climbs toward feasibility.
-    pub(crate) fn window_margin(&mut self, hip: &impl HipSource, bound: f64) -> Option<f64> {
-        match self.evaluate_hip(hip, bound, None) {
-            Eval::Feasible { margin, .. } => Some(margin),
+    pub(crate) fn window_margin(&mut self, hip: &impl HipSource, cut: Cut) -> Option<f64> {
+        let bound = match cut {
+            Cut::Below(b) | Cut::NotAbove(b) => b,
+        };
+        match self.evaluate_hip(hip, cut, self.incumbent_worst) {
+            Eval::Feasible { margin, worst } => {
+                self.incumbent_worst = Some(worst);
+                Some(margin)
+            }
             Eval::Pruned => None,
             Eval::Infeasible(f) => {
                 let score = -1.0 - f.excess.min(10.0);
