@@ -93,16 +93,35 @@ pub struct WalkingPattern {
     evaluations: usize,
     /// The model's sole spheres, computed once for [`WalkingPattern::sample_into`].
     spheres: [SoleSpheres; 2],
+    /// Tells this plan (and its clones) from every other in a [`SampleScratch`].
+    id: u64,
 }
 
+/// Source of [`WalkingPattern`]'s `id`s.
+static NEXT_PATTERN_ID: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+
 /// Reusable buffers of [`WalkingPattern::sample_into`] (sampling without allocation once they
-/// have grown).
+/// have grown), and the last sample's three bodies: a sample at `t` takes the bodies at
+/// `t − H, t, t + H`, and the next tick's (`t + 1 ms`) often asks for two of them at the same
+/// instant to the bit, which are then reused instead of solved again (the same numbers: a body
+/// is a function of its instant alone).
 #[derive(Debug, Default)]
 pub struct SampleScratch {
     poses: Vec<Isometry3<f64>>,
-    frames: [Vec<LinkFrame>; 3],
+    bodies: [SampledBody; 3],
+    /// The pattern the cached bodies belong to.
+    pattern: Option<u64>,
     pts: Vec<[f64; 2]>,
     hull_work: Vec<[f64; 2]>,
+}
+
+/// One body of a sample: its instant (bits of the unclamped time) and state (`None` =
+/// empty), joint angles and link frames.
+#[derive(Debug, Clone, Default)]
+struct SampledBody {
+    at: Option<(u64, BodyState)>,
+    q: [f64; 12],
+    frames: Vec<LinkFrame>,
 }
 
 /// Sample step of the start / end knot tuning, s (contact changes are sampled exactly).
@@ -463,6 +482,7 @@ fn plan_at(
         min_margin_t: 0.0,
         evaluations,
         spheres: Kin::sole_spheres(model),
+        id: NEXT_PATTERN_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
     };
     pattern.check_whole_walk(&kin, &walk_changes)?;
     Ok(pattern)
@@ -749,18 +769,41 @@ impl WalkingPattern {
         } else {
             [t - H, t, t + H]
         };
-        let bodies = hs.map(|h| self.body(h));
-        let mut qs = [[0.0; 12]; 3];
-        let n_links = self.model.links.len();
-        for (k, b) in bodies.iter().enumerate() {
-            qs[k] = kin.ik(b).unwrap_or_else(|_| self.unlimited_ik(&kin, b));
-            let wt = kin.world_from_trunk(b);
-            sc.poses.resize(n_links, wt);
-            self.model
-                .forward_kinematics_into(&wt, &qs[k], &mut sc.poses);
-            link_frames(&self.model, &sc.poses, &mut sc.frames[k]);
+        // The cached bodies whose instant is one of `hs` to the bit move to their new place;
+        // the others are solved into the buffers left over.
+        if sc.pattern != Some(self.id) {
+            sc.pattern = Some(self.id);
+            sc.bodies.iter_mut().for_each(|b| b.at = None);
         }
-        let b = bodies[1];
+        let mut old = std::mem::take(&mut sc.bodies).map(Some);
+        let mut new: [Option<SampledBody>; 3] = [None, None, None];
+        for (k, h) in hs.iter().enumerate() {
+            let hit = old.iter().position(|o| {
+                o.as_ref()
+                    .is_some_and(|o| o.at.is_some_and(|(t, _)| t == h.to_bits()))
+            });
+            if let Some(i) = hit {
+                new[k] = old[i].take();
+            }
+        }
+        let n_links = self.model.links.len();
+        for (k, h) in hs.iter().enumerate() {
+            if new[k].is_some() {
+                continue;
+            }
+            let mut e = old.iter_mut().find_map(Option::take).unwrap_or_default();
+            let b = self.body(*h);
+            e.q = kin.ik(&b).unwrap_or_else(|_| self.unlimited_ik(&kin, &b));
+            let wt = kin.world_from_trunk(&b);
+            sc.poses.resize(n_links, wt);
+            self.model.forward_kinematics_into(&wt, &e.q, &mut sc.poses);
+            link_frames(&self.model, &sc.poses, &mut e.frames);
+            e.at = Some((h.to_bits(), b));
+            new[k] = Some(e);
+        }
+        sc.bodies = new.map(|e| e.expect("every body sampled"));
+        let qs = [0, 1, 2].map(|k| sc.bodies[k].q);
+        let b = sc.bodies[1].at.expect("sampled").1;
         let mut qd = [0.0; 12];
         let mut qdd = [0.0; 12];
         if !at_rest {
@@ -772,9 +815,9 @@ impl WalkingPattern {
         let (z_ref, contacts) = kin.contact_points(&b, &mut sc.pts);
         let zmp = zmp_from_frames(
             &self.model,
-            &sc.frames[0],
-            &sc.frames[1],
-            &sc.frames[2],
+            &sc.bodies[0].frames,
+            &sc.bodies[1].frames,
+            &sc.bodies[2].frames,
             H,
             z_ref,
         );

@@ -528,3 +528,41 @@ fn planning_is_deterministic() {
         assert_eq!(sa, sb);
     }
 }
+
+/// A reused scratch keeps the last sample's bodies and reuses those at the same instant to the
+/// bit: the samples must be exactly those of a fresh scratch, at the 1 kHz ticks (where the
+/// reuse happens), at rest before the start and after the end, backwards in time, and when one
+/// scratch alternates between two plans (the cache must not hand one plan's bodies to the other).
+#[test]
+fn a_reused_sample_scratch_gives_the_samples_of_a_fresh_one() {
+    let a = default_plan();
+    let mut g = GaitParams::paper_fig5();
+    g.h_ao = 0.1;
+    let b = Planner::plan(model(), &g, &Terrain::flat()).expect("plan");
+    let fresh = |p: &WalkingPattern, t: f64| format!("{:?}", p.sample(t));
+    let mut scratch = planner::SampleScratch::default();
+    let mut out = a.sample(0.0);
+    let mut into = |p: &WalkingPattern, t: f64| {
+        p.sample_into(t, &mut scratch, &mut out);
+        format!("{out:?}")
+    };
+    let mut times: Vec<f64> = (0..400).map(|n| 2.0 + n as f64 * 1e-3).collect();
+    times.extend([
+        -0.5,
+        0.0,
+        0.0,
+        1e-3,
+        2e-3,
+        a.duration(),
+        a.duration() + 1.0,
+        3.0,
+        2.999,
+    ]);
+    for &t in &times {
+        assert_eq!(into(a, t), fresh(a, t), "t = {t}");
+    }
+    for (n, &t) in times.iter().enumerate() {
+        let p = if n % 2 == 0 { a } else { &b };
+        assert_eq!(into(p, t), fresh(p, t), "alternating, t = {t}");
+    }
+}
