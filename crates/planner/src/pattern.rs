@@ -460,12 +460,16 @@ fn plan_at(
             .to_vec()
         }
     };
-    // The whole-walk check's contact changes depend on the feet only: found beside the end
-    // phase's tune, while the start phase (the longer tune) is tuned on the other thread.
-    let (v_start, (v_end, walk_changes)) = rayon::join(tune_start, || {
-        let v_end = tune_end();
-        (v_end, contact_changes(&kin, &feet, 0.0, timeline.t_end))
-    });
+    // The whole-walk check's contact changes depend on the feet only: found beside the start
+    // phase's tune, while the end phase (the longer tune: 2.4–2.8 ms against 1.6–2.0 ms for the
+    // start and 0.9–1.1 ms for the changes, default plan) is tuned on the other thread.
+    let ((v_start, walk_changes), v_end) = rayon::join(
+        || {
+            let v_start = tune_start();
+            (v_start, contact_changes(&kin, &feet, 0.0, timeline.t_end))
+        },
+        tune_end,
+    );
     let shape = initial.with_start(&v_start).with_end(&v_end);
     let hip = timeline.hip(&optimum, h_hmax, h_hmin, &shape);
     let mut pattern = WalkingPattern {
