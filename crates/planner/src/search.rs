@@ -15,13 +15,17 @@
 //!   Fig. 5); a test checks it against the exhaustive grid. Candidates are cut as soon as their running minimum falls below the
 //!   incumbent's (checked first at the incumbent's worst instant), which gives the same
 //!   optimum as evaluating them fully.
-//! * Both run on two threads: each batch of candidates (a grid, a set of neighbours) is split
-//!   in two halves, each with its own copy of the evaluator cutting at its own rising bound
-//!   (`rayon::join`: the second half runs on the other thread if it is free, else after the
-//!   first), and merged by the sequential rule (largest margin, ties to the smaller grid
-//!   index). The optimum and the number of candidates are those of one thread.
+//! * Both run on two threads: the candidates of each batch (a grid, a set of neighbours) are
+//!   taken in turn by two workers, each with its own copy of the evaluator, cutting at the best
+//!   margin either has reached (`rayon::join`: the second worker runs on the other thread if
+//!   it is free, else finds the batch done), and merged by the sequential rule (largest margin,
+//!   ties to the smaller grid index). A cut candidate is below a margin some candidate reaches,
+//!   so which thread took which candidate, and when, changes only the work: the optimum and
+//!   the number of candidates are those of one thread.
 //! * [`HipFamily::LateralMidKnot`] refines the paper's optimum in five parameters (y_ms added)
 //!   with [`tune`].
+
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 
 use model::{IkError, Side};
 
@@ -341,17 +345,74 @@ fn evaluate_run(
         .collect()
 }
 
-/// The search's evaluators: this thread's, and a copy for the second half of every batch.
+/// The best margin reached so far by either thread of a batch (the batch's starting bound
+/// at first): only ever a margin some candidate reaches, so a candidate cut below it is never
+/// the optimum, whichever thread reached it and when.
+struct SharedBound(AtomicU64);
+
+impl SharedBound {
+    fn new(bound: f64) -> Self {
+        SharedBound(AtomicU64::new(bound.to_bits()))
+    }
+
+    fn get(&self) -> f64 {
+        f64::from_bits(self.0.load(Ordering::Relaxed))
+    }
+
+    /// Raises the bound to `margin` if that is higher; whether it did.
+    fn raise(&self, margin: f64) -> bool {
+        let mut cur = self.0.load(Ordering::Relaxed);
+        while margin > f64::from_bits(cur) {
+            match self.0.compare_exchange_weak(
+                cur,
+                margin.to_bits(),
+                Ordering::Relaxed,
+                Ordering::Relaxed,
+            ) {
+                Ok(_) => return true,
+                Err(now) => cur = now,
+            }
+        }
+        false
+    }
+}
+
+/// One thread's share of a batch: takes the next candidate not yet taken until none is
+/// left, cutting each at the shared bound. Returns (index in `params`, result) of those it took.
+fn evaluate_shared(
+    ev: &mut Evaluator<'_>,
+    params: &[HipParams],
+    next: &AtomicUsize,
+    bound: &SharedBound,
+    mut first: Option<usize>,
+) -> Vec<(usize, Eval)> {
+    let mut out = Vec::new();
+    loop {
+        let i = next.fetch_add(1, Ordering::Relaxed);
+        let Some(p) = params.get(i) else {
+            return out;
+        };
+        let e = ev.evaluate(p, bound.get(), first);
+        if let Eval::Feasible { margin, worst } = e
+            && bound.raise(margin)
+        {
+            first = Some(worst);
+        }
+        out.push((i, e));
+    }
+}
+
+/// The search's evaluators: this thread's, and a copy for the second thread of every batch.
 struct Pool<'e, 'a> {
     ev: &'e mut Evaluator<'a>,
     second: Option<&'e mut Evaluator<'a>>,
 }
 
 impl State {
-    /// Evaluates the points not seen before, split between the two threads (every other one
-    /// to the second), and takes the best with ties to the smaller grid index. The outcome
-    /// does not depend on the split: the best of a batch is its largest margin, and a candidate
-    /// cut by a thread's rising bound is below it.
+    /// Evaluates the points not seen before, shared between the two threads as each becomes
+    /// free, and takes the best with ties to the smaller grid index. The outcome does not
+    /// depend on the sharing: the best of a batch is its largest margin, and a candidate cut by
+    /// the shared bound is below a margin that some candidate reaches.
     fn run(&mut self, pool: &mut Pool<'_, '_>, axes: &[Vec<f64>; 4], points: &[[usize; 4]]) {
         // A point seen before needs no second look: the bound only rises.
         let fresh: Vec<[usize; 4]> = points
@@ -377,26 +438,18 @@ impl State {
         let Pool { ev, second } = pool;
         let evals: Vec<Eval> = match second {
             Some(ev2) if params.len() >= 2 => {
-                let odd: Vec<HipParams> = params.iter().skip(1).step_by(2).copied().collect();
-                let even: Vec<HipParams> = params.iter().step_by(2).copied().collect();
-                // The odd half goes to the other thread if it is free to take it in time, else
-                // this thread does it after its own: either way with its own evaluator and bound.
-                let (mine, theirs) = rayon::join(
-                    || evaluate_run(ev, &even, bound, first),
-                    || evaluate_run(ev2, &odd, bound, first),
+                // Both threads take the batch's candidates in turn (the other thread if it is
+                // free to join in time, else this one alone), each with its own evaluator,
+                // cutting at the best margin either has reached.
+                let next = AtomicUsize::new(0);
+                let shared = SharedBound::new(bound);
+                let (mut mine, theirs) = rayon::join(
+                    || evaluate_shared(ev, &params, &next, &shared, first),
+                    || evaluate_shared(ev2, &params, &next, &shared, first),
                 );
-                let mut mine = mine.into_iter();
-                let mut theirs = theirs.into_iter();
-                (0..params.len())
-                    .map(|i| {
-                        if i % 2 == 0 {
-                            mine.next()
-                        } else {
-                            theirs.next()
-                        }
-                        .expect("one result per candidate")
-                    })
-                    .collect()
+                mine.extend(theirs);
+                mine.sort_unstable_by_key(|(i, _)| *i);
+                mine.into_iter().map(|(_, e)| e).collect()
             }
             _ => evaluate_run(ev, &params, bound, first),
         };
@@ -429,8 +482,8 @@ impl State {
 /// Candidates per batch of the exhaustive grid.
 const EXHAUSTIVE_BATCH: usize = 4096;
 
-/// Runs the search of eq. (12) on the evaluator's window, each batch split in two halves that
-/// run on two threads when the second is free (the second half with a copy of the evaluator);
+/// Runs the search of eq. (12) on the evaluator's window, each batch shared by two workers
+/// that run on two threads when the second is free (the second with a copy of the evaluator);
 /// the result is the one a single thread gives.
 pub(crate) fn search(
     ev: &mut Evaluator<'_>,
