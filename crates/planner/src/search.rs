@@ -68,6 +68,8 @@ enum Eval {
 #[derive(Debug, Clone)]
 pub(crate) struct SearchOutcome {
     pub(crate) best: Option<(HipParams, f64)>,
+    /// The infeasible candidate that came closest; meaningful only when `best` is `None` (then
+    /// nothing was cut, and it is the same however the threads shared the work).
     pub(crate) closest_failure: Option<Failure>,
     pub(crate) evaluations: usize,
 }
@@ -103,8 +105,9 @@ pub(crate) struct Evaluator<'a> {
     generation: u64,
     /// The stencils that cut the last pruned candidates, the latest first (no repeats).
     killers: [Option<usize>; KILLERS],
-    /// [`Evaluator::window_margin`]: the worst stencil of the last candidate evaluated in full.
-    incumbent_worst: Option<usize>,
+    /// [`Evaluator::window_margin`]: the worst stencil of the last candidate evaluated in full
+    /// (in a tuner, the incumbent's, or a near miss's).
+    last_full_worst: Option<usize>,
 }
 
 /// How many recent cutting stencils an evaluator tries first: a candidate is usually cut by
@@ -184,7 +187,7 @@ impl<'a> Evaluator<'a> {
             stamp: vec![0; m],
             generation: 0,
             killers: [None; KILLERS],
-            incumbent_worst: None,
+            last_full_worst: None,
         }
     }
 
@@ -236,7 +239,7 @@ impl<'a> Evaluator<'a> {
 
     fn evaluate(&mut self, p: &HipParams, bound: f64, check_first: Option<usize>) -> Eval {
         let hip = SteadyHip::new(self.spec, p);
-        match self.evaluate_hip(&hip, Cut::Below(bound), check_first) {
+        match self.evaluate_hip(&hip, Cut::Below(bound), check_first, KILLERS) {
             Eval::Infeasible(mut f) => {
                 f.params = *p;
                 Eval::Infeasible(f)
@@ -245,7 +248,15 @@ impl<'a> Evaluator<'a> {
         }
     }
 
-    fn evaluate_hip(&mut self, hip: &impl HipSource, cut: Cut, check_first: Option<usize>) -> Eval {
+    /// Margin of `hip` over the window, cut by `cut`; `check_first` and the `recent` latest
+    /// cutting stencils are evaluated first.
+    fn evaluate_hip(
+        &mut self,
+        hip: &impl HipSource,
+        cut: Cut,
+        check_first: Option<usize>,
+        recent: usize,
+    ) -> Eval {
         let (bound, at_equal) = match cut {
             Cut::Below(b) => (b, false),
             Cut::NotAbove(b) => (b, true),
@@ -254,14 +265,20 @@ impl<'a> Evaluator<'a> {
         let mut min = f64::INFINITY;
         let mut worst = 0;
         // The incumbent's worst instant first, then the ones that cut the last candidates
-        // (latest first), then the contact changes, then the grid. The order changes only how
-        // soon a candidate is cut, not the result: it is cut iff its minimum is below the bound
-        // (or, with `Cut::NotAbove`, not above it). Measured on the default plan (callgrind):
+        // (latest first), then the contact changes, then the grid. For a feasible candidate
+        // the order changes only how soon it is cut, not the result: it is cut iff its minimum
+        // is below the bound (or, with `Cut::NotAbove`, not above it). For an infeasible one
+        // it decides which failure is met first; the callers use that only where the order is
+        // fixed (see `window_margin`; the search reports a failure only when nothing was
+        // feasible, so nothing was cut and no instant is remembered). Measured on the default plan (callgrind):
         // one remembered killer 53.8 M instructions in the search, two 51.7 M, four 43.9 M,
         // six to sixteen 43.3–43.5 M.
         let mut first = [None; KILLERS + 1];
         first[0] = check_first;
-        for (slot, k) in first[1..].iter_mut().zip(self.killers) {
+        for (slot, k) in first[1..]
+            .iter_mut()
+            .zip(&self.killers[..recent.min(KILLERS)])
+        {
             *slot = k.filter(|&k| Some(k) != check_first);
         }
         let tried_first = |s: usize| first.contains(&Some(s));
@@ -710,9 +727,9 @@ const MAX_PASSES: usize = 2;
 
 /// Tunes free knot values `v` (each with its initial step, kept inside `bounds`) by
 /// coordinate search with halving steps, maximising `objective` (the minimum margin of a
-/// phase; `None` = cut, not above the bound: only a strict improvement is taken, so an
-/// objective may stop as soon as a candidate cannot be one). Returns the best values and
-/// objective.
+/// phase; `None` = cut: only a strict improvement is taken, so an objective may stop as soon
+/// as a candidate cannot be one, and a `Some` need not be above the bound). Returns the best
+/// values and objective.
 pub(crate) fn tune<const N: usize>(
     mut v: [f64; N],
     mut step: [f64; N],
@@ -756,13 +773,26 @@ impl Evaluator<'_> {
     /// Minimum margin of a whole-walk hip over the window; `None` if cut by `cut`. An
     /// infeasible hip scores `−1 − excess` (below any feasible margin), so that a tuner
     /// started from an infeasible point climbs toward feasibility.
+    ///
+    /// The score depends on which failing instant is met first, and it is compared only while
+    /// the bound is itself an infeasible score (≤ −1): then the instants are taken in their
+    /// fixed order (contact changes, then the grid), so the score depends on the candidate
+    /// alone, not on what this evaluator saw before (for the search's evaluator, which
+    /// [`refine_mid_knot`] reuses, that depends on the threads). Above it, an infeasible
+    /// candidate is cut whatever it scores, and the last full evaluation's worst instant and
+    /// the four latest cutting ones go first.
     pub(crate) fn window_margin(&mut self, hip: &impl HipSource, cut: Cut) -> Option<f64> {
         let bound = match cut {
             Cut::Below(b) | Cut::NotAbove(b) => b,
         };
-        match self.evaluate_hip(hip, cut, self.incumbent_worst) {
+        let (check_first, recent) = if bound > -1.0 {
+            (self.last_full_worst, KILLERS)
+        } else {
+            (None, 0)
+        };
+        match self.evaluate_hip(hip, cut, check_first, recent) {
             Eval::Feasible { margin, worst } => {
-                self.incumbent_worst = Some(worst);
+                self.last_full_worst = Some(worst);
                 Some(margin)
             }
             Eval::Pruned => None,

@@ -531,8 +531,9 @@ fn planning_is_deterministic() {
 
 /// A reused scratch keeps the last sample's bodies and reuses those at the same instant to the
 /// bit: the samples must be exactly those of a fresh scratch, at the 1 kHz ticks (where the
-/// reuse happens), at rest before the start and after the end, backwards in time, and when one
-/// scratch alternates between two plans (the cache must not hand one plan's bodies to the other).
+/// reuse happens), at rest before the start and after the end, backwards in time, when one
+/// scratch alternates between two plans (the cache must not hand one plan's bodies to the other)
+/// and between a plan and its clone (which may).
 #[test]
 fn a_reused_sample_scratch_gives_the_samples_of_a_fresh_one() {
     let a = default_plan();
@@ -564,5 +565,11 @@ fn a_reused_sample_scratch_gives_the_samples_of_a_fresh_one() {
     for (n, &t) in times.iter().enumerate() {
         let p = if n % 2 == 0 { a } else { &b };
         assert_eq!(into(p, t), fresh(p, t), "alternating, t = {t}");
+    }
+    // A clone is the same plan: it may take over the bodies of the original's last sample.
+    let c = a.clone();
+    for (n, &t) in times.iter().enumerate() {
+        let p = if n % 2 == 0 { a } else { &c };
+        assert_eq!(into(p, t), fresh(a, t), "original and clone, t = {t}");
     }
 }
