@@ -1,6 +1,6 @@
-//! The streaming MCAP writer: channels are declared once, then every tick is encoded into one
-//! reused buffer and handed to the `mcap` crate's chunked writer, which runs on its own thread
-//! ([`super::sink`]).
+//! The streaming MCAP writer: channels are declared once, then every tick is checked and
+//! copied by the [`Recorder`] and encoded by its [`Core`] into one reused buffer and the `mcap`
+//! crate's chunked writer, on a thread of their own ([`super::sink`]).
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -24,12 +24,25 @@ const MAX_SIM_TIME_S: f64 = 1e9;
 /// channels of [`Topic`], stamped with sim time.
 ///
 /// Memory is flat in the length of the run: the `mcap` writer holds at most one chunk, and the
-/// recorder encodes into buffers it reuses, so a tick allocates nothing once the buffers have
-/// grown. The `mcap` writer (chunks, lz4, CRCs, I/O) runs on a thread of its own, fed in
-/// order; output depends only on the inputs (no clock, no hash order): the same calls give the
-/// same bytes.
+/// recorder copies and encodes into buffers it reuses, so a tick allocates nothing once the
+/// buffers have grown. The encoder and the `mcap` writer (CDR, chunks, lz4, CRCs, I/O) run on a
+/// thread of their own, fed in order; output depends only on the inputs (no clock, no hash
+/// order): the same calls give the same bytes.
 pub struct Recorder<W: Write + Seek + Send + 'static> {
     sink: Sink<W>,
+    /// Links of the model (every tick must give a pose for each).
+    link_count: usize,
+    epoch_offset_ns: u64,
+    /// Sim time of the last tick and of the last event, ns (each stream must not go back).
+    last_tick_ns: u64,
+    last_event_ns: u64,
+    ticks: u64,
+}
+
+/// The encoder behind a [`Recorder`], on the log's writer thread: channels, sequence numbers,
+/// rates and the reused buffers, writing straight into the `mcap` writer.
+pub(crate) struct Core<W: Write + Seek> {
+    out: mcap::Writer<W>,
     /// MCAP channel id per topic, indexed like [`Topic::ALL`].
     channel: [u16; Topic::COUNT],
     /// Next message sequence number per topic.
@@ -59,13 +72,12 @@ pub struct Recorder<W: Write + Seek + Send + 'static> {
     /// Sim time of the last event, ns (events must not go back in time; they may be earlier
     /// than the last tick, e.g. a fall detected after the fact).
     last_event_ns: u64,
-    ticks: u64,
 }
 
 impl<W: Write + Seek + Send + 'static> std::fmt::Debug for Recorder<W> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Recorder")
-            .field("links", &self.link_parent.len())
+            .field("links", &self.link_count)
             .field("ticks", &self.ticks)
             .field("last_tick_s", &(self.last_tick_ns as f64 * 1e-9))
             .finish_non_exhaustive()
@@ -74,8 +86,141 @@ impl<W: Write + Seek + Send + 'static> std::fmt::Debug for Recorder<W> {
 
 impl<W: Write + Seek + Send + 'static> Recorder<W> {
     /// Starts a log on `writer`: writes the header, schemas and channels, and the URDF on
-    /// `/robot_description` at sim time 0.
+    /// `/robot_description` at sim time 0, then hands the encoder to the writer thread.
     pub fn new(writer: W, model: &RobotModel, opts: RecorderOptions) -> Result<Self, LogError> {
+        let core = Core::new(writer, model, opts)?;
+        let epoch_offset_ns = core.epoch_offset_ns;
+        Ok(Recorder {
+            sink: Sink::new(core)?,
+            link_count: model.links.len(),
+            epoch_offset_ns,
+            last_tick_ns: 0,
+            last_event_ns: 0,
+            ticks: 0,
+        })
+    }
+
+    /// Number of ticks written so far.
+    pub fn ticks(&self) -> u64 {
+        self.ticks
+    }
+
+    /// Logs one tick: `/tf` (at the tf rate), joint states measured and planned, ZMPs, the
+    /// centre of mass, contact wrenches, margins, and at the viz rate `/viz/zmp` and the support
+    /// polygons. Absent measured values (`None`) are not written. The tick is checked here
+    /// (errors name it) and copied; the writer thread encodes it.
+    pub fn tick(&mut self, tick: &LogTick<'_>) -> Result<(), LogError> {
+        check_links(tick, self.link_count)?;
+        let (ns, _) = stamp(self.epoch_offset_ns, tick.t, self.last_tick_ns)?;
+        self.last_tick_ns = ns;
+        self.sink.tick(tick)?;
+        self.ticks += 1;
+        Ok(())
+    }
+
+    /// Logs an event on `/events` at sim time `t`. Events must come in time order among
+    /// themselves; they may lie before the last tick (a fall found after the fact).
+    pub fn event(&mut self, t: f64, ev: &LogEvent) -> Result<(), LogError> {
+        check_event(t, ev)?;
+        let (ns, _) = stamp(self.epoch_offset_ns, t, self.last_event_ns)?;
+        self.last_event_ns = ns;
+        self.sink.event(t, ev)
+    }
+
+    /// Attaches a file to the log (for example the scenario TOML a run was made from), with
+    /// sim time `t` as its log and creation time. Attachments sit between chunks, so write
+    /// them at the start or the end of a run.
+    pub fn attach(
+        &mut self,
+        t: f64,
+        name: &str,
+        media_type: &str,
+        data: &[u8],
+    ) -> Result<(), LogError> {
+        let (ns, _) = stamp(self.epoch_offset_ns, t, 0)?;
+        let time = self.epoch_offset_ns + ns;
+        self.sink.attachment(time, name, media_type, data)
+    }
+
+    /// Writes a metadata record: named string pairs (for example the gaitlab version and the
+    /// scenario name). `BTreeMap` keeps the output order deterministic.
+    pub fn metadata(
+        &mut self,
+        name: &str,
+        entries: &BTreeMap<String, String>,
+    ) -> Result<(), LogError> {
+        self.sink.metadata(mcap::records::Metadata {
+            name: name.to_string(),
+            metadata: entries.clone(),
+        })
+    }
+
+    /// Writes the summary section and footer and returns the underlying writer (flush it if
+    /// it buffers).
+    pub fn finish(self) -> Result<W, LogError> {
+        self.sink.finish()?.finish()
+    }
+}
+
+/// A tick must carry one pose per link.
+fn check_links(tick: &LogTick<'_>, links: usize) -> Result<(), LogError> {
+    if tick.world_from_link.len() != links {
+        return Err(LogError::LinkCount {
+            t_s: tick.t,
+            expected: links,
+            got: tick.world_from_link.len(),
+        });
+    }
+    Ok(())
+}
+
+/// A saturation event must name a joint.
+fn check_event(t: f64, ev: &LogEvent) -> Result<(), LogError> {
+    if let LogEvent::Saturation { joint, .. } = ev {
+        if *joint >= NUM_JOINTS {
+            return Err(LogError::JointIndex {
+                t_s: t,
+                joint: *joint,
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Checks sim time `t` against the previous time `previous_ns` of its stream; returns its sim
+/// ns and its stamp (`epoch_offset_ns` + sim time).
+fn stamp(epoch_offset_ns: u64, t: f64, previous_ns: u64) -> Result<(u64, Stamp), LogError> {
+    if !(0.0..=MAX_SIM_TIME_S).contains(&t) {
+        return Err(LogError::BadTime {
+            t_s: t,
+            reason: "sim time must be finite and in [0, 1e9] s",
+        });
+    }
+    let ns = (t * 1e9).round() as u64;
+    if ns < previous_ns {
+        return Err(LogError::TimeBackwards {
+            t_s: t,
+            previous_s: previous_ns as f64 * 1e-9,
+        });
+    }
+    let stamp = epoch_offset_ns
+        .checked_add(ns)
+        .and_then(Stamp::from_ns)
+        .ok_or(LogError::BadTime {
+            t_s: t,
+            reason: "epoch offset + sim time exceeds the int32 seconds of a ROS 2 stamp",
+        })?;
+    Ok((ns, stamp))
+}
+
+impl<W: Write + Seek> Core<W> {
+    /// Writes the header, schemas and channels, and the URDF on `/robot_description` at sim
+    /// time 0.
+    pub(crate) fn new(
+        writer: W,
+        model: &RobotModel,
+        opts: RecorderOptions,
+    ) -> Result<Self, LogError> {
         let tf_period_ns = opts
             .tf_rate_hz
             .map(|r| period_ns("tf_rate_hz", r))
@@ -132,8 +277,8 @@ impl<W: Write + Seek + Send + 'static> Recorder<W> {
         let foot_frame = Side::BOTH.map(|s| model.links[model.feet[s.index()]].name.clone());
         let effort_limit = std::array::from_fn(|i| model.actuated_joint(i).effort);
 
-        let mut rec = Recorder {
-            sink: Sink::new(mcap)?,
+        let mut rec = Core {
+            out: mcap,
             channel,
             sequence: [0; Topic::COUNT],
             cdr: CdrWriter::with_capacity(model.urdf.len() + 16),
@@ -151,30 +296,16 @@ impl<W: Write + Seek + Send + 'static> Recorder<W> {
             next_viz_ns: 0,
             last_tick_ns: 0,
             last_event_ns: 0,
-            ticks: 0,
         };
         encode::string(&mut rec.cdr, &model.urdf);
         rec.write(Topic::RobotDescription, 0)?;
         Ok(rec)
     }
 
-    /// Number of ticks written so far.
-    pub fn ticks(&self) -> u64 {
-        self.ticks
-    }
-
-    /// Logs one tick: `/tf` (at the tf rate), joint states measured and planned, ZMPs, the
-    /// centre of mass, contact wrenches, margins, and at the viz rate `/viz/zmp` and the support polygons.
-    /// Absent measured values (`None`) are not written.
-    pub fn tick(&mut self, tick: &LogTick<'_>) -> Result<(), LogError> {
-        if tick.world_from_link.len() != self.link_parent.len() {
-            return Err(LogError::LinkCount {
-                t_s: tick.t,
-                expected: self.link_parent.len(),
-                got: tick.world_from_link.len(),
-            });
-        }
-        let (ns, stamp) = self.stamp(tick.t, self.last_tick_ns)?;
+    /// Encodes and writes one tick ([`Recorder::tick`]).
+    pub(crate) fn tick(&mut self, tick: &LogTick<'_>) -> Result<(), LogError> {
+        check_links(tick, self.link_parent.len())?;
+        let (ns, stamp) = stamp(self.epoch_offset_ns, tick.t, self.last_tick_ns)?;
         self.last_tick_ns = ns;
 
         let tf_due = match self.tf_period_ns {
@@ -260,22 +391,13 @@ impl<W: Write + Seek + Send + 'static> Recorder<W> {
             );
             self.write(Topic::SupportPolygonPlanned, ns)?;
         }
-        self.ticks += 1;
         Ok(())
     }
 
-    /// Logs an event on `/events` at sim time `t`. Events must come in time order among
-    /// themselves; they may lie before the last tick (a fall found after the fact).
-    pub fn event(&mut self, t: f64, ev: &LogEvent) -> Result<(), LogError> {
-        if let LogEvent::Saturation { joint, .. } = ev {
-            if *joint >= NUM_JOINTS {
-                return Err(LogError::JointIndex {
-                    t_s: t,
-                    joint: *joint,
-                });
-            }
-        }
-        let (ns, stamp) = self.stamp(t, self.last_event_ns)?;
+    /// Encodes and writes one event ([`Recorder::event`]).
+    pub(crate) fn event(&mut self, t: f64, ev: &LogEvent) -> Result<(), LogError> {
+        check_event(t, ev)?;
+        let (ns, stamp) = stamp(self.epoch_offset_ns, t, self.last_event_ns)?;
         self.last_event_ns = ns;
         self.text.clear();
         let (level, name) = match ev {
@@ -316,68 +438,34 @@ impl<W: Write + Seek + Send + 'static> Recorder<W> {
         self.write(Topic::Events, ns)
     }
 
-    /// Attaches a file to the log (for example the scenario TOML a run was made from), with
-    /// sim time `t` as its log and creation time. Attachments sit between chunks, so write
-    /// them at the start or the end of a run.
-    pub fn attach(
+    /// Writes an attachment at epoch time `time` ns ([`Recorder::attach`]).
+    pub(crate) fn attach(
         &mut self,
-        t: f64,
-        name: &str,
-        media_type: &str,
-        data: &[u8],
+        time: u64,
+        name: String,
+        media_type: String,
+        data: Vec<u8>,
     ) -> Result<(), LogError> {
-        let (ns, _) = self.stamp(t, 0)?;
-        let time = self.epoch_offset_ns + ns;
-        self.sink.attachment(time, name, media_type, data)
+        self.out.attach(&mcap::Attachment {
+            log_time: time,
+            create_time: time,
+            name,
+            media_type,
+            data: std::borrow::Cow::Owned(data),
+        })?;
+        Ok(())
     }
 
-    /// Writes a metadata record: named string pairs (for example the gaitlab version and the
-    /// scenario name). `BTreeMap` keeps the output order deterministic.
-    pub fn metadata(
-        &mut self,
-        name: &str,
-        entries: &BTreeMap<String, String>,
-    ) -> Result<(), LogError> {
-        self.sink.metadata(mcap::records::Metadata {
-            name: name.to_string(),
-            metadata: entries.clone(),
-        })
+    /// Writes a metadata record ([`Recorder::metadata`]).
+    pub(crate) fn metadata(&mut self, m: &mcap::records::Metadata) -> Result<(), LogError> {
+        self.out.write_metadata(m)?;
+        Ok(())
     }
 
-    /// Writes the summary section and footer and returns the underlying writer (flush it if
-    /// it buffers).
-    pub fn finish(self) -> Result<W, LogError> {
-        let Recorder { sink, .. } = self;
-        let mut mcap = sink.finish()?;
-        mcap.finish()?;
-        Ok(mcap.into_inner())
-    }
-
-    /// Checks sim time `t` against the previous time `previous_ns` of its stream; returns its
-    /// sim ns and epoch stamp.
-    fn stamp(&self, t: f64, previous_ns: u64) -> Result<(u64, Stamp), LogError> {
-        if !(0.0..=MAX_SIM_TIME_S).contains(&t) {
-            return Err(LogError::BadTime {
-                t_s: t,
-                reason: "sim time must be finite and in [0, 1e9] s",
-            });
-        }
-        let ns = (t * 1e9).round() as u64;
-        if ns < previous_ns {
-            return Err(LogError::TimeBackwards {
-                t_s: t,
-                previous_s: previous_ns as f64 * 1e-9,
-            });
-        }
-        let stamp = self
-            .epoch_offset_ns
-            .checked_add(ns)
-            .and_then(Stamp::from_ns)
-            .ok_or(LogError::BadTime {
-                t_s: t,
-                reason: "epoch offset + sim time exceeds the int32 seconds of a ROS 2 stamp",
-            })?;
-        Ok((ns, stamp))
+    /// Writes the summary section and footer and returns the underlying writer.
+    pub(crate) fn finish(mut self) -> Result<W, LogError> {
+        self.out.finish()?;
+        Ok(self.out.into_inner())
     }
 
     /// Writes the encoded buffer on `topic` at sim time `ns`.
@@ -391,7 +479,8 @@ impl<W: Write + Seek + Send + 'static> Recorder<W> {
             publish_time: time,
         };
         self.sequence[i] = self.sequence[i].wrapping_add(1);
-        self.sink.message(header, self.cdr.bytes())
+        self.out.write_to_known_channel(&header, self.cdr.bytes())?;
+        Ok(())
     }
 }
 
@@ -434,6 +523,115 @@ fn due(ns: u64, period: u64, next: &mut u64) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The recorder hands its calls to the encoder on the writer thread in their order: the
+    /// file is the one the encoder writes alone, byte for byte (more ticks than a batch, events
+    /// between ticks and one earlier than the last tick, metadata and an attachment).
+    #[test]
+    fn the_writer_thread_writes_what_the_encoder_writes() {
+        let model = RobotModel::default_biped();
+        let poly = [[0.0, 0.0], [0.2, 0.0], [0.2, 0.1], [0.0, 0.1]];
+        let mut meta = BTreeMap::new();
+        meta.insert("scenario".to_string(), "test".to_string());
+        let threaded = {
+            let mut rec = Recorder::new(
+                std::io::Cursor::new(Vec::new()),
+                &model,
+                RecorderOptions::default(),
+            )
+            .expect("recorder");
+            feed(&model, &poly, |t, tick, ev| {
+                match tick {
+                    Some(tick) => rec.tick(tick),
+                    None => rec.event(t, ev.expect("event")),
+                }
+                .expect("logged")
+            });
+            rec.metadata("run", &meta).expect("metadata");
+            rec.attach(0.5, "a.toml", "text/plain", b"x = 1")
+                .expect("attach");
+            rec.finish().expect("finished").into_inner()
+        };
+        let alone = {
+            let mut core = Core::new(
+                std::io::Cursor::new(Vec::new()),
+                &model,
+                RecorderOptions::default(),
+            )
+            .expect("encoder");
+            feed(&model, &poly, |t, tick, ev| {
+                match tick {
+                    Some(tick) => core.tick(tick),
+                    None => core.event(t, ev.expect("event")),
+                }
+                .expect("logged")
+            });
+            core.metadata(&mcap::records::Metadata {
+                name: "run".into(),
+                metadata: meta.clone(),
+            })
+            .expect("metadata");
+            core.attach(
+                500_000_000,
+                "a.toml".into(),
+                "text/plain".into(),
+                b"x = 1".to_vec(),
+            )
+            .expect("attach");
+            core.finish().expect("finished").into_inner()
+        };
+        assert!(threaded.len() > 20_000, "{} bytes", threaded.len());
+        assert!(
+            threaded == alone,
+            "{} vs {} bytes",
+            threaded.len(),
+            alone.len()
+        );
+    }
+
+    /// 300 ticks of a moving biped at 1 kHz, an event every 50 ticks and one late.
+    fn feed(
+        model: &RobotModel,
+        poly: &[[f64; 2]],
+        mut log: impl FnMut(f64, Option<&LogTick<'_>>, Option<&LogEvent>),
+    ) {
+        for k in 0..300usize {
+            let t = k as f64 * 1e-3;
+            let q = std::array::from_fn(|i| 0.1 * (t * 7.0 + i as f64).sin());
+            let qd = std::array::from_fn(|i| 0.7 * (t * 7.0 + i as f64).cos());
+            let tau = std::array::from_fn(|i| 10.0 * (t * 3.0 + i as f64).sin());
+            let poses = model.forward_kinematics(&Isometry3::translation(0.3 * t, 0.0, 0.7), &q);
+            let z = Vector3::new(0.3 * t, 0.01, 0.0);
+            let tick = LogTick {
+                t,
+                world_from_link: &poses,
+                q: &q,
+                qd: &qd,
+                tau: &tau,
+                q_planned: &q,
+                qd_planned: &qd,
+                zmp_measured: (k % 7 != 0).then_some(z),
+                zmp_planned: z,
+                foot_wrench_in_foot: [(Vector3::new(1.0, 2.0, 300.0 + t), Vector3::zeros()); 2],
+                support_polygon_measured: if k % 5 == 0 { &[] } else { poly },
+                support_polygon_planned: poly,
+                margin_measured: (k % 7 != 0).then_some(0.02),
+                margin_planned: 0.03,
+            };
+            log(t, Some(&tick), None);
+            if k % 50 == 49 {
+                let ev = LogEvent::Phase {
+                    step: k / 50,
+                    phase: SupportPhase::Double,
+                };
+                log(t, None, Some(&ev));
+            }
+            if k == 220 {
+                // After the last event (0.199 s), before this tick.
+                log(0.21, None, Some(&LogEvent::Info("late".into())));
+            }
+        }
+    }
 
     #[test]
     fn decimation_keeps_one_tick_per_period() {
