@@ -100,7 +100,7 @@ impl<W: Write + Seek + Send + 'static> Recorder<W> {
         })
     }
 
-    /// Number of ticks written so far.
+    /// Number of ticks accepted so far (checked and queued for the writer thread).
     pub fn ticks(&self) -> u64 {
         self.ticks
     }
@@ -524,22 +524,30 @@ fn due(ns: u64, period: u64, next: &mut u64) -> bool {
 mod tests {
     use super::*;
 
+    /// A non-zero epoch, so that the recorder's own time arithmetic (attachments) shows.
+    const EPOCH: u64 = 1_700_000_000_000_000_000;
+
+    fn opts() -> RecorderOptions {
+        RecorderOptions {
+            epoch_offset_ns: EPOCH,
+            ..RecorderOptions::default()
+        }
+    }
+
     /// The recorder hands its calls to the encoder on the writer thread in their order: the
-    /// file is the one the encoder writes alone, byte for byte (more ticks than a batch, events
-    /// between ticks and one earlier than the last tick, metadata and an attachment).
+    /// file is the one the encoder writes alone, byte for byte (more ticks than a batch, every
+    /// field with its own numbers, events between ticks and one earlier than the last tick, an
+    /// attachment after queued ticks, then an event and metadata).
     #[test]
     fn the_writer_thread_writes_what_the_encoder_writes() {
         let model = RobotModel::default_biped();
         let poly = [[0.0, 0.0], [0.2, 0.0], [0.2, 0.1], [0.0, 0.1]];
         let mut meta = BTreeMap::new();
         meta.insert("scenario".to_string(), "test".to_string());
+        let end = LogEvent::Info("end".into());
         let threaded = {
-            let mut rec = Recorder::new(
-                std::io::Cursor::new(Vec::new()),
-                &model,
-                RecorderOptions::default(),
-            )
-            .expect("recorder");
+            let mut rec =
+                Recorder::new(std::io::Cursor::new(Vec::new()), &model, opts()).expect("recorder");
             feed(&model, &poly, |t, tick, ev| {
                 match tick {
                     Some(tick) => rec.tick(tick),
@@ -547,18 +555,15 @@ mod tests {
                 }
                 .expect("logged")
             });
-            rec.metadata("run", &meta).expect("metadata");
             rec.attach(0.5, "a.toml", "text/plain", b"x = 1")
                 .expect("attach");
+            rec.event(0.3, &end).expect("event");
+            rec.metadata("run", &meta).expect("metadata");
             rec.finish().expect("finished").into_inner()
         };
         let alone = {
-            let mut core = Core::new(
-                std::io::Cursor::new(Vec::new()),
-                &model,
-                RecorderOptions::default(),
-            )
-            .expect("encoder");
+            let mut core =
+                Core::new(std::io::Cursor::new(Vec::new()), &model, opts()).expect("encoder");
             feed(&model, &poly, |t, tick, ev| {
                 match tick {
                     Some(tick) => core.tick(tick),
@@ -566,18 +571,16 @@ mod tests {
                 }
                 .expect("logged")
             });
-            core.metadata(&mcap::records::Metadata {
+            let time = EPOCH + 500_000_000;
+            let (name, media) = ("a.toml".to_string(), "text/plain".to_string());
+            core.attach(time, name, media, b"x = 1".to_vec())
+                .expect("attach");
+            core.event(0.3, &end).expect("event");
+            let m = mcap::records::Metadata {
                 name: "run".into(),
                 metadata: meta.clone(),
-            })
-            .expect("metadata");
-            core.attach(
-                500_000_000,
-                "a.toml".into(),
-                "text/plain".into(),
-                b"x = 1".to_vec(),
-            )
-            .expect("attach");
+            };
+            core.metadata(&m).expect("metadata");
             core.finish().expect("finished").into_inner()
         };
         assert!(threaded.len() > 20_000, "{} bytes", threaded.len());
@@ -597,26 +600,41 @@ mod tests {
     ) {
         for k in 0..300usize {
             let t = k as f64 * 1e-3;
-            let q = std::array::from_fn(|i| 0.1 * (t * 7.0 + i as f64).sin());
-            let qd = std::array::from_fn(|i| 0.7 * (t * 7.0 + i as f64).cos());
-            let tau = std::array::from_fn(|i| 10.0 * (t * 3.0 + i as f64).sin());
+            // Every field its own numbers, so that a field copied into another's place shows.
+            let wave = |a: f64, w: f64| -> [f64; NUM_JOINTS] {
+                std::array::from_fn(|i| a * (t * w + i as f64).sin())
+            };
+            let (q, qd, tau) = (wave(0.1, 7.0), wave(0.7, 5.0), wave(10.0, 3.0));
+            let (q_planned, qd_planned) = (wave(0.09, 6.0), wave(0.6, 4.0));
             let poses = model.forward_kinematics(&Isometry3::translation(0.3 * t, 0.0, 0.7), &q);
-            let z = Vector3::new(0.3 * t, 0.01, 0.0);
+            let z_planned = Vector3::new(0.3 * t, 0.01, 0.0);
+            let z_measured = Vector3::new(0.3 * t + 0.004, -0.002, 0.001);
+            let measured: Vec<[f64; 2]> = poly.iter().map(|p| [p[0] + 0.01, p[1]]).collect();
             let tick = LogTick {
                 t,
                 world_from_link: &poses,
                 q: &q,
                 qd: &qd,
                 tau: &tau,
-                q_planned: &q,
-                qd_planned: &qd,
-                zmp_measured: (k % 7 != 0).then_some(z),
-                zmp_planned: z,
-                foot_wrench_in_foot: [(Vector3::new(1.0, 2.0, 300.0 + t), Vector3::zeros()); 2],
-                support_polygon_measured: if k % 5 == 0 { &[] } else { poly },
+                q_planned: &q_planned,
+                qd_planned: &qd_planned,
+                zmp_measured: (k % 7 != 0).then_some(z_measured),
+                zmp_planned: z_planned,
+                foot_wrench_in_foot: [
+                    (
+                        Vector3::new(1.0, 2.0, 300.0 + t),
+                        Vector3::new(0.1, 0.0, 0.0),
+                    ),
+                    (
+                        Vector3::new(-1.0, 3.0, 200.0 - t),
+                        Vector3::new(0.0, 0.2, 0.0),
+                    ),
+                ],
+                // Empty on some of the 100 Hz viz ticks (k % 30 == 0), not on the others.
+                support_polygon_measured: if k % 30 == 0 { &[] } else { &measured },
                 support_polygon_planned: poly,
-                margin_measured: (k % 7 != 0).then_some(0.02),
-                margin_planned: 0.03,
+                margin_measured: (k % 7 != 0).then_some(0.02 + t),
+                margin_planned: 0.03 - t,
             };
             log(t, Some(&tick), None);
             if k % 50 == 49 {

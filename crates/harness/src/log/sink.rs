@@ -5,9 +5,10 @@
 //! inside it.
 //!
 //! The encoder receives exactly the calls it would receive without the thread, in the same
-//! order, so the bytes are the same (test `log::the_writer_thread_writes_what_the_encoder_writes`).
-//! The queue holds at most [`QUEUE`] batches of [`BATCH`] ticks, so memory stays flat and the
-//! file lags the simulation by about a tenth of a second of sim; batch buffers go back to the
+//! order, so the bytes are the same (test
+//! `log::recorder::tests::the_writer_thread_writes_what_the_encoder_writes`). The queue holds at
+//! most [`QUEUE`] batches of [`BATCH`] ticks, so memory stays flat and the file lags the
+//! simulation by a few batches (at most some 0.15 s of sim); batch buffers go back to the
 //! recorder for reuse, so a tick allocates nothing once they have grown. An error of the
 //! writer (a full disk) ends its thread and is returned by the next call that hands it work, or
 //! by [`Sink::finish`].
@@ -31,6 +32,9 @@ use super::tick::{LogEvent, LogTick};
 const BATCH: usize = 32;
 /// Batches in flight between the recorder and the writer thread.
 const QUEUE: usize = 2;
+/// Items (ticks and events) after which a batch is handed over even without [`BATCH`] ticks:
+/// events alone (a run that only reports) keep the batch bounded too.
+const MAX_ITEMS: usize = 4 * BATCH;
 
 /// A [`LogTick`]'s numbers, its slices kept as ranges into the batch's shared buffers.
 #[derive(Debug, Clone)]
@@ -197,7 +201,7 @@ impl<W: Write + Seek + Send + 'static> Sink<W> {
     /// Queues a copy of one tick; hands the batch over when it is full.
     pub(crate) fn tick(&mut self, tick: &LogTick<'_>) -> Result<(), LogError> {
         self.batch.push_tick(tick);
-        if self.batch.ticks >= BATCH {
+        if self.batch.ticks >= BATCH || self.batch.items.len() >= MAX_ITEMS {
             self.flush()?;
         }
         Ok(())
@@ -206,6 +210,9 @@ impl<W: Write + Seek + Send + 'static> Sink<W> {
     /// Queues an event after the ticks before it.
     pub(crate) fn event(&mut self, t: f64, ev: &LogEvent) -> Result<(), LogError> {
         self.batch.items.push(Item::Event(t, ev.clone()));
+        if self.batch.items.len() >= MAX_ITEMS {
+            self.flush()?;
+        }
         Ok(())
     }
 
@@ -280,9 +287,11 @@ impl<W: Write + Seek + Send + 'static> Sink<W> {
 }
 
 impl<W: Write + Seek + Send + 'static> Drop for Sink<W> {
-    /// A recorder dropped without `finish` (an error elsewhere) stops its thread: the queue is
-    /// closed, the thread writes what it holds and ends.
+    /// A recorder dropped without `finish` (an error elsewhere) stops its thread: the batch
+    /// being filled is handed over, the queue closed, and the thread writes what it holds and
+    /// ends (the file is then finished by the `mcap` writer's own drop).
     fn drop(&mut self) {
+        let _ = self.flush();
         self.work = None;
         if let Some(t) = self.thread.take() {
             let _ = t.join();
