@@ -57,6 +57,22 @@ pub(crate) enum Cut {
     NotAbove(f64),
 }
 
+impl Cut {
+    fn bound(self) -> f64 {
+        match self {
+            Cut::Below(b) | Cut::NotAbove(b) => b,
+        }
+    }
+
+    /// Whether a running minimum `min` cuts the candidate.
+    fn cuts(self, min: f64) -> bool {
+        match self {
+            Cut::Below(b) => min < b,
+            Cut::NotAbove(b) => min <= b,
+        }
+    }
+}
+
 #[derive(Debug)]
 enum Eval {
     Feasible { margin: f64, worst: usize },
@@ -257,10 +273,6 @@ impl<'a> Evaluator<'a> {
         check_first: Option<usize>,
         recent: usize,
     ) -> Eval {
-        let (bound, at_equal) = match cut {
-            Cut::Below(b) => (b, false),
-            Cut::NotAbove(b) => (b, true),
-        };
         self.generation += 1;
         let mut min = f64::INFINITY;
         let mut worst = 0;
@@ -295,7 +307,7 @@ impl<'a> Evaluator<'a> {
                 min = m;
                 worst = s;
             }
-            if min < bound || (at_equal && min == bound) {
+            if cut.cuts(min) {
                 // Move to the front (dropping the oldest if `s` is new).
                 let at = self
                     .killers
@@ -782,9 +794,7 @@ impl Evaluator<'_> {
     /// candidate is cut whatever it scores, and the last full evaluation's worst instant and
     /// the four latest cutting ones go first.
     pub(crate) fn window_margin(&mut self, hip: &impl HipSource, cut: Cut) -> Option<f64> {
-        let bound = match cut {
-            Cut::Below(b) | Cut::NotAbove(b) => b,
-        };
+        let bound = cut.bound();
         let (check_first, recent) = if bound > -1.0 {
             (self.last_full_worst, KILLERS)
         } else {
