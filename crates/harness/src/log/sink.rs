@@ -27,8 +27,10 @@ use super::error::LogError;
 use super::recorder::Core;
 use super::tick::{LogEvent, LogTick};
 
-/// Ticks per batch (32 ms of the default log, some 85 kB once encoded; the copies are about
-/// 1.3 kB a tick). Each hand-over may wake the sleeping writer, a system call of a few µs.
+/// Ticks per batch: 32 ms of the default log, some 88 kB once encoded (32.4 MB over 11 800
+/// ticks, docs/performance.md round four); a copied tick is about 1.6 kB (712 bytes of fixed
+/// fields, clippy's size of `Item`, plus the shipped biped's 13 poses of 56 bytes and the
+/// polygons' points). Each hand-over may wake the sleeping writer, a system call of a few µs.
 const BATCH: usize = 32;
 /// Batches in flight between the recorder and the writer thread.
 const QUEUE: usize = 2;
