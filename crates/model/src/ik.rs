@@ -6,7 +6,7 @@
 //! 2014), §2.5.3: the ankle-to-hip vector in the foot frame gives the knee by the law of
 //! cosines and the two ankle angles by its direction; the hip rotation is what remains.
 
-use nalgebra::{Isometry3, Rotation3, Vector3};
+use nalgebra::{Isometry3, Matrix3, Rotation3, Vector3};
 
 use crate::error::IkError;
 use crate::robot::{JOINT_NAMES, LegJoint, NUM_JOINTS, RobotModel, Side};
@@ -29,6 +29,47 @@ impl LegGeometry {
     }
 }
 
+/// One leg's closed-form solution and its link frames in the trunk frame, indexed like the
+/// joints `[hip_yaw, hip_roll, hip_pitch, knee, ankle_pitch, ankle_roll]`: `rot[k]` and
+/// `origin[k]` are the rotation and origin of the child link of joint `k`.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct LegFrames {
+    /// Joint angles, rad (those of [`RobotModel::leg_ik_unlimited`], to the bit).
+    pub q: [f64; 6],
+    /// `trunk_from_link` rotations.
+    pub rot: [Matrix3<f64>; 6],
+    /// Link origins in the trunk frame, m.
+    pub origin: [Vector3<f64>; 6],
+}
+
+/// The closed form's angles and the rotations it forms on the way.
+struct ClosedForm {
+    q: [f64; 6],
+    trunk_from_foot: Rotation3<f64>,
+    trunk_from_ankle_pitch: Rotation3<f64>,
+    trunk_from_thigh: Rotation3<f64>,
+    /// cos and sin of the knee angle (the clamped cosine the angle is taken from, and the sine
+    /// the ankle's α is computed with).
+    knee_cos_sin: (f64, f64),
+}
+
+/// `(x, y) / |(x, y)|`: cos and sin of `atan2(y, x)` (1, 0 at the origin, as atan2 gives 0);
+/// `x`, `y` are entries of a rotation matrix (no overflow to guard against).
+fn unit(x: f64, y: f64) -> (f64, f64) {
+    let h = (x * x + y * y).sqrt();
+    if h == 0.0 { (1.0, 0.0) } else { (x / h, y / h) }
+}
+
+/// Rotation about y by the angle of cosine `c` and sine `s`.
+fn rot_y(c: f64, s: f64) -> Matrix3<f64> {
+    Matrix3::new(c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c)
+}
+
+/// Rotation about z by the angle of cosine `c` and sine `s`.
+fn rot_z(c: f64, s: f64) -> Matrix3<f64> {
+    Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
+}
+
 /// Tolerance on joint limits, rad.
 const LIMIT_TOL: f64 = 1e-9;
 
@@ -41,6 +82,12 @@ impl RobotModel {
         trunk_from_foot: &Isometry3<f64>,
     ) -> Result<[f64; 6], IkError> {
         let q = self.leg_ik_unlimited(side, trunk_from_foot)?;
+        self.check_leg_limits(side, &q)?;
+        Ok(q)
+    }
+
+    /// The joint-limit check of [`RobotModel::leg_ik`] on one leg's angles.
+    pub fn check_leg_limits(&self, side: Side, q: &[f64; 6]) -> Result<(), IkError> {
         for (k, &angle) in q.iter().enumerate() {
             let i = side.index() * 6 + k;
             let j = self.actuated_joint(i);
@@ -53,7 +100,7 @@ impl RobotModel {
                 });
             }
         }
-        Ok(q)
+        Ok(())
     }
 
     /// As [`RobotModel::leg_ik`] without the joint-limit check (reach is still checked).
@@ -62,6 +109,17 @@ impl RobotModel {
         side: Side,
         trunk_from_foot: &Isometry3<f64>,
     ) -> Result<[f64; 6], IkError> {
+        self.leg_closed_form(side, trunk_from_foot).map(|c| c.q)
+    }
+
+    /// The closed form: the angles, and the rotations it forms on the way (inlined, so a caller
+    /// that takes only the angles computes only what they need).
+    #[inline(always)]
+    fn leg_closed_form(
+        &self,
+        side: Side,
+        trunk_from_foot: &Isometry3<f64>,
+    ) -> Result<ClosedForm, IkError> {
         let leg = &self.legs[side.index()];
         let (a, b) = (leg.thigh, leg.shin);
         let r7 = trunk_from_foot.rotation.to_rotation_matrix();
@@ -85,23 +143,94 @@ impl RobotModel {
         }
         let c5 = ((c * c - a * a - b * b) / (2.0 * a * b)).clamp(-1.0, 1.0);
         let knee = c5.acos();
-        let alpha = (a * (std::f64::consts::PI - knee).sin() / c)
-            .clamp(-1.0, 1.0)
-            .asin();
+        let sin_knee = (std::f64::consts::PI - knee).sin();
+        let alpha = (a * sin_knee / c).clamp(-1.0, 1.0).asin();
         // With the hip on the −z side of the foot frame (a foot pitched past the vertical of
         // the leg, e.g. a steep toe-off), the ankle pitch takes the other branch below and the
         // roll stays small: sign(r_z) on both keeps them consistent.
         let s = if r.z < 0.0 { -1.0 } else { 1.0 };
         let ankle_roll = (s * r.y).atan2(s * r.z);
         let ankle_pitch = -r.x.atan2(s * (r.y * r.y + r.z * r.z).sqrt()) - alpha;
-        let rot = r7
-            * Rotation3::from_axis_angle(&Vector3::x_axis(), ankle_roll).inverse()
+        let trunk_from_ankle_pitch =
+            r7 * Rotation3::from_axis_angle(&Vector3::x_axis(), ankle_roll).inverse();
+        let rot = trunk_from_ankle_pitch
             * Rotation3::from_axis_angle(&Vector3::y_axis(), knee + ankle_pitch).inverse();
         let m = rot.matrix();
         let yaw = (-m[(0, 1)]).atan2(m[(1, 1)]);
         let roll = m[(2, 1)].atan2(-m[(0, 1)] * yaw.sin() + m[(1, 1)] * yaw.cos());
         let pitch = (-m[(2, 0)]).atan2(m[(2, 2)]);
-        Ok([yaw, roll, pitch, knee, ankle_pitch, ankle_roll])
+        Ok(ClosedForm {
+            q: [yaw, roll, pitch, knee, ankle_pitch, ankle_roll],
+            trunk_from_foot: r7,
+            trunk_from_ankle_pitch,
+            trunk_from_thigh: rot,
+            knee_cos_sin: (c5, sin_knee),
+        })
+    }
+
+    /// [`RobotModel::leg_ik_unlimited`] (the same angles, to the bit) and the leg's link frames
+    /// in the trunk frame, from the rotations the closed form forms on the way: no forward
+    /// kinematics and no further sine or cosine of a joint angle. The frames agree with
+    /// [`RobotModel::forward_kinematics`] to rounding when [`RobotModel::leg_frames_exact`]
+    /// holds (a test checks 1e-12); otherwise use the forward kinematics.
+    pub fn leg_ik_frames(
+        &self,
+        side: Side,
+        trunk_from_foot: &Isometry3<f64>,
+        out: &mut LegFrames,
+    ) -> Result<(), IkError> {
+        let cf = self.leg_closed_form(side, trunk_from_foot)?;
+        let thigh = cf.trunk_from_thigh.into_inner();
+        // Hip pitch about y: thigh = roll link · R_y(pitch), so roll link = thigh · R_y(pitch)ᵀ;
+        // hip roll about x: roll link = yaw link · R_x(roll). cos and sin from the matrix.
+        let (cp, sp) = unit(thigh[(2, 2)], -thigh[(2, 0)]);
+        let roll_link = thigh * rot_y(cp, sp).transpose();
+        let (cy, sy) = unit(roll_link[(1, 1)], -roll_link[(0, 1)]);
+        let (ck, sk) = cf.knee_cos_sin;
+        out.q = cf.q;
+        out.rot = [
+            rot_z(cy, sy),
+            roll_link,
+            thigh,
+            thigh * rot_y(ck, sk),
+            cf.trunk_from_ankle_pitch.into_inner(),
+            cf.trunk_from_foot.into_inner(),
+        ];
+        let joints = &self.actuated[side.index() * 6..side.index() * 6 + 6];
+        // The first joint's parent is the trunk (identity rotation in the trunk frame).
+        let mut parent = Vector3::zeros();
+        for (k, &ji) in joints.iter().enumerate() {
+            let t = self.joints[ji].parent_from_joint.translation.vector;
+            parent = if k == 0 {
+                t
+            } else {
+                parent + out.rot[k - 1] * t
+            };
+            out.origin[k] = parent;
+        }
+        Ok(())
+    }
+
+    /// Whether [`RobotModel::leg_ik_frames`] gives the forward kinematics' link frames: every
+    /// leg joint's frame not turned from its parent's and its axis exactly the one the closed
+    /// form assumes (the URDF check allows 1e-9), and each hip yaw joint on the trunk.
+    pub fn leg_frames_exact(&self) -> bool {
+        let axes = [
+            Vector3::z(),
+            Vector3::x(),
+            Vector3::y(),
+            Vector3::y(),
+            Vector3::y(),
+            Vector3::x(),
+        ];
+        Side::BOTH.iter().all(|side| {
+            (0..6).all(|k| {
+                let j = &self.joints[self.actuated[side.index() * 6 + k]];
+                j.parent_from_joint.rotation.coords == nalgebra::Vector4::new(0.0, 0.0, 0.0, 1.0)
+                    && j.axis.into_inner() == axes[k]
+                    && (k > 0 || j.parent == Self::ROOT)
+            })
+        })
     }
 
     /// Solves both legs and writes a full joint vector.

@@ -2,11 +2,12 @@
 //! trajectories, joint angles from the model's analytic leg IK, link frames by forward
 //! kinematics, and the support polygon of the feet touching the ground.
 
-use model::{IkError, LegJoint, RobotModel, Side, Terrain};
+use model::{IkError, LegFrames, LegJoint, RobotModel, Side, Terrain};
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 
 use crate::foot::{Contact, FootState, FootTrajectory};
 use crate::hip::{HipTrajectory, Motion3};
+use crate::zmp::{LinkFrame, link_frames};
 
 /// Hip and foot states at one instant.
 #[derive(Debug, Clone, Copy)]
@@ -82,6 +83,10 @@ pub(crate) struct Kin<'m> {
     /// Owned by a one-off `Kin`, borrowed from a [`crate::WalkingPattern`] when sampling.
     pub(crate) spheres: std::borrow::Cow<'m, [SoleSpheres; 2]>,
     trunk_com: Vector3<f64>,
+    /// The child link of each leg joint, when [`Kin::frames`] may take the link frames from the
+    /// closed-form IK ([`RobotModel::leg_ik_frames`]): the model's legs are exactly what it
+    /// assumes and it has no link beyond the trunk and the twelve leg links.
+    leg_links: Option<[[usize; 6]; 2]>,
 }
 
 impl<'m> Kin<'m> {
@@ -93,7 +98,16 @@ impl<'m> Kin<'m> {
             slack: (0.0, 0.0),
             spheres: std::borrow::Cow::Owned(Self::sole_spheres(model)),
             trunk_com: model.links[RobotModel::ROOT].com,
+            leg_links: Self::closed_form_links(model),
         }
+    }
+
+    fn closed_form_links(model: &RobotModel) -> Option<[[usize; 6]; 2]> {
+        (model.leg_frames_exact() && model.links.len() == 1 + model::NUM_JOINTS).then(|| {
+            Side::BOTH.map(|side| {
+                std::array::from_fn(|k| model.joints[model.actuated[side.index() * 6 + k]].child)
+            })
+        })
     }
 
     /// The two feet's sole spheres of `model`.
@@ -118,6 +132,7 @@ impl<'m> Kin<'m> {
             slack: (0.0, 0.0),
             spheres: std::borrow::Cow::Borrowed(spheres),
             trunk_com: model.links[RobotModel::ROOT].com,
+            leg_links: Self::closed_form_links(model),
         }
     }
 
@@ -142,19 +157,81 @@ impl<'m> Kin<'m> {
         for side in Side::BOTH {
             let tf = trunk_inv * Self::world_from_foot(&b.feet[side.index()]);
             let qs = if self.slack == (0.0, 0.0) {
-                self.model.leg_ik(side, &tf).map_err(|e| (side, e))?
+                self.model.leg_ik(side, &tf)
             } else {
-                self.ik_with_slack(side, &tf).map_err(|e| (side, e))?
-            };
+                self.slack_reach(side, &tf)
+                    .and_then(|()| self.model.leg_ik_unlimited(side, &tf))
+                    .and_then(|q| self.slack_limits(side, &q).map(|()| q))
+            }
+            .map_err(|e| (side, e))?;
             let i0 = LegJoint::HipYaw.index(side);
             q[i0..i0 + 6].copy_from_slice(&qs);
         }
         Ok(q)
     }
 
-    /// Leg IK that also rejects solutions within `slack` of a joint limit (rad) or of the
-    /// stretched leg (m); errors report the shrunk limits.
-    fn ik_with_slack(&self, side: Side, tf: &Isometry3<f64>) -> Result<[f64; 6], IkError> {
+    /// The mass centre and orientation of every link of the body at `b` (indexed like the
+    /// model's links), with the feasibility of [`Kin::ik`] (the same angles, the same errors).
+    /// On a model the closed form fits, the leg frames come with the IK
+    /// ([`RobotModel::leg_ik_frames`]: they agree with the forward kinematics to rounding, a
+    /// test checks 1e-12); otherwise by forward kinematics into `poses`.
+    pub(crate) fn frames(
+        &self,
+        b: &BodyState,
+        poses: &mut Vec<Isometry3<f64>>,
+        out: &mut Vec<LinkFrame>,
+    ) -> Result<(), (Side, IkError)> {
+        let wt = self.world_from_trunk(b);
+        let Some(leg_links) = &self.leg_links else {
+            let q = self.ik(b)?;
+            poses.resize(self.model.links.len(), wt);
+            self.model.forward_kinematics_into(&wt, &q, poses);
+            link_frames(self.model, poses, out);
+            return Ok(());
+        };
+        let trunk_inv = wt.inverse();
+        let p = wt.translation.vector;
+        let links = &self.model.links;
+        out.clear();
+        out.resize(
+            links.len(),
+            LinkFrame {
+                com: p + links[RobotModel::ROOT].com,
+                rot: UnitQuaternion::identity(),
+            },
+        );
+        let mut leg = LegFrames::default();
+        for side in Side::BOTH {
+            let tf = trunk_inv * Self::world_from_foot(&b.feet[side.index()]);
+            if self.slack == (0.0, 0.0) {
+                self.model
+                    .leg_ik_frames(side, &tf, &mut leg)
+                    .and_then(|()| self.model.check_leg_limits(side, &leg.q))
+            } else {
+                self.slack_reach(side, &tf)
+                    .and_then(|()| self.model.leg_ik_frames(side, &tf, &mut leg))
+                    .and_then(|()| self.slack_limits(side, &leg.q))
+            }
+            .map_err(|e| (side, e))?;
+            // The trunk is upright: the trunk frame's axes are the world's.
+            for ((&li, r), o) in leg_links[side.index()]
+                .iter()
+                .zip(&leg.rot)
+                .zip(&leg.origin)
+            {
+                out[li] = LinkFrame {
+                    com: p + o + r * links[li].com,
+                    rot: UnitQuaternion::from_rotation_matrix(
+                        &nalgebra::Rotation3::from_matrix_unchecked(*r),
+                    ),
+                };
+            }
+        }
+        Ok(())
+    }
+
+    /// The search's reach check: the hip centre within `slack.1` of the stretched leg.
+    fn slack_reach(&self, side: Side, tf: &Isometry3<f64>) -> Result<(), IkError> {
         let leg = &self.model.legs[side.index()];
         let c = (leg.hip_offset - tf.translation.vector).norm();
         let reach = leg.reach() - self.slack.1;
@@ -165,7 +242,12 @@ impl<'m> Kin<'m> {
                 reach_m: reach,
             });
         }
-        let q = self.model.leg_ik_unlimited(side, tf)?;
+        Ok(())
+    }
+
+    /// The search's joint-limit check: every angle at least `slack.0` inside its limits; the
+    /// error reports the shrunk limits.
+    fn slack_limits(&self, side: Side, q: &[f64; 6]) -> Result<(), IkError> {
         for (k, &angle) in q.iter().enumerate() {
             let i = side.index() * 6 + k;
             let j = self.model.actuated_joint(i);
@@ -179,7 +261,7 @@ impl<'m> Kin<'m> {
                 });
             }
         }
-        Ok(q)
+        Ok(())
     }
 
     /// Bit mask of the touching sole spheres (bit 4 side + sphere) and the lowest points.
@@ -307,4 +389,61 @@ pub(crate) fn contact_changes(
     }
     out.sort_by(f64::total_cmp);
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::GaitParams;
+    use crate::pattern::Planner;
+
+    /// [`Kin::frames`] by the closed form gives the forward kinematics' frames (1e-12 m, 1e-12
+    /// in the quaternion, up to its sign) and the same IK errors, exact and with the search's
+    /// slack, over the default plan's bodies and bodies raised out of reach.
+    #[test]
+    fn closed_form_frames_are_the_forward_kinematics_frames() {
+        let model = RobotModel::default_biped();
+        let terrain = Terrain::flat();
+        let gait = GaitParams::for_model(&model);
+        let pattern = Planner::plan(&model, &gait, &terrain).expect("the default plan");
+        let mut fast = Kin::new(&model, &terrain, gait.contact_tolerance);
+        assert!(fast.leg_links.is_some());
+        let (mut poses, mut a, mut b) = (Vec::new(), Vec::new(), Vec::new());
+        let (mut compared, mut failed) = (0, 0);
+        for slack in [(0.0, 0.0), (IK_SLACK_RAD, IK_SLACK_M)] {
+            fast.slack = slack;
+            let mut reference = fast.clone();
+            reference.leg_links = None;
+            for i in 0..=2000 {
+                let t = pattern.duration() * i as f64 / 2000.0;
+                let mut body = pattern.body(t);
+                // Every fifth body raised by up to 15 cm: some out of reach.
+                if i % 5 == 0 {
+                    body.hip[2][0] += 0.15 * (i % 7) as f64 / 6.0;
+                }
+                let ra = fast.frames(&body, &mut poses, &mut a);
+                let rb = reference.frames(&body, &mut poses, &mut b);
+                assert_eq!(ra, rb, "t = {t}");
+                if ra.is_err() {
+                    failed += 1;
+                    continue;
+                }
+                compared += 1;
+                for (fa, fb) in a.iter().zip(&b) {
+                    let dq = (fa.rot.coords - fb.rot.coords)
+                        .abs()
+                        .max()
+                        .min((fa.rot.coords + fb.rot.coords).abs().max());
+                    assert!(
+                        (fa.com - fb.com).abs().max() < 1e-12 && dq < 1e-12,
+                        "t = {t}: {fa:?} vs {fb:?}"
+                    );
+                }
+            }
+        }
+        assert!(
+            compared > 3000 && failed > 100,
+            "{compared} compared, {failed} failed"
+        );
+    }
 }

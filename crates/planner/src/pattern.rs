@@ -493,7 +493,7 @@ fn plan_at(
 }
 
 impl WalkingPattern {
-    fn body(&self, t: f64) -> BodyState {
+    pub(crate) fn body(&self, t: f64) -> BodyState {
         body_at(&self.hip, &self.feet, t.clamp(0.0, self.duration()))
     }
 
@@ -559,13 +559,8 @@ impl WalkingPattern {
         out: &mut Vec<LinkFrame>,
     ) -> Result<BodyState, PlanError> {
         let b = self.body(t);
-        let q = kin
-            .ik(&b)
+        kin.frames(&b, poses, out)
             .map_err(|(leg, e)| self.ik_error(t.clamp(0.0, self.duration()), leg, e))?;
-        let wt = kin.world_from_trunk(&b);
-        poses.resize(self.model.links.len(), wt);
-        self.model.forward_kinematics_into(&wt, &q, poses);
-        link_frames(&self.model, poses, out);
         Ok(b)
     }
 

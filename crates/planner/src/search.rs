@@ -34,7 +34,7 @@ use crate::error::ik_excess;
 use crate::foot::{FootState, FootTrajectory};
 use crate::hip::{HipParams, SteadyHip, SteadySpec};
 use crate::params::{HipFamily, SearchMethod, SearchParams};
-use crate::zmp::{LinkFrame, link_frames, zmp_from_frames};
+use crate::zmp::{LinkFrame, zmp_from_frames};
 use model::polygon::{convex_hull, signed_margin};
 
 /// An infeasible candidate's first failure.
@@ -218,19 +218,15 @@ impl<'a> Evaluator<'a> {
             feet: inst.feet,
         };
         let t = inst.t;
-        let q = self.kin.ik(&b).map_err(|(leg, e)| Failure {
-            params: HipParams::default(),
-            t,
-            leg,
-            excess: ik_excess(&e),
-            source: e,
-        })?;
-        let wt = self.kin.world_from_trunk(&b);
-        self.poses.resize(self.kin.model.links.len(), wt);
         self.kin
-            .model
-            .forward_kinematics_into(&wt, &q, &mut self.poses);
-        link_frames(self.kin.model, &self.poses, &mut self.frames[j]);
+            .frames(&b, &mut self.poses, &mut self.frames[j])
+            .map_err(|(leg, e)| Failure {
+                params: HipParams::default(),
+                t,
+                leg,
+                excess: ik_excess(&e),
+                source: e,
+            })?;
         self.stamp[j] = self.generation;
         Ok(())
     }

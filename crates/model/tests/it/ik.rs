@@ -42,6 +42,61 @@ proptest! {
     }
 }
 
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 2000, ..ProptestConfig::default() })]
+
+    /// The closed form's own link frames are the forward kinematics' of its angles (to 1e-12,
+    /// rounding), and its angles are `leg_ik_unlimited`'s to the bit; random targets on both
+    /// ankle branches and trunk-frame offsets of the foot.
+    #[test]
+    fn closed_form_frames_are_the_forward_kinematics(
+        left in any::<bool>(),
+        yaw in -0.5f64..0.5, roll in -0.4f64..0.4, pitch in -1.5f64..0.6,
+        knee in 0.0f64..2.3, ap in -1.0f64..1.0, ar in -0.4f64..0.4,
+    ) {
+        let m = model();
+        prop_assert!(m.leg_frames_exact());
+        let side = if left { Side::Left } else { Side::Right };
+        let o = side.index() * 6;
+        let mut q = [0.0; 12];
+        q[o..o + 6].copy_from_slice(&[yaw, roll, pitch, knee, ap, ar]);
+        let target = m.forward_kinematics(&Isometry3::identity(), &q)[m.feet[side.index()]];
+        let Ok(sol) = m.leg_ik_unlimited(side, &target) else {
+            // A stretched leg can round out of reach; then the frames say the same.
+            let mut f = model::LegFrames::default();
+            prop_assert!(m.leg_ik_frames(side, &target, &mut f).is_err());
+            return Ok(());
+        };
+        let mut f = model::LegFrames::default();
+        m.leg_ik_frames(side, &target, &mut f).expect("the same reach");
+        prop_assert_eq!(f.q.map(f64::to_bits), sol.map(f64::to_bits));
+        q[o..o + 6].copy_from_slice(&sol);
+        let poses = m.forward_kinematics(&Isometry3::identity(), &q);
+        for k in 0..6 {
+            let li = m.joints[m.actuated[o + k]].child;
+            let dr = (f.rot[k] - poses[li].rotation.to_rotation_matrix().into_inner()).abs().max();
+            let dp = (f.origin[k] - poses[li].translation.vector).abs().max();
+            prop_assert!(dr < 1e-12 && dp < 1e-12, "link {k}: rotation {dr:e}, origin {dp:e} m");
+        }
+    }
+}
+
+/// The closed-form frames are claimed only for legs exactly as the closed form assumes: a joint
+/// frame turned from its parent's, or an axis off by the URDF check's own tolerance, is not.
+#[test]
+fn closed_form_frames_need_the_exact_leg() {
+    let m = model();
+    assert!(m.leg_frames_exact());
+    let knee = m.actuated[3];
+    let mut turned = m.clone();
+    turned.joints[knee].parent_from_joint.rotation =
+        UnitQuaternion::from_axis_angle(&Vector3::x_axis(), 1e-10);
+    assert!(!turned.leg_frames_exact());
+    let mut tilted = m.clone();
+    tilted.joints[knee].axis = nalgebra::Unit::new_normalize(Vector3::new(1e-10, 1.0, 0.0));
+    assert!(!tilted.leg_frames_exact());
+}
+
 #[test]
 fn out_of_reach_reports_distance() {
     let m = model();
