@@ -26,7 +26,7 @@ macro_rules! outln {
     }};
 }
 
-use clap::{Args, Parser, Subcommand};
+use clap::{Args, Parser, Subcommand, ValueEnum};
 use harness::{HarnessError, LoadedScenario, RunOptions};
 
 #[derive(Debug, Parser)]
@@ -98,6 +98,9 @@ enum Command {
         /// Repetitions of each timing (the median is reported).
         #[arg(long, default_value_t = 3)]
         repeats: usize,
+        /// Time only these parts (repeatable; default: all three).
+        #[arg(long, value_enum)]
+        only: Vec<BenchOnly>,
     },
     /// Scenario files.
     Scenario {
@@ -128,6 +131,27 @@ struct SweepArgs {
     /// Worker threads (default: all cores).
     #[arg(short, long)]
     jobs: Option<usize>,
+}
+
+/// A part of `gaitlab bench`.
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum BenchOnly {
+    /// The default plan with the hip search.
+    Plan,
+    /// The default walk without and with the log.
+    Walk,
+    /// The paper's three actuator studies.
+    Studies,
+}
+
+impl BenchOnly {
+    fn part(self) -> harness::BenchPart {
+        match self {
+            BenchOnly::Plan => harness::BenchPart::Plan,
+            BenchOnly::Walk => harness::BenchPart::Walk,
+            BenchOnly::Studies => harness::BenchPart::Studies,
+        }
+    }
 }
 
 #[derive(Debug, Subcommand)]
@@ -271,13 +295,23 @@ fn run(cli: Cli) -> Result<ExitCode, HarnessError> {
             scratch,
             jobs,
             repeats,
+            only,
         } => {
             let jobs = jobs
                 .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
                 .max(1);
+            let parts: Vec<harness::BenchPart> = if only.is_empty() {
+                vec![
+                    harness::BenchPart::Plan,
+                    harness::BenchPart::Walk,
+                    harness::BenchPart::Studies,
+                ]
+            } else {
+                only.iter().map(|o| o.part()).collect()
+            };
             out!(
                 "{}",
-                harness::bench(studies.as_deref(), &scratch, jobs, repeats)?
+                harness::bench(studies.as_deref(), &scratch, jobs, repeats, &parts)?
             );
             Ok(ExitCode::SUCCESS)
         }

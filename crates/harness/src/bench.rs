@@ -26,7 +26,18 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
-/// Runs the timings and returns a Markdown table.
+/// What `gaitlab bench` times.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BenchPart {
+    /// The default plan with the hip search.
+    Plan,
+    /// The default walk simulated without and with the MCAP log.
+    Walk,
+    /// The paper's three actuator studies.
+    Studies,
+}
+
+/// Runs the timings of `parts` and returns a Markdown table.
 ///
 /// `studies_dir` holds the three study files (`fig7_foot_clearance.toml`, …); without it the
 /// studies embedded in the binary are run. `scratch` receives their outputs.
@@ -35,6 +46,7 @@ pub fn bench(
     scratch: &Path,
     jobs: usize,
     repeats: usize,
+    parts: &[BenchPart],
 ) -> Result<String, HarnessError> {
     let repeats = repeats.max(1);
     // The studies are read first: a missing or bad file fails before any timing runs.
@@ -51,19 +63,44 @@ pub fn bench(
 
     let mut plan_times = Vec::new();
     let mut pattern = None;
-    for _ in 0..repeats.max(5) {
+    // The walk needs a plan; timed only when asked for.
+    let plans = if parts.contains(&BenchPart::Plan) {
+        repeats.max(5)
+    } else if parts.contains(&BenchPart::Walk) {
+        1
+    } else {
+        0
+    };
+    for _ in 0..plans {
         let t0 = Instant::now();
         pattern = Some(plan(&sc, &r)?);
         plan_times.push(t0.elapsed().as_secs_f64());
     }
-    let pattern = pattern.unwrap_or_else(|| unreachable!("at least one plan was made"));
-    let _ = writeln!(
-        out,
-        "| default plan with the hip search (10 steps) | {} | {:.2} ms |",
-        repeats.max(5),
-        1e3 * median(plan_times)
-    );
+    if parts.contains(&BenchPart::Plan) {
+        let _ = writeln!(
+            out,
+            "| default plan with the hip search (10 steps) | {plans} | {:.2} ms |",
+            1e3 * median(plan_times)
+        );
+    }
+    if let (Some(pattern), true) = (&pattern, parts.contains(&BenchPart::Walk)) {
+        walk(&mut out, &sc, &r, pattern, scratch, repeats)?;
+    }
+    if parts.contains(&BenchPart::Studies) {
+        studies(&mut out, sweeps, scratch, jobs, repeats)?;
+    }
+    Ok(out)
+}
 
+/// The default walk without and with the log, alternating.
+fn walk(
+    out: &mut String,
+    sc: &LoadedScenario,
+    r: &crate::resolve::Resolved,
+    pattern: &planner::WalkingPattern,
+    scratch: &Path,
+    repeats: usize,
+) -> Result<(), HarnessError> {
     // The runs without and with the log alternate, so that a change of the machine's speed
     // during the benchmark (a shared host) falls on both alike; the log's overhead is the
     // median of the pairs' ratios.
@@ -75,15 +112,15 @@ pub fn bench(
     let mut steps = 0.0;
     for _ in 0..repeats {
         let (t0, c0) = (Instant::now(), thread_cpu_s());
-        let o = simulate(&sc, &r, &pattern, &RunOptions::default())?;
+        let o = simulate(sc, r, pattern, &RunOptions::default())?;
         let (bare, bare_cpu) = (t0.elapsed().as_secs_f64(), thread_cpu_s());
         sim_dur = o.summary.duration_s;
         steps = (sim_dur / r.sim.dt).round();
         let (t0, c1) = (Instant::now(), thread_cpu_s());
         simulate(
-            &sc,
-            &r,
-            &pattern,
+            sc,
+            r,
+            pattern,
             &RunOptions {
                 mcap: Some(scratch.join("bench.mcap")),
                 ..RunOptions::default()
@@ -124,6 +161,17 @@ pub fn bench(
         );
     }
 
+    Ok(())
+}
+
+/// The three studies, each `repeats` times.
+fn studies(
+    out: &mut String,
+    sweeps: Vec<Sweep>,
+    scratch: &Path,
+    jobs: usize,
+    repeats: usize,
+) -> Result<(), HarnessError> {
     let mut total = 0.0;
     for ((name, _), sweep) in BUILTIN_STUDIES.iter().zip(sweeps) {
         let mut ts = Vec::new();
@@ -152,5 +200,5 @@ pub fn bench(
         out,
         "| the three studies together | {repeats} | {total:.2} s wall |"
     );
-    Ok(out)
+    Ok(())
 }

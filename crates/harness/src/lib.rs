@@ -15,7 +15,7 @@ mod scenario;
 mod summary;
 mod sweep;
 
-pub use bench::bench;
+pub use bench::{BenchPart, bench};
 pub use control::{
     ControlParams, ControlTerms, Controller, OpenLoop, ServoCommand, WalkController,
 };
