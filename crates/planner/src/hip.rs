@@ -79,8 +79,9 @@ impl SteadyHip {
         // Lateral knots over one period (2 T_c): the ends of each single support, and with the
         // mid-knot family its middle too.
         let mid = p.y_ms.map(|y| (0.5 * (tc + td), y));
-        let mut kt = vec![t_ref, t_ref + td];
-        let mut kf = vec![yr + p.y_ed, yl - p.y_sd];
+        // At most seven knots: kept inline (the search builds one hip per candidate).
+        let mut kt: smallvec::SmallVec<[f64; 8]> = smallvec::smallvec![t_ref, t_ref + td];
+        let mut kf: smallvec::SmallVec<[f64; 8]> = smallvec::smallvec![yr + p.y_ed, yl - p.y_sd];
         if let Some((m, y)) = mid {
             kt.push(t_ref + m);
             kf.push(yl - y);

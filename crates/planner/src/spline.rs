@@ -11,6 +11,13 @@
 //! condition. Periodic splines solve a cyclic tridiagonal system by Sherman–Morrison. Both
 //! solvers are O(n). Derivation: `docs/math/spline.md`.
 
+use smallvec::SmallVec;
+
+/// Knot data and solver scratch: the hip's and the feet's splines have a few knots each, kept
+/// inline (no allocation); a longer spline (the ground offset over a whole walk) spills to the
+/// heap.
+type Buf = SmallVec<[f64; 8]>;
+
 /// End condition of a non-periodic spline.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum End {
@@ -35,9 +42,9 @@ pub enum End {
 /// A cubic spline; see the module documentation for the formula.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Spline {
-    t: Vec<f64>,
-    f: Vec<f64>,
-    m: Vec<f64>,
+    t: Buf,
+    f: Buf,
+    m: Buf,
     periodic: bool,
 }
 
@@ -76,10 +83,14 @@ pub enum SplineError {
 /// Solves `a_i x_{i−1} + b_i x_i + c_i x_{i+1} = d_i` (Thomas algorithm, O(n)); `a[0]` and
 /// `c[n−1]` are ignored. The matrix must be diagonally dominant (all spline systems are).
 pub fn solve_tridiagonal(a: &[f64], b: &[f64], c: &[f64], d: &[f64]) -> Vec<f64> {
+    tridiagonal(a, b, c, d).into_vec()
+}
+
+fn tridiagonal(a: &[f64], b: &[f64], c: &[f64], d: &[f64]) -> Buf {
     let n = b.len();
     assert!(n > 0 && a.len() == n && c.len() == n && d.len() == n);
-    let mut cp = vec![0.0; n];
-    let mut dp = vec![0.0; n];
+    let mut cp = Buf::from_elem(0.0, n);
+    let mut dp = Buf::from_elem(0.0, n);
     cp[0] = c[0] / b[0];
     dp[0] = d[0] / b[0];
     for i in 1..n {
@@ -98,23 +109,27 @@ pub fn solve_tridiagonal(a: &[f64], b: &[f64], c: &[f64], d: &[f64]) -> Vec<f64>
 /// n (so `a[0]` multiplies `x[n−1]` and `c[n−1]` multiplies `x[0]`), by Sherman–Morrison on
 /// the tridiagonal solver: O(n). Needs n ≥ 3 (n = 2 is handled as a dense 2 × 2 system).
 pub fn solve_cyclic(a: &[f64], b: &[f64], c: &[f64], d: &[f64]) -> Vec<f64> {
+    cyclic(a, b, c, d).into_vec()
+}
+
+fn cyclic(a: &[f64], b: &[f64], c: &[f64], d: &[f64]) -> Buf {
     let n = b.len();
     assert!(n >= 2 && a.len() == n && c.len() == n && d.len() == n);
     if n == 2 {
         // [b0, a0 + c0; a1 + c1, b1]
         let (p, q, r, s) = (b[0], a[0] + c[0], a[1] + c[1], b[1]);
         let det = p * s - q * r;
-        return vec![(d[0] * s - q * d[1]) / det, (p * d[1] - r * d[0]) / det];
+        return Buf::from_slice(&[(d[0] * s - q * d[1]) / det, (p * d[1] - r * d[0]) / det]);
     }
     let gamma = -b[0];
-    let mut bb = b.to_vec();
+    let mut bb = Buf::from_slice(b);
     bb[0] -= gamma;
     bb[n - 1] -= c[n - 1] * a[0] / gamma;
-    let x = solve_tridiagonal(a, &bb, c, d);
-    let mut u = vec![0.0; n];
+    let x = tridiagonal(a, &bb, c, d);
+    let mut u = Buf::from_elem(0.0, n);
     u[0] = gamma;
     u[n - 1] = c[n - 1];
-    let z = solve_tridiagonal(a, &bb, c, &u);
+    let z = tridiagonal(a, &bb, c, &u);
     let fact = (x[0] + a[0] * x[n - 1] / gamma) / (1.0 + z[0] + a[0] * z[n - 1] / gamma);
     x.iter().zip(&z).map(|(xi, zi)| xi - fact * zi).collect()
 }
@@ -146,12 +161,12 @@ fn check_knots(t: &[f64], f: &[f64], needed: usize) -> Result<(), SplineError> {
 }
 
 /// Second derivatives of the spline with simple end conditions (no [`End::ClampedC2`]).
-fn solve_simple(t: &[f64], f: &[f64], start: End, end: End) -> Vec<f64> {
+fn solve_simple(t: &[f64], f: &[f64], start: End, end: End) -> Buf {
     let n = t.len();
-    let mut a = vec![0.0; n];
-    let b = vec![2.0; n];
-    let mut c = vec![0.0; n];
-    let mut d = vec![0.0; n];
+    let mut a = Buf::from_elem(0.0, n);
+    let b = Buf::from_elem(2.0, n);
+    let mut c = Buf::from_elem(0.0, n);
+    let mut d = Buf::from_elem(0.0, n);
     for j in 1..n - 1 {
         let (h0, h1) = (t[j] - t[j - 1], t[j + 1] - t[j]);
         // eq. (17): a_j = h_{j−1} / (h_j + h_{j−1}), b_j = 1 − a_j, d_j = 6 (c_j − c_{j−1}) / (h_j + h_{j−1}).
@@ -181,7 +196,7 @@ fn solve_simple(t: &[f64], f: &[f64], start: End, end: End) -> Vec<f64> {
         End::SecondDerivative(acc) => d[n - 1] = 2.0 * acc,
         End::ClampedC2 { .. } => unreachable!("handled by Spline::new"),
     }
-    solve_tridiagonal(&a, &b, &c, &d)
+    tridiagonal(&a, &b, &c, &d)
 }
 
 impl Spline {
@@ -193,17 +208,17 @@ impl Spline {
         if !c2_start && !c2_end {
             let m = solve_simple(t, f, start, end);
             return Ok(Spline {
-                t: t.to_vec(),
-                f: f.to_vec(),
+                t: Buf::from_slice(t),
+                f: Buf::from_slice(f),
                 m,
                 periodic: false,
             });
         }
         // Insert auxiliary knots in the middle of the end intervals; their values u are the
         // unknowns that make S'' match. S'' at the ends is affine in u: superpose.
-        let mut tt = t.to_vec();
-        let mut ff = f.to_vec();
-        let mut aux = Vec::new();
+        let mut tt = Buf::from_slice(t);
+        let mut ff = Buf::from_slice(f);
+        let mut aux: SmallVec<[usize; 2]> = SmallVec::new();
         if c2_end {
             let n = tt.len();
             let tm = 0.5 * (tt[n - 2] + tt[n - 1]);
@@ -229,7 +244,7 @@ impl Spline {
         let (s0, s1) = (simple(start), simple(end));
         let n = tt.len();
         // Targets: the second derivative at each C² end.
-        let mut targets = Vec::new();
+        let mut targets: SmallVec<[(usize, f64); 2]> = SmallVec::new();
         if let End::ClampedC2 { accel, .. } = start {
             targets.push((0usize, accel));
         }
@@ -243,25 +258,25 @@ impl Spline {
             End::SecondDerivative(_) | End::Natural => End::Natural,
             End::ClampedC2 { .. } => End::Clamped(0.0),
         };
-        let infl: Vec<Vec<f64>> = aux
+        let infl: SmallVec<[Buf; 2]> = aux
             .iter()
             .map(|&k| {
-                let mut e = vec![0.0; n];
+                let mut e = Buf::from_elem(0.0, n);
                 e[k] = 1.0;
                 solve_simple(&tt, &e, zero_end(s0), zero_end(s1))
             })
             .collect();
         // Solve for the corrections du (1 or 2 unknowns).
-        let du: Vec<f64> = if aux.len() == 1 {
+        let du: [f64; 2] = if aux.len() == 1 {
             let (row, acc) = targets[0];
-            vec![(acc - base[row]) / infl[0][row]]
+            [(acc - base[row]) / infl[0][row], 0.0]
         } else {
             let (r0, a0) = targets[0];
             let (r1, a1) = targets[1];
             let (p, q, r, s) = (infl[0][r0], infl[1][r0], infl[0][r1], infl[1][r1]);
             let (e0, e1) = (a0 - base[r0], a1 - base[r1]);
             let det = p * s - q * r;
-            vec![(e0 * s - q * e1) / det, (p * e1 - r * e0) / det]
+            [(e0 * s - q * e1) / det, (p * e1 - r * e0) / det]
         };
         let mut m = base;
         for (k, &idx) in aux.iter().enumerate() {
@@ -284,10 +299,10 @@ impl Spline {
     pub fn periodic(t: &[f64], f: &[f64]) -> Result<Spline, SplineError> {
         check_knots(t, f, 3)?;
         let n = t.len() - 1; // unknowns M_0 .. M_{n−1}, M_n = M_0
-        let mut a = vec![0.0; n];
-        let mut b = vec![2.0; n];
-        let mut c = vec![0.0; n];
-        let mut d = vec![0.0; n];
+        let mut a = Buf::from_elem(0.0, n);
+        let mut b = Buf::from_elem(2.0, n);
+        let mut c = Buf::from_elem(0.0, n);
+        let mut d = Buf::from_elem(0.0, n);
         for j in 0..n {
             let (h0, fp) = if j == 0 {
                 (t[n] - t[n - 1], f[n - 1])
@@ -301,12 +316,12 @@ impl Spline {
             b[j] = 2.0;
             d[j] = 6.0 * ((fnext - f[j]) / h1 - (f[j] - fp) / h0) / (h0 + h1);
         }
-        let mut m = solve_cyclic(&a, &b, &c, &d);
+        let mut m = cyclic(&a, &b, &c, &d);
         m.push(m[0]);
-        let mut ff = f.to_vec();
+        let mut ff = Buf::from_slice(f);
         ff[n] = f[0];
         Ok(Spline {
-            t: t.to_vec(),
+            t: Buf::from_slice(t),
             f: ff,
             m,
             periodic: true,
@@ -339,8 +354,7 @@ impl Spline {
         let n = self.t.len();
         let mut t = t;
         if self.periodic {
-            let p = self.t[n - 1] - self.t[0];
-            t = self.t[0] + (t - self.t[0]).rem_euclid(p);
+            t = self.t[0] + wrap(t - self.t[0], self.t[n - 1] - self.t[0]);
         }
         let j = self.t[1..n - 1].partition_point(|&x| x <= t);
         self.eval_piece(j, t)
@@ -368,6 +382,20 @@ impl Spline {
     }
 }
 
+/// `d.rem_euclid(p)` for a period `p > 0`, to the bit, without the remainder's software
+/// division where it is not needed: in the first period it is `d` itself, in the second
+/// `d − p` (exact: Sterbenz's lemma), which is what the exact remainder gives there. The
+/// search's windows lie in the first two periods of the steady hip.
+fn wrap(d: f64, p: f64) -> f64 {
+    if (0.0..p).contains(&d) {
+        d
+    } else if (p..2.0 * p).contains(&d) {
+        d - p
+    } else {
+        d.rem_euclid(p)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -380,6 +408,16 @@ mod tests {
             t.push(last + g);
         }
         t
+    }
+
+    proptest! {
+        /// The periodic wrap is `rem_euclid` to the bit, in and beyond its two fast periods.
+        #[test]
+        fn wrap_is_rem_euclid(d in -5.0f64..5.0, p in 0.1f64..2.0, k in 0usize..4) {
+            // Also exactly on the period's multiples.
+            let d = if k == 0 { (d / p).round() * p } else { d };
+            prop_assert_eq!(wrap(d, p).to_bits(), d.rem_euclid(p).to_bits());
+        }
     }
 
     /// Both cubics meeting at every interior knot agree in value, slope and curvature there.
