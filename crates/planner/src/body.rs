@@ -1,6 +1,7 @@
 //! The planned whole body at one instant: trunk and foot poses from the hip and foot
-//! trajectories, joint angles from the model's analytic leg IK, link frames by forward
-//! kinematics, and the support polygon of the feet touching the ground.
+//! trajectories, joint angles from the model's analytic leg IK, link frames from that IK
+//! ([`Kin::frames`]) or by forward kinematics, and the support polygon of the feet touching the
+//! ground.
 
 use model::{IkError, LegFrames, LegJoint, RobotModel, Side, Terrain};
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
