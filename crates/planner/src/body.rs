@@ -351,8 +351,15 @@ pub(crate) fn contact_changes(
     t0: f64,
     t1: f64,
 ) -> Vec<f64> {
-    let mask =
-        |side: usize, t: f64| kin.foot_touching(Side::BOTH[side], &feet[side].eval(t), |_, _| {});
+    // A foot planned in the air touches nothing (as in `foot_touching`): its state is not
+    // needed (the scan's windows reach 0.1 s into the swing).
+    let mask = |side: usize, t: f64| {
+        if feet[side].contact_at(t) == Contact::Air {
+            0
+        } else {
+            kin.foot_touching(Side::BOTH[side], &feet[side].eval(t), |_, _| {})
+        }
+    };
     let mut out = Vec::new();
     for (side, foot) in feet.iter().enumerate() {
         for s in &foot.swings {

@@ -280,17 +280,7 @@ impl Swing {
             PivotMode::FixedPivot if t >= k[3] => rigid_about(self.heel4, self.sole.heel(), th),
             _ => (self.x.eval(t), self.z.eval(t)),
         };
-        let contact = if t <= k[0] {
-            Contact::Flat
-        } else if t <= k[1] {
-            Contact::Toe
-        } else if t < k[3] {
-            Contact::Air
-        } else if t < k[4] {
-            Contact::Heel
-        } else {
-            Contact::Flat
-        };
+        let contact = self.contact(t);
         let ground_slope = if t < k[3] {
             self.from.slope
         } else {
@@ -303,6 +293,23 @@ impl Swing {
             y: self.from.y,
             contact,
             ground_slope,
+        }
+    }
+
+    /// The planned contact `eval(t).contact`: flat until heel-off, on the toe until toe-off, in
+    /// the air, on the heel from heel strike, flat from the foot's landing.
+    fn contact(&self, t: f64) -> Contact {
+        let k = &self.knots;
+        if t <= k[0] {
+            Contact::Flat
+        } else if t <= k[1] {
+            Contact::Toe
+        } else if t < k[3] {
+            Contact::Air
+        } else if t < k[4] {
+            Contact::Heel
+        } else {
+            Contact::Flat
         }
     }
 
@@ -377,6 +384,19 @@ impl FootTrajectory {
             contact: Contact::Flat,
             ground_slope: f.slope,
         }
+    }
+
+    /// `eval(t).contact`, without evaluating the splines.
+    pub(crate) fn contact_at(&self, t: f64) -> Contact {
+        for s in &self.swings {
+            if t < s.t0 {
+                break;
+            }
+            if t <= s.t_end() {
+                return s.contact(t);
+            }
+        }
+        Contact::Flat
     }
 
     /// State at any time (stationary outside the swings).
