@@ -53,8 +53,9 @@ struct ClosedForm {
     knee_cos_sin: (f64, f64),
 }
 
-/// `(x, y) / |(x, y)|`: cos and sin of `atan2(y, x)` (1, 0 at the origin, as atan2 gives 0);
-/// `x`, `y` are entries of a rotation matrix (no overflow to guard against).
+/// `(x, y) / |(x, y)|`: cos and sin of `atan2(y, x)`; `x`, `y` are entries of a rotation
+/// matrix (no overflow to guard against). At the origin (hip roll at ±90°, outside any leg's
+/// limits) `(1, 0)`.
 fn unit(x: f64, y: f64) -> (f64, f64) {
     let h = (x * x + y * y).sqrt();
     if h == 0.0 { (1.0, 0.0) } else { (x / h, y / h) }
@@ -213,7 +214,9 @@ impl RobotModel {
 
     /// Whether [`RobotModel::leg_ik_frames`] gives the forward kinematics' link frames: every
     /// leg joint's frame not turned from its parent's and its axis exactly the one the closed
-    /// form assumes (the URDF check allows 1e-9), and each hip yaw joint on the trunk.
+    /// form assumes (the URDF check allows 1e-9), each hip yaw joint on the trunk and each
+    /// further joint on the previous one's link (the URDF loader checks the chain too; a model
+    /// built or changed in code is checked here).
     pub fn leg_frames_exact(&self) -> bool {
         let axes = [
             Vector3::z(),
@@ -224,11 +227,17 @@ impl RobotModel {
             Vector3::x(),
         ];
         Side::BOTH.iter().all(|side| {
+            let chain = &self.actuated[side.index() * 6..side.index() * 6 + 6];
             (0..6).all(|k| {
-                let j = &self.joints[self.actuated[side.index() * 6 + k]];
+                let j = &self.joints[chain[k]];
+                let parent = if k == 0 {
+                    Self::ROOT
+                } else {
+                    self.joints[chain[k - 1]].child
+                };
                 j.parent_from_joint.rotation.coords == nalgebra::Vector4::new(0.0, 0.0, 0.0, 1.0)
                     && j.axis.into_inner() == axes[k]
-                    && (k > 0 || j.parent == Self::ROOT)
+                    && j.parent == parent
             })
         })
     }

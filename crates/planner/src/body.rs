@@ -175,7 +175,8 @@ impl<'m> Kin<'m> {
     /// model's links), with the feasibility of [`Kin::ik`] (the same angles, the same errors).
     /// On a model the closed form fits, the leg frames come with the IK
     /// ([`RobotModel::leg_ik_frames`]: they agree with the forward kinematics to rounding, a
-    /// test checks 1e-12); otherwise by forward kinematics into `poses`.
+    /// test checks 1e-12); otherwise by forward kinematics into `poses`. After an error `out`
+    /// holds no meaningful frames.
     pub(crate) fn frames(
         &self,
         b: &BodyState,
@@ -417,7 +418,7 @@ mod tests {
         let mut fast = Kin::new(&model, &terrain, gait.contact_tolerance);
         assert!(fast.leg_links.is_some());
         let (mut poses, mut a, mut b) = (Vec::new(), Vec::new(), Vec::new());
-        let (mut compared, mut failed) = (0, 0);
+        let (mut compared, mut out_of_reach, mut at_limit) = (0, 0, 0);
         for slack in [(0.0, 0.0), (IK_SLACK_RAD, IK_SLACK_M)] {
             fast.slack = slack;
             let mut reference = fast.clone();
@@ -425,18 +426,32 @@ mod tests {
             for i in 0..=2000 {
                 let t = pattern.duration() * i as f64 / 2000.0;
                 let mut body = pattern.body(t);
-                // Every fifth body raised by up to 15 cm: some out of reach.
-                if i % 5 == 0 {
-                    body.hip[2][0] += 0.15 * (i % 7) as f64 / 6.0;
+                // Of every five bodies one raised by up to 15 cm (some out of reach), one moved
+                // sideways and one lowered and moved forward or back (some past a limit).
+                let u = (i % 9) as f64 / 4.0 - 1.0;
+                match i % 5 {
+                    0 => body.hip[2][0] += 0.15 * (i % 7) as f64 / 6.0,
+                    1 => body.hip[1][0] += 0.3 * u,
+                    2 => {
+                        body.hip[2][0] -= 0.1;
+                        body.hip[0][0] += 0.3 * u;
+                    }
+                    _ => {}
                 }
                 let ra = fast.frames(&body, &mut poses, &mut a);
                 let rb = reference.frames(&body, &mut poses, &mut b);
                 assert_eq!(ra, rb, "t = {t}");
+                match &ra {
+                    Err((_, IkError::OutOfReach { .. })) => out_of_reach += 1,
+                    Err((_, IkError::JointLimit { .. })) => at_limit += 1,
+                    Err(e) => panic!("unexpected {e:?}"),
+                    Ok(()) => compared += 1,
+                }
                 if ra.is_err() {
-                    failed += 1;
                     continue;
                 }
-                compared += 1;
+                assert_eq!(a.len(), model.links.len());
+                assert_eq!(b.len(), model.links.len());
                 for (fa, fb) in a.iter().zip(&b) {
                     let dq = (fa.rot.coords - fb.rot.coords)
                         .abs()
@@ -450,8 +465,24 @@ mod tests {
             }
         }
         assert!(
-            compared > 3000 && failed > 100,
-            "{compared} compared, {failed} failed"
+            compared > 2000 && out_of_reach > 100 && at_limit > 40,
+            "{compared} compared, {out_of_reach} out of reach, {at_limit} at a limit"
         );
+    }
+
+    /// A model the closed form does not fit exactly, or one with a link beyond the legs, is
+    /// evaluated by the forward kinematics.
+    #[test]
+    fn other_models_take_the_forward_kinematics() {
+        let model = RobotModel::default_biped();
+        let terrain = Terrain::flat();
+        assert!(Kin::new(&model, &terrain, 1e-3).leg_links.is_some());
+        let mut tilted = model.clone();
+        let knee = tilted.actuated[3];
+        tilted.joints[knee].axis = nalgebra::Unit::new_normalize(Vector3::new(1e-10, 1.0, 0.0));
+        assert!(Kin::new(&tilted, &terrain, 1e-3).leg_links.is_none());
+        let mut extra = model.clone();
+        extra.links.push(extra.links[RobotModel::ROOT].clone());
+        assert!(Kin::new(&extra, &terrain, 1e-3).leg_links.is_none());
     }
 }

@@ -46,8 +46,10 @@ proptest! {
     #![proptest_config(ProptestConfig { cases: 2000, ..ProptestConfig::default() })]
 
     /// The closed form's own link frames are the forward kinematics' of its angles (to 1e-12,
-    /// rounding), and its angles are `leg_ik_unlimited`'s to the bit; random targets on both
-    /// ankle branches and trunk-frame offsets of the foot.
+    /// rounding), and its angles are `leg_ik_unlimited`'s to the bit (both take them from one
+    /// closed form; that those bits are the earlier releases' is pinned by the golden digest of
+    /// the logged default walk, whose joint angles come from `leg_ik`); random targets on both
+    /// ankle branches.
     #[test]
     fn closed_form_frames_are_the_forward_kinematics(
         left in any::<bool>(),
@@ -61,11 +63,14 @@ proptest! {
         let mut q = [0.0; 12];
         q[o..o + 6].copy_from_slice(&[yaw, roll, pitch, knee, ap, ar]);
         let target = m.forward_kinematics(&Isometry3::identity(), &q)[m.feet[side.index()]];
-        let Ok(sol) = m.leg_ik_unlimited(side, &target) else {
-            // A stretched leg can round out of reach; then the frames say the same.
-            let mut f = model::LegFrames::default();
-            prop_assert!(m.leg_ik_frames(side, &target, &mut f).is_err());
-            return Ok(());
+        let sol = match m.leg_ik_unlimited(side, &target) {
+            Ok(sol) => sol,
+            Err(e) => {
+                // A stretched leg can round out of reach; then the frames say the same.
+                let mut f = model::LegFrames::default();
+                prop_assert_eq!(m.leg_ik_frames(side, &target, &mut f), Err(e));
+                return Ok(());
+            }
         };
         let mut f = model::LegFrames::default();
         m.leg_ik_frames(side, &target, &mut f).expect("the same reach");
@@ -82,7 +87,8 @@ proptest! {
 }
 
 /// The closed-form frames are claimed only for legs exactly as the closed form assumes: a joint
-/// frame turned from its parent's, or an axis off by the URDF check's own tolerance, is not.
+/// frame turned from its parent's, an axis off by the URDF check's own tolerance, a hip off the
+/// trunk or a chain out of order is not.
 #[test]
 fn closed_form_frames_need_the_exact_leg() {
     let m = model();
@@ -95,6 +101,14 @@ fn closed_form_frames_need_the_exact_leg() {
     let mut tilted = m.clone();
     tilted.joints[knee].axis = nalgebra::Unit::new_normalize(Vector3::new(1e-10, 1.0, 0.0));
     assert!(!tilted.leg_frames_exact());
+    // The hip yaw joint on another link than the trunk, and a chain out of order.
+    let mut offroot = m.clone();
+    let hip_yaw = m.actuated[0];
+    offroot.joints[hip_yaw].parent = m.joints[m.actuated[6]].child;
+    assert!(!offroot.leg_frames_exact());
+    let mut unchained = m.clone();
+    unchained.joints[knee].parent = m.joints[m.actuated[0]].child;
+    assert!(!unchained.leg_frames_exact());
 }
 
 #[test]
