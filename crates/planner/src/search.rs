@@ -17,7 +17,8 @@
 //!   optimum as evaluating them fully.
 //! * Both run on two threads: the candidates of each batch (a grid, a set of neighbours) are
 //!   taken in turn by two workers, each with its own copy of the evaluator, cutting at the best
-//!   margin either has reached (`rayon::join`: the second worker runs on the other thread if
+//!   margin either has reached, read at every stencil (so a candidate in evaluation is cut as
+//!   soon as the other worker finds a better one; `rayon::join`: the second worker runs on the other thread if
 //!   it is free, else finds the batch done), and merged by the sequential rule (largest margin,
 //!   ties to the smaller grid index). A cut candidate is below a margin some candidate reaches,
 //!   so which thread took which candidate, and when, changes only the work: the optimum and
@@ -51,16 +52,21 @@ pub(crate) struct Failure {
 /// with the incumbent can still win by grid order), or not above it (the phase tuner, which
 /// takes only strict improvements: a phase whose worst instant lies outside the knots being
 /// tuned ties with the incumbent at every step).
+/// `BelowShared`: below the best margin the search's threads have reached so far, read at each
+/// stencil, so that a candidate in evaluation is cut as soon as the other thread's find is above
+/// its running minimum.
 #[derive(Debug, Clone, Copy)]
-pub(crate) enum Cut {
+pub(crate) enum Cut<'s> {
     Below(f64),
     NotAbove(f64),
+    BelowShared(&'s SharedBound),
 }
 
-impl Cut {
+impl Cut<'_> {
     fn bound(self) -> f64 {
         match self {
             Cut::Below(b) | Cut::NotAbove(b) => b,
+            Cut::BelowShared(s) => s.get(),
         }
     }
 
@@ -69,6 +75,7 @@ impl Cut {
         match self {
             Cut::Below(b) => min < b,
             Cut::NotAbove(b) => min <= b,
+            Cut::BelowShared(s) => min < s.get(),
         }
     }
 }
@@ -249,9 +256,9 @@ impl<'a> Evaluator<'a> {
         Ok(signed_margin([zmp.x, zmp.y], &st.hull))
     }
 
-    fn evaluate(&mut self, p: &HipParams, bound: f64, check_first: Option<usize>) -> Eval {
+    fn evaluate(&mut self, p: &HipParams, cut: Cut<'_>, check_first: Option<usize>) -> Eval {
         let hip = SteadyHip::new(self.spec, p);
-        match self.evaluate_hip(&hip, Cut::Below(bound), check_first, KILLERS) {
+        match self.evaluate_hip(&hip, cut, check_first, KILLERS) {
             Eval::Infeasible(mut f) => {
                 f.params = *p;
                 Eval::Infeasible(f)
@@ -265,7 +272,7 @@ impl<'a> Evaluator<'a> {
     fn evaluate_hip(
         &mut self,
         hip: &impl HipSource,
-        cut: Cut,
+        cut: Cut<'_>,
         check_first: Option<usize>,
         recent: usize,
     ) -> Eval {
@@ -320,7 +327,7 @@ impl<'a> Evaluator<'a> {
 
     /// Minimum margin of one candidate over the window (no pruning).
     pub(crate) fn min_margin(&mut self, p: &HipParams) -> Result<f64, Failure> {
-        match self.evaluate(p, f64::NEG_INFINITY, None) {
+        match self.evaluate(p, Cut::Below(f64::NEG_INFINITY), None) {
             Eval::Feasible { margin, .. } => Ok(margin),
             Eval::Infeasible(f) => Err(f),
             Eval::Pruned => unreachable!("no bound"),
@@ -358,7 +365,7 @@ fn evaluate_run(
     params
         .iter()
         .map(|p| {
-            let e = ev.evaluate(p, bound, first);
+            let e = ev.evaluate(p, Cut::Below(bound), first);
             if let Eval::Feasible { margin, worst } = e
                 && margin > bound
             {
@@ -373,7 +380,8 @@ fn evaluate_run(
 /// The best margin reached so far by either thread of a batch (the batch's starting bound
 /// at first): only ever a margin some candidate reaches, so a candidate cut below it is never
 /// the optimum, whichever thread reached it and when.
-struct SharedBound(AtomicU64);
+#[derive(Debug)]
+pub(crate) struct SharedBound(AtomicU64);
 
 impl SharedBound {
     fn new(bound: f64) -> Self {
@@ -417,7 +425,7 @@ fn evaluate_shared(
         let Some(p) = params.get(i) else {
             return out;
         };
-        let e = ev.evaluate(p, bound.get(), first);
+        let e = ev.evaluate(p, Cut::BelowShared(bound), first);
         if let Eval::Feasible { margin, worst } = e
             && bound.raise(margin)
         {
@@ -789,7 +797,7 @@ impl Evaluator<'_> {
     /// [`refine_mid_knot`] reuses, that depends on the threads). Above it, an infeasible
     /// candidate is cut whatever it scores, and the last full evaluation's worst instant and
     /// the four latest cutting ones go first.
-    pub(crate) fn window_margin(&mut self, hip: &impl HipSource, cut: Cut) -> Option<f64> {
+    pub(crate) fn window_margin(&mut self, hip: &impl HipSource, cut: Cut<'_>) -> Option<f64> {
         let bound = cut.bound();
         let (check_first, recent) = if bound > -1.0 {
             (self.last_full_worst, KILLERS)
