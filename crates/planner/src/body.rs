@@ -157,14 +157,9 @@ impl<'m> Kin<'m> {
         let mut q = [0.0; 12];
         for side in Side::BOTH {
             let tf = trunk_inv * Self::world_from_foot(&b.feet[side.index()]);
-            let qs = if self.slack == (0.0, 0.0) {
-                self.model.leg_ik(side, &tf)
-            } else {
-                self.slack_reach(side, &tf)
-                    .and_then(|()| self.model.leg_ik_unlimited(side, &tf))
-                    .and_then(|q| self.slack_limits(side, &q).map(|()| q))
-            }
-            .map_err(|e| (side, e))?;
+            let qs = self
+                .checked_leg(side, &tf, || self.model.leg_ik_unlimited(side, &tf))
+                .map_err(|e| (side, e))?;
             let i0 = LegJoint::HipYaw.index(side);
             q[i0..i0 + 6].copy_from_slice(&qs);
         }
@@ -205,15 +200,11 @@ impl<'m> Kin<'m> {
         let mut leg = LegFrames::default();
         for side in Side::BOTH {
             let tf = trunk_inv * Self::world_from_foot(&b.feet[side.index()]);
-            if self.slack == (0.0, 0.0) {
+            self.checked_leg(side, &tf, || {
                 self.model
                     .leg_ik_frames(side, &tf, &mut leg)
-                    .and_then(|()| self.model.check_leg_limits(side, &leg.q))
-            } else {
-                self.slack_reach(side, &tf)
-                    .and_then(|()| self.model.leg_ik_frames(side, &tf, &mut leg))
-                    .and_then(|()| self.slack_limits(side, &leg.q))
-            }
+                    .map(|()| leg.q)
+            })
             .map_err(|e| (side, e))?;
             // The trunk is upright: the trunk frame's axes are the world's.
             for ((&li, r), o) in leg_links[side.index()]
@@ -230,6 +221,27 @@ impl<'m> Kin<'m> {
             }
         }
         Ok(())
+    }
+
+    /// One leg's closed form `solve` (returning its angles) with this `Kin`'s checks: exact, the
+    /// joint limits of [`RobotModel::leg_ik`]; with slack, the shrunk reach before and the
+    /// shrunk limits after.
+    fn checked_leg(
+        &self,
+        side: Side,
+        tf: &Isometry3<f64>,
+        solve: impl FnOnce() -> Result<[f64; 6], IkError>,
+    ) -> Result<[f64; 6], IkError> {
+        if self.slack == (0.0, 0.0) {
+            let q = solve()?;
+            self.model.check_leg_limits(side, &q)?;
+            Ok(q)
+        } else {
+            self.slack_reach(side, tf)?;
+            let q = solve()?;
+            self.slack_limits(side, &q)?;
+            Ok(q)
+        }
     }
 
     /// The search's reach check: the hip centre within `slack.1` of the stretched leg.

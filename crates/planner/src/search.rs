@@ -353,30 +353,6 @@ struct State {
     evals: usize,
 }
 
-/// Evaluates candidates in order, cutting each at the best margin seen so far in this run
-/// (starting from `bound`). The result of each is the one the sequential search would use: a
-/// cut candidate is below a margin that some candidate reaches, so it is never the optimum.
-fn evaluate_run(
-    ev: &mut Evaluator<'_>,
-    params: &[HipParams],
-    mut bound: f64,
-    mut first: Option<usize>,
-) -> Vec<Eval> {
-    params
-        .iter()
-        .map(|p| {
-            let e = ev.evaluate(p, Cut::Below(bound), first);
-            if let Eval::Feasible { margin, worst } = e
-                && margin > bound
-            {
-                bound = margin;
-                first = Some(worst);
-            }
-            e
-        })
-        .collect()
-}
-
 /// The best margin reached so far by either thread of a batch (the batch's starting bound
 /// at first): only ever a margin some candidate reaches, so a candidate cut below it is never
 /// the optimum, whichever thread reached it and when.
@@ -410,8 +386,9 @@ impl SharedBound {
     }
 }
 
-/// One thread's share of a batch: takes the next candidate not yet taken until none is
-/// left, cutting each at the shared bound. Returns (index in `params`, result) of those it took.
+/// One worker's share of a batch: takes the next candidate not yet taken until none is left,
+/// cutting each at the shared bound (alone, it evaluates them all in order, each cut at the
+/// best margin before it). Returns (index in `params`, result) of those it took.
 fn evaluate_shared(
     ev: &mut Evaluator<'_>,
     params: &[HipParams],
@@ -469,23 +446,24 @@ impl State {
             None => (f64::NEG_INFINITY, None),
         };
         let Pool { ev, second } = pool;
-        let evals: Vec<Eval> = match second {
+        // Both threads take the batch's candidates in turn (the other thread if it is free to
+        // join in time, else this one alone; one worker without a second evaluator), each with
+        // its own evaluator, cutting at the best margin either has reached.
+        let next = AtomicUsize::new(0);
+        let shared = SharedBound::new(bound);
+        let mut evals = match second {
             Some(ev2) if params.len() >= 2 => {
-                // Both threads take the batch's candidates in turn (the other thread if it is
-                // free to join in time, else this one alone), each with its own evaluator,
-                // cutting at the best margin either has reached.
-                let next = AtomicUsize::new(0);
-                let shared = SharedBound::new(bound);
                 let (mut mine, theirs) = rayon::join(
                     || evaluate_shared(ev, &params, &next, &shared, first),
                     || evaluate_shared(ev2, &params, &next, &shared, first),
                 );
                 mine.extend(theirs);
-                mine.sort_unstable_by_key(|(i, _)| *i);
-                mine.into_iter().map(|(_, e)| e).collect()
+                mine
             }
-            _ => evaluate_run(ev, &params, bound, first),
+            _ => evaluate_shared(ev, &params, &next, &shared, first),
         };
+        evals.sort_unstable_by_key(|(i, _)| *i);
+        let evals = evals.into_iter().map(|(_, e)| e);
         for ((idx, p), e) in fresh.into_iter().zip(params).zip(evals) {
             self.record(idx, p, e);
         }
