@@ -83,8 +83,33 @@ impl PendingFile {
         &self.target
     }
 
-    /// Renames the temporary file to the target (after the caller flushed and closed it).
+    /// Renames the temporary file over the target (after the caller synced and closed it):
+    /// the target is at every instant the old file or the new one.
     pub fn commit(mut self) -> Result<(), HarnessError> {
+        std::fs::rename(&self.temp, &self.target).map_err(|e| HarnessError::io(&self.target, e))?;
+        self.committed = true;
+        Ok(())
+    }
+
+    /// Moves a file the caller did not sync into place (the MCAP log: tens of MB that a rerun
+    /// reproduces byte for byte): an existing target is removed first, then the file renamed to
+    /// the free name.
+    ///
+    /// Renaming over an existing file makes ext4 (its `auto_da_alloc` heuristic for
+    /// replace-by-rename) write the new file's data out before `rename` returns, and the next
+    /// `fsync` on the volume waits for that write too: for the default walk's 16 MB log,
+    /// measured with `strace -T` on this machine, 23 ms in `rename` and 16 ms in the summary's
+    /// `fsync` of a rerun over existing outputs, against 0.05 and 0.8 ms when there was no file
+    /// before. Without it the kernel writes the log back in its own time, as it always did
+    /// for a new path: a log's durability no longer depends on whether a file was there.
+    /// The name is missing between the two calls (microseconds); two runs finishing at once
+    /// still leave one complete file, the last one's.
+    pub fn commit_unsynced(mut self) -> Result<(), HarnessError> {
+        match std::fs::remove_file(&self.target) {
+            Ok(()) => {}
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+            Err(e) => return Err(HarnessError::io(&self.target, e)),
+        }
         std::fs::rename(&self.temp, &self.target).map_err(|e| HarnessError::io(&self.target, e))?;
         self.committed = true;
         Ok(())
@@ -111,4 +136,63 @@ pub fn write_atomic(target: &Path, bytes: &[u8]) -> Result<(), HarnessError> {
     f.sync_all().map_err(|e| HarnessError::io(target, e))?;
     drop(f);
     pending.commit()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn fresh_dir(name: &str) -> PathBuf {
+        let dir =
+            std::env::temp_dir().join(format!("gaitlab-output-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        dir
+    }
+
+    fn write_pending(target: &Path, bytes: &[u8]) -> PendingFile {
+        let (pending, mut w) = PendingFile::create(target).unwrap();
+        w.write_all(bytes).unwrap();
+        drop(w.into_inner().unwrap());
+        pending
+    }
+
+    fn names(dir: &Path) -> Vec<String> {
+        let mut v: Vec<String> = std::fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        v.sort();
+        v
+    }
+
+    #[test]
+    fn an_unsynced_commit_replaces_an_existing_file_or_takes_a_free_name() {
+        let dir = fresh_dir("unsynced");
+        let target = dir.join("run.mcap");
+        write_pending(&target, b"first").commit_unsynced().unwrap();
+        assert_eq!(std::fs::read(&target).unwrap(), b"first");
+        let pending = write_pending(&target, b"second, longer");
+        // Until the commit the old file stays under the name.
+        assert_eq!(std::fs::read(&target).unwrap(), b"first");
+        pending.commit_unsynced().unwrap();
+        assert_eq!(std::fs::read(&target).unwrap(), b"second, longer");
+        assert_eq!(names(&dir), ["run.mcap"]);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn an_unsynced_commit_onto_a_folder_fails_and_leaves_it() {
+        let dir = fresh_dir("onto-folder");
+        let target = dir.join("run.mcap");
+        std::fs::create_dir_all(target.join("inside")).unwrap();
+        let e = write_pending(&target, b"log")
+            .commit_unsynced()
+            .unwrap_err();
+        assert!(e.to_string().contains("run.mcap"), "{e}");
+        assert!(target.join("inside").is_dir());
+        // The temporary file is removed when the failed commit drops it.
+        assert_eq!(names(&dir), ["run.mcap"]);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }

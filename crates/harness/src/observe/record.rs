@@ -136,7 +136,7 @@ impl LogWriter {
         w.flush()
             .map_err(|e| HarnessError::io(pending.target(), e))?;
         drop(w);
-        pending.commit()
+        pending.commit_unsynced()
     }
 }
 
