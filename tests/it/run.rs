@@ -177,7 +177,7 @@ fn same_inputs_same_bytes() {
 /// libm may change the last bits and so the digest; the determinism test above still holds.)
 const GOLDEN_MCAP_SHA256: &str = "61b3722d706f007b65e9896ba021da81ae1bd9b247c41eeb6fc6131bb065ce0d";
 const GOLDEN_SUMMARY_SHA256: &str =
-    "b5853f203c85c2fdf3f37e50baafcd767d14b5ca397ac3d3f239b70796aa3e5c";
+    "0f0e8f22a1e5082c66db26d551597a9d2ed1f3f17a332ccd5ea5d9dffb006079";
 
 #[test]
 fn golden_digest_of_a_short_default_walk() {

@@ -29,17 +29,76 @@ impl LegGeometry {
     }
 }
 
-/// One leg's closed-form solution and its link frames in the trunk frame, indexed like the
-/// joints `[hip_yaw, hip_roll, hip_pitch, knee, ankle_pitch, ankle_roll]`: `rot[k]` and
-/// `origin[k]` are the rotation and origin of the child link of joint `k`.
+/// One leg's link frames in the trunk frame, indexed like the joints `[hip_yaw, hip_roll,
+/// hip_pitch, knee, ankle_pitch, ankle_roll]`: `rot[k]` and `origin[k]` are the rotation and
+/// origin of the child link of joint `k`.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct LegFrames {
-    /// Joint angles, rad (those of [`RobotModel::leg_ik_unlimited`], to the bit).
-    pub q: [f64; 6],
+pub struct LegLinks {
     /// `trunk_from_link` rotations.
     pub rot: [Matrix3<f64>; 6],
     /// Link origins in the trunk frame, m.
     pub origin: [Vector3<f64>; 6],
+}
+
+/// One leg's closed-form solution and its link frames ([`RobotModel::leg_ik_frames`]).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct LegFrames {
+    /// Joint angles, rad (those of [`RobotModel::leg_ik_unlimited`], to the bit).
+    pub q: [f64; 6],
+    /// The link frames.
+    pub links: LegLinks,
+}
+
+/// One leg's joint limits as arcs, for [`RobotModel::leg_links_within`]: a joint angle θ lies
+/// in `[lo, hi]` (an interval inside (−π, π)) exactly when `cos(θ − mid) ≥ cos(w)`, with `mid`
+/// and `w` the interval's centre and half-width, so the check needs θ's cosine and sine, not θ.
+/// Every threshold is raised by [`ARC_BAND`], so that a leg the check accepts is within the
+/// limits whatever the rounding of its cosines and sines.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LegArcs {
+    /// cos and sin of each interval's centre.
+    mid: [(f64, f64); 6],
+    /// cos of each half-width, plus [`ARC_BAND`].
+    threshold: [f64; 6],
+}
+
+/// How far inside its arc (in `cos(θ − mid)`) an angle must be for
+/// [`RobotModel::leg_links_within`] to accept it: about 1e-9 rad inside a limit, a thousand
+/// times the largest difference between the angles' cosines and sines computed with and
+/// without the inverse trigonometric functions under that function's conditioning guards.
+pub const ARC_BAND: f64 = 1e-9;
+
+/// Smallest conditioning (a cosine, or a length over the hip-to-ankle distance) for which
+/// [`RobotModel::leg_links_within`] trusts its cosines and sines: below it one would carry the
+/// rounding of its inputs amplified by more than 1e3 into an angle.
+const WELL_CONDITIONED: f64 = 1e-3;
+
+impl LegArcs {
+    /// The arcs of the intervals `[lo_k, hi_k]`; `None` unless each lies inside
+    /// (−π + 0.01, π − 0.01) and is not empty.
+    pub fn new(limits: [(f64, f64); 6]) -> Option<LegArcs> {
+        let edge = std::f64::consts::PI - 0.01;
+        if !limits
+            .iter()
+            .all(|&(lo, hi)| -edge < lo && lo < hi && hi < edge)
+        {
+            return None;
+        }
+        let mid = limits.map(|(lo, hi)| {
+            let (s, c) = (0.5 * (lo + hi)).sin_cos();
+            (c, s)
+        });
+        let threshold = limits.map(|(lo, hi)| (0.5 * (hi - lo)).cos() + ARC_BAND);
+        Some(LegArcs { mid, threshold })
+    }
+
+    /// Whether every angle of cosine and sine `cs[k]` is inside its arc by the band.
+    fn contain(&self, cs: &[(f64, f64); 6]) -> bool {
+        (0..6).all(|k| {
+            let ((c, s), (cm, sm)) = (cs[k], self.mid[k]);
+            c * cm + s * sm >= self.threshold[k]
+        })
+    }
 }
 
 /// The closed form's angles and the rotations it forms on the way.
@@ -59,6 +118,11 @@ struct ClosedForm {
 fn unit(x: f64, y: f64) -> (f64, f64) {
     let h = (x * x + y * y).sqrt();
     if h == 0.0 { (1.0, 0.0) } else { (x / h, y / h) }
+}
+
+/// Rotation about x by the angle of cosine `c` and sine `s`.
+fn rot_x(c: f64, s: f64) -> Matrix3<f64> {
+    Matrix3::new(1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c)
 }
 
 /// Rotation about y by the angle of cosine `c` and sine `s`.
@@ -181,21 +245,51 @@ impl RobotModel {
         out: &mut LegFrames,
     ) -> Result<(), IkError> {
         let cf = self.leg_closed_form(side, trunk_from_foot)?;
-        let thigh = cf.trunk_from_thigh.into_inner();
+        out.q = cf.q;
+        self.links_from(
+            side,
+            cf.trunk_from_thigh.into_inner(),
+            cf.knee_cos_sin,
+            cf.trunk_from_ankle_pitch.into_inner(),
+            cf.trunk_from_foot.into_inner(),
+            &mut out.links,
+        );
+        Ok(())
+    }
+
+    /// The leg's link frames from the thigh's, the ankle-pitch link's and the foot's rotations
+    /// and the knee's cosine and sine; returns the cosines and sines of hip yaw, roll and pitch
+    /// and the smaller of the two conditionings of their `unit` (cos of the hip roll, twice).
+    #[inline(always)]
+    fn links_from(
+        &self,
+        side: Side,
+        thigh: Matrix3<f64>,
+        (ck, sk): (f64, f64),
+        ankle_pitch: Matrix3<f64>,
+        foot: Matrix3<f64>,
+        out: &mut LegLinks,
+    ) -> ([(f64, f64); 3], f64) {
         // Hip pitch about y: thigh = roll link · R_y(pitch), so roll link = thigh · R_y(pitch)ᵀ;
         // hip roll about x: roll link = yaw link · R_x(roll). cos and sin from the matrix.
+        let hp = (thigh[(2, 2)] * thigh[(2, 2)] + thigh[(2, 0)] * thigh[(2, 0)]).sqrt();
         let (cp, sp) = unit(thigh[(2, 2)], -thigh[(2, 0)]);
         let roll_link = thigh * rot_y(cp, sp).transpose();
+        let hy =
+            (roll_link[(1, 1)] * roll_link[(1, 1)] + roll_link[(0, 1)] * roll_link[(0, 1)]).sqrt();
         let (cy, sy) = unit(roll_link[(1, 1)], -roll_link[(0, 1)]);
-        let (ck, sk) = cf.knee_cos_sin;
-        out.q = cf.q;
+        // R_z(yaw)ᵀ · roll link = R_x(roll): its (1, 1) and (2, 1) entries.
+        let roll = (
+            -sy * roll_link[(0, 1)] + cy * roll_link[(1, 1)],
+            roll_link[(2, 1)],
+        );
         out.rot = [
             rot_z(cy, sy),
             roll_link,
             thigh,
             thigh * rot_y(ck, sk),
-            cf.trunk_from_ankle_pitch.into_inner(),
-            cf.trunk_from_foot.into_inner(),
+            ankle_pitch,
+            foot,
         ];
         let joints = &self.actuated[side.index() * 6..side.index() * 6 + 6];
         // The first joint's parent is the trunk (identity rotation in the trunk frame).
@@ -209,7 +303,76 @@ impl RobotModel {
             };
             out.origin[k] = parent;
         }
-        Ok(())
+        ([(cy, sy), roll, (cp, sp)], hp.min(hy))
+    }
+
+    /// The leg's link frames, as [`RobotModel::leg_ik_frames`] gives them, when the leg is
+    /// certainly within reach and within `arcs`: `true` then, and `out` holds the frames;
+    /// `false` when it is not, or too close to a limit or too ill-conditioned to tell (then
+    /// `out` is meaningless and the caller asks [`RobotModel::leg_ik_frames`]).
+    ///
+    /// The same closed form with the angles left out: each joint's cosine and sine come from
+    /// square roots and products (the knee's sine is `√((1 − c)(1 + c))` of its cosine, the
+    /// ankle pitch's by the sum of two angles, the hip's from the thigh's matrix), with no
+    /// `acos`, `asin`, `atan2` or `sin_cos`, and the limits are checked on them ([`LegArcs`]).
+    /// The reach checks are `leg_ik_frames`'s; where this accepts a leg, `leg_ik_frames`
+    /// followed by the limit check of the same intervals accepts it too (its angles are
+    /// inside by at least [`ARC_BAND`] up to rounding), and the frames agree to rounding
+    /// (tests check both). An ankle pitch of |θ| ≥ π/2, where the closed form's angle need
+    /// not lie in (−π, π], is left to `leg_ik_frames`.
+    pub fn leg_links_within(
+        &self,
+        side: Side,
+        trunk_from_foot: &Isometry3<f64>,
+        arcs: &LegArcs,
+        out: &mut LegLinks,
+    ) -> bool {
+        let leg = &self.legs[side.index()];
+        let (a, b) = (leg.thigh, leg.shin);
+        let r7 = trunk_from_foot.rotation.to_rotation_matrix().into_inner();
+        let p7 = trunk_from_foot.translation.vector;
+        // Ankle-to-hip vector in the foot frame; the reach checks of `leg_closed_form`, each
+        // moved inwards by at least 1e-12 m so that a last-bit difference cannot flip them.
+        let r = r7.transpose() * (leg.hip_offset - p7);
+        let c = r.norm();
+        if c > a + b || c < (a - b).abs() + 2e-9 || c < WELL_CONDITIONED * (a + b) {
+            return false;
+        }
+        let ck = ((c * c - a * a - b * b) / (2.0 * a * b)).clamp(-1.0, 1.0);
+        let sk = ((1.0 - ck) * (1.0 + ck)).sqrt();
+        let s_alpha = (a * sk / c).clamp(-1.0, 1.0);
+        let c_alpha = ((1.0 - s_alpha) * (1.0 + s_alpha)).sqrt();
+        let s = if r.z < 0.0 { -1.0 } else { 1.0 };
+        let rho = (r.y * r.y + r.z * r.z).sqrt();
+        if c_alpha < WELL_CONDITIONED || rho < WELL_CONDITIONED * c {
+            return false;
+        }
+        // Ankle roll atan2(s r_y, s r_z); ankle pitch −β − α with β = atan2(r_x, s ρ).
+        let roll = (s * r.z / rho, s * r.y / rho);
+        let (cb, sb) = (s * rho / c, r.x / c);
+        let pitch = (cb * c_alpha - sb * s_alpha, -(sb * c_alpha + cb * s_alpha));
+        if pitch.0 < WELL_CONDITIONED {
+            return false;
+        }
+        let ankle_pitch = r7 * rot_x(roll.0, roll.1).transpose();
+        // knee + ankle pitch
+        let (cs, ss) = (ck * pitch.0 - sk * pitch.1, sk * pitch.0 + ck * pitch.1);
+        let thigh = ankle_pitch * rot_y(cs, ss).transpose();
+        let (hip, conditioning) = self.links_from(side, thigh, (ck, sk), ankle_pitch, r7, out);
+        conditioning >= WELL_CONDITIONED
+            && arcs.contain(&[hip[0], hip[1], hip[2], (ck, sk), pitch, roll])
+    }
+
+    /// The limits of [`RobotModel::leg_ik`] as arcs (`shrink` `None`: its intervals with its
+    /// tolerance), or `[lower + x, upper − x]` for `Some(x)`; `None` where [`LegArcs::new`] is.
+    pub fn leg_limit_arcs(&self, side: Side, shrink: Option<f64>) -> Option<LegArcs> {
+        LegArcs::new(std::array::from_fn(|k| {
+            let j = self.actuated_joint(side.index() * 6 + k);
+            match shrink {
+                None => (j.lower - LIMIT_TOL, j.upper + LIMIT_TOL),
+                Some(x) => (j.lower + x, j.upper - x),
+            }
+        }))
     }
 
     /// Whether [`RobotModel::leg_ik_frames`] gives the forward kinematics' link frames: every

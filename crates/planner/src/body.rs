@@ -3,7 +3,7 @@
 //! ([`Kin::frames`]) or by forward kinematics, and the support polygon of the feet touching the
 //! ground.
 
-use model::{IkError, LegFrames, LegJoint, RobotModel, Side, Terrain};
+use model::{IkError, LegArcs, LegFrames, LegJoint, RobotModel, Side, Terrain};
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 
 use crate::foot::{Contact, FootState, FootTrajectory};
@@ -79,8 +79,9 @@ pub(crate) struct Kin<'m> {
     pub(crate) model: &'m RobotModel,
     pub(crate) terrain: &'m Terrain,
     pub(crate) tolerance: f64,
-    /// Safety margin of the IK (rad from joint limits, m from full stretch); zero = exact.
-    pub(crate) slack: (f64, f64),
+    /// Safety margin of the IK (rad from joint limits, m from full stretch); zero = exact
+    /// ([`Kin::with_slack`]).
+    slack: (f64, f64),
     /// Owned by a one-off `Kin`, borrowed from a [`crate::WalkingPattern`] when sampling.
     pub(crate) spheres: std::borrow::Cow<'m, [SoleSpheres; 2]>,
     trunk_com: Vector3<f64>,
@@ -88,6 +89,9 @@ pub(crate) struct Kin<'m> {
     /// closed-form IK ([`RobotModel::leg_ik_frames`]): the model's legs are exactly what it
     /// assumes and it has no link beyond the trunk and the twelve leg links.
     leg_links: Option<[[usize; 6]; 2]>,
+    /// The joint limits `slack` leaves, as arcs for [`RobotModel::leg_links_within`] (with
+    /// `leg_links`; `None` for limits it cannot take).
+    arcs: Option<[LegArcs; 2]>,
 }
 
 impl<'m> Kin<'m> {
@@ -100,7 +104,23 @@ impl<'m> Kin<'m> {
             spheres: std::borrow::Cow::Owned(Self::sole_spheres(model)),
             trunk_com: model.links[RobotModel::ROOT].com,
             leg_links: Self::closed_form_links(model),
+            arcs: None,
         }
+        .with_slack((0.0, 0.0))
+    }
+
+    /// This `Kin` with the IK's safety margin `slack` (rad from the joint limits, m from full
+    /// stretch; zero = exact).
+    pub(crate) fn with_slack(mut self, slack: (f64, f64)) -> Self {
+        self.slack = slack;
+        // The limits `checked_leg` checks: `leg_ik`'s when exact, else shrunk by `slack.0`.
+        let shrink = (slack != (0.0, 0.0)).then_some(slack.0);
+        let arcs = Side::BOTH.map(|side| self.model.leg_limit_arcs(side, shrink));
+        self.arcs = match arcs {
+            [Some(l), Some(r)] if self.leg_links.is_some() => Some([l, r]),
+            _ => None,
+        };
+        self
     }
 
     fn closed_form_links(model: &RobotModel) -> Option<[[usize; 6]; 2]> {
@@ -134,7 +154,9 @@ impl<'m> Kin<'m> {
             spheres: std::borrow::Cow::Borrowed(spheres),
             trunk_com: model.links[RobotModel::ROOT].com,
             leg_links: Self::closed_form_links(model),
+            arcs: None,
         }
+        .with_slack((0.0, 0.0))
     }
 
     /// Upright trunk whose mass centre is at the hip point.
@@ -200,17 +222,33 @@ impl<'m> Kin<'m> {
         let mut leg = LegFrames::default();
         for side in Side::BOTH {
             let tf = trunk_inv * Self::world_from_foot(&b.feet[side.index()]);
-            self.checked_leg(side, &tf, || {
-                self.model
-                    .leg_ik_frames(side, &tf, &mut leg)
-                    .map(|()| leg.q)
-            })
-            .map_err(|e| (side, e))?;
+            // A leg certainly inside the limits takes the frames without the angles; any
+            // other, the closed form with its checks, which decide and name the error.
+            let fast = match &self.arcs {
+                Some(arcs) => {
+                    (self.slack == (0.0, 0.0) || self.slack_reach(side, &tf).is_ok())
+                        && self.model.leg_links_within(
+                            side,
+                            &tf,
+                            &arcs[side.index()],
+                            &mut leg.links,
+                        )
+                }
+                None => false,
+            };
+            if !fast {
+                self.checked_leg(side, &tf, || {
+                    self.model
+                        .leg_ik_frames(side, &tf, &mut leg)
+                        .map(|()| leg.q)
+                })
+                .map_err(|e| (side, e))?;
+            }
             // The trunk is upright: the trunk frame's axes are the world's.
             for ((&li, r), o) in leg_links[side.index()]
                 .iter()
-                .zip(&leg.rot)
-                .zip(&leg.origin)
+                .zip(&leg.links.rot)
+                .zip(&leg.links.origin)
             {
                 out[li] = LinkFrame {
                     com: p + o + r * links[li].com,
@@ -427,14 +465,13 @@ mod tests {
         let terrain = Terrain::flat();
         let gait = GaitParams::for_model(&model);
         let pattern = Planner::plan(&model, &gait, &terrain).expect("the default plan");
-        let mut fast = Kin::new(&model, &terrain, gait.contact_tolerance);
-        assert!(fast.leg_links.is_some());
         let (mut poses, mut a, mut b) = (Vec::new(), Vec::new(), Vec::new());
         let (mut compared, mut out_of_reach, mut at_limit) = (0, 0, 0);
         for slack in [(0.0, 0.0), (IK_SLACK_RAD, IK_SLACK_M)] {
-            fast.slack = slack;
+            let fast = Kin::new(&model, &terrain, gait.contact_tolerance).with_slack(slack);
+            assert!(fast.leg_links.is_some() && fast.arcs.is_some());
             let mut reference = fast.clone();
-            reference.leg_links = None;
+            (reference.leg_links, reference.arcs) = (None, None);
             for i in 0..=2000 {
                 let t = pattern.duration() * i as f64 / 2000.0;
                 let mut body = pattern.body(t);

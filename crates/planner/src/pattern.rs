@@ -344,8 +344,9 @@ fn plan_at(
     // The search and the phase tuning sample coarser than the final check: keep a safety
     // margin from the joint limits and the stretched leg so the optimum stays feasible between
     // their samples.
-    let mut kin_search = kin.clone();
-    kin_search.slack = (crate::body::IK_SLACK_RAD, crate::body::IK_SLACK_M);
+    let kin_search = kin
+        .clone()
+        .with_slack((crate::body::IK_SLACK_RAD, crate::body::IK_SLACK_M));
     let spec = timeline.steady_spec(h_hmax, h_hmin);
     // Steady window: two steady steps (one lateral period). From feet together the first
     // steady step still has the half step's foot landing in it, so start one step later

@@ -812,8 +812,8 @@ mod tests {
         let mut gait = GaitParams::paper_fig5();
         let timeline = Timeline::new(&model, &gait, &terrain);
         let feet = timeline.feet();
-        let mut kin = Kin::new(&model, &terrain, gait.contact_tolerance);
-        kin.slack = (crate::body::IK_SLACK_RAD, crate::body::IK_SLACK_M);
+        let kin = Kin::new(&model, &terrain, gait.contact_tolerance)
+            .with_slack((crate::body::IK_SLACK_RAD, crate::body::IK_SLACK_M));
         let spec = timeline.steady_spec(gait.h_hmax, gait.h_hmin);
         let t0 = timeline.t_a + gait.tc;
         let ev = Evaluator::new(&kin, &feet, spec, t0, 2.0 * gait.tc, gait.search.dt);
