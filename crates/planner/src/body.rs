@@ -139,7 +139,10 @@ impl<'m> Kin<'m> {
         ]
     }
 
-    /// As [`Kin::new`] with sole spheres computed once (no allocation).
+    /// As [`Kin::new`] with sole spheres computed once (no allocation), for sampling a pattern,
+    /// whose link poses come from the forward kinematics: its [`Kin::frames`] is the forward
+    /// kinematics' too (no check of the legs for the closed-form frames, no limit arcs, which
+    /// would cost every sample more than they save).
     pub(crate) fn with_spheres(
         model: &'m RobotModel,
         terrain: &'m Terrain,
@@ -153,10 +156,9 @@ impl<'m> Kin<'m> {
             slack: (0.0, 0.0),
             spheres: std::borrow::Cow::Borrowed(spheres),
             trunk_com: model.links[RobotModel::ROOT].com,
-            leg_links: Self::closed_form_links(model),
+            leg_links: None,
             arcs: None,
         }
-        .with_slack((0.0, 0.0))
     }
 
     /// Upright trunk whose mass centre is at the hip point.
@@ -317,12 +319,40 @@ impl<'m> Kin<'m> {
     }
 
     /// Bit mask of the touching sole spheres (bit 4 side + sphere) and the lowest points.
-    fn touching(&self, b: &BodyState, mut visit: impl FnMut(usize, [f64; 3])) -> u32 {
+    fn touching(&self, feet: &[FootState; 2], mut visit: impl FnMut(usize, [f64; 3])) -> u32 {
         let mut mask = 0;
         for side in Side::BOTH {
-            mask |= self.foot_touching(side, &b.feet[side.index()], &mut visit);
+            mask |= self.foot_touching(side, &feet[side.index()], &mut visit);
         }
         mask
+    }
+
+    /// The contact state of each foot of [`Kin::contact_points`], without the points.
+    pub(crate) fn contacts(&self, feet: &[FootState; 2]) -> [Contact; 2] {
+        self.classify(self.touching(feet, |_, _| {}))
+    }
+
+    /// Each foot's contact state from the mask of its touching sole spheres.
+    fn classify(&self, mask: u32) -> [Contact; 2] {
+        let contact = |side: Side| {
+            let sp = &self.spheres[side.index()];
+            let m = (mask >> (4 * side.index())) & 0xf;
+            let set = |v: &Vec<bool>| {
+                v.iter()
+                    .enumerate()
+                    .fold(0u32, |acc, (k, &on)| if on { acc | 1 << k } else { acc })
+            };
+            if m == 0 {
+                Contact::Air
+            } else if m == set(&sp.is_toe) {
+                Contact::Toe
+            } else if m == set(&sp.is_heel) {
+                Contact::Heel
+            } else {
+                Contact::Flat
+            }
+        };
+        [contact(Side::Left), contact(Side::Right)]
     }
 
     /// [`Kin::touching`] for one foot: its bits (4 side + sphere) of the mask.
@@ -358,34 +388,16 @@ impl<'m> Kin<'m> {
     ) -> (f64, [Contact; 2]) {
         out.clear();
         let mut zsum = 0.0;
-        let mask = self.touching(b, |_, p| {
+        let mask = self.touching(&b.feet, |_, p| {
             out.push([p[0], p[1]]);
             zsum += p[2];
         });
-        let contact = |side: Side| {
-            let sp = &self.spheres[side.index()];
-            let m = (mask >> (4 * side.index())) & 0xf;
-            let set = |v: &Vec<bool>| {
-                v.iter()
-                    .enumerate()
-                    .fold(0u32, |acc, (k, &on)| if on { acc | 1 << k } else { acc })
-            };
-            if m == 0 {
-                Contact::Air
-            } else if m == set(&sp.is_toe) {
-                Contact::Toe
-            } else if m == set(&sp.is_heel) {
-                Contact::Heel
-            } else {
-                Contact::Flat
-            }
-        };
         let z = if out.is_empty() {
             0.0
         } else {
             zsum / out.len() as f64
         };
-        (z, [contact(Side::Left), contact(Side::Right)])
+        (z, self.classify(mask))
     }
 }
 

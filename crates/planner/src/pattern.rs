@@ -6,7 +6,7 @@ use nalgebra::{Isometry3, Vector3};
 
 use crate::body::{BodyState, Kin, SoleSpheres, body_at, contact_changes};
 use crate::error::PlanError;
-use crate::foot::{Contact, FootTrajectory};
+use crate::foot::{Contact, FootState, FootTrajectory};
 use crate::hip::{HipParams, HipTrajectory};
 use crate::params::{GaitParams, HipHeight, Stance};
 use crate::phases::{Phase, PhaseShape, Timeline};
@@ -713,16 +713,13 @@ impl WalkingPattern {
     /// what [`WalkingPattern::sample`] reports in `feet`, at a fraction of its cost.
     pub fn feet_at(&self, t: f64) -> [FootSample; 2] {
         let t = t.clamp(0.0, self.duration());
-        let kin = self.kin();
-        let b = self.body(t);
-        let mut pts = Vec::new();
-        let (_, contacts) = kin.contact_points(&b, &mut pts);
-        Self::foot_samples(&b, contacts)
+        let feet = [self.feet[0].eval(t), self.feet[1].eval(t)];
+        Self::foot_samples(&feet, self.kin().contacts(&feet))
     }
 
-    fn foot_samples(b: &BodyState, contacts: [Contact; 2]) -> [FootSample; 2] {
+    fn foot_samples(feet: &[FootState; 2], contacts: [Contact; 2]) -> [FootSample; 2] {
         [0, 1].map(|i| {
-            let f = &b.feet[i];
+            let f = &feet[i];
             FootSample {
                 ankle: Vector3::new(f.x[0], f.y, f.z[0]),
                 theta_a: f.theta[0],
@@ -823,7 +820,7 @@ impl WalkingPattern {
         );
         convex_hull_into(&sc.pts, &mut sc.hull_work, &mut polygon);
         let margin = signed_margin([zmp.x, zmp.y], &polygon);
-        let feet = Self::foot_samples(&b, contacts);
+        let feet = Self::foot_samples(&b.feet, contacts);
         let touching = |i: usize| feet[i].contact != Contact::Air;
         let support = match (touching(0), touching(1)) {
             (true, true) => Support::Double,
