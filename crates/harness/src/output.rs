@@ -92,8 +92,9 @@ impl PendingFile {
     }
 
     /// Moves a file the caller did not sync into place (the MCAP log: tens of MB that a rerun
-    /// reproduces byte for byte): an existing target is removed first, then the file renamed to
-    /// the free name.
+    /// reproduces byte for byte) without renaming it over an existing file: an existing target
+    /// is first renamed aside (`.<name>.<pid>.<n>.replaced`), the file renamed to the free name,
+    /// and the old one then removed; if the second rename fails, the old file is renamed back.
     ///
     /// Renaming over an existing file makes ext4 (its `auto_da_alloc` heuristic for
     /// replace-by-rename) write the new file's data out before `rename` returns, and the next
@@ -102,16 +103,37 @@ impl PendingFile {
     /// `fsync` of a rerun over existing outputs, against 0.05 and 0.8 ms when there was no file
     /// before. Without it the kernel writes the log back in its own time, as it always did
     /// for a new path: a log's durability no longer depends on whether a file was there.
-    /// The name is missing between the two calls (microseconds); two runs finishing at once
+    /// The name is missing for the microseconds between the two renames; a process killed
+    /// in them leaves the old file under its `.replaced` name. Two runs finishing at once
     /// still leave one complete file, the last one's.
     pub fn commit_unsynced(mut self) -> Result<(), HarnessError> {
-        match std::fs::remove_file(&self.target) {
-            Ok(()) => {}
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
-            Err(e) => return Err(HarnessError::io(&self.target, e)),
+        let n = CREATED.fetch_add(1, Ordering::Relaxed);
+        let aside = self.target.with_file_name(format!(
+            ".{}.{}.{n}.replaced",
+            file_name(&self.target),
+            std::process::id()
+        ));
+        // A folder under the name is refused, as renaming over it would be.
+        if std::fs::symlink_metadata(&self.target).is_ok_and(|m| m.is_dir()) {
+            let e = std::io::Error::new(std::io::ErrorKind::IsADirectory, "a folder is there");
+            return Err(HarnessError::io(&self.target, e));
         }
-        std::fs::rename(&self.temp, &self.target).map_err(|e| HarnessError::io(&self.target, e))?;
+        let moved = match std::fs::rename(&self.target, &aside) {
+            Ok(()) => true,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => false,
+            Err(e) => return Err(HarnessError::io(&self.target, e)),
+        };
+        if let Err(e) = std::fs::rename(&self.temp, &self.target) {
+            if moved {
+                // Best effort: the old file back under its name (it is still complete).
+                let _ = std::fs::rename(&aside, &self.target);
+            }
+            return Err(HarnessError::io(&self.target, e));
+        }
         self.committed = true;
+        if moved {
+            std::fs::remove_file(&aside).map_err(|e| HarnessError::io(&aside, e))?;
+        }
         Ok(())
     }
 }
@@ -177,6 +199,21 @@ mod tests {
         assert_eq!(std::fs::read(&target).unwrap(), b"first");
         pending.commit_unsynced().unwrap();
         assert_eq!(std::fs::read(&target).unwrap(), b"second, longer");
+        assert_eq!(names(&dir), ["run.mcap"]);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// A commit whose rename fails (here: its temporary file is gone) leaves the old file.
+    #[test]
+    fn a_failed_unsynced_commit_keeps_the_old_file() {
+        let dir = fresh_dir("failed");
+        let target = dir.join("run.mcap");
+        write_pending(&target, b"first").commit_unsynced().unwrap();
+        let pending = write_pending(&target, b"second");
+        std::fs::remove_file(&pending.temp).unwrap();
+        let e = pending.commit_unsynced().unwrap_err();
+        assert!(e.to_string().contains("run.mcap"), "{e}");
+        assert_eq!(std::fs::read(&target).unwrap(), b"first");
         assert_eq!(names(&dir), ["run.mcap"]);
         std::fs::remove_dir_all(&dir).unwrap();
     }

@@ -62,16 +62,18 @@ pub struct LegArcs {
     threshold: [f64; 6],
 }
 
-/// How far inside its arc (in `cos(θ − mid)`) an angle must be for
-/// [`RobotModel::leg_links_within`] to accept it: about 1e-9 rad inside a limit, a thousand
-/// times the largest difference between the angles' cosines and sines computed with and
-/// without the inverse trigonometric functions under that function's conditioning guards.
+/// How far inside its arc, in `cos(θ − mid)`, an angle must be for
+/// [`RobotModel::leg_links_within`] to accept it: `ARC_BAND / sin(w)` rad inside a limit, at
+/// least 1e-9 rad (1.8e-9 rad for a ±0.6 rad joint). Under that function's conditioning guards
+/// ([`WELL_CONDITIONED`]) its cosines and sines differ from those of the closed form's angles by
+/// at most some 5e-12 (rounding of 1e-16 amplified at most 1e4 times, by the thigh over the
+/// hip-to-ankle distance and by 1/cos α), two hundred times less than the band.
 pub const ARC_BAND: f64 = 1e-9;
 
-/// Smallest conditioning (a cosine, or a length over the hip-to-ankle distance) for which
-/// [`RobotModel::leg_links_within`] trusts its cosines and sines: below it one would carry the
-/// rounding of its inputs amplified by more than 1e3 into an angle.
-const WELL_CONDITIONED: f64 = 1e-3;
+/// Smallest conditioning (a cosine, or the hip-to-ankle distance over the leg's length) for
+/// which [`RobotModel::leg_links_within`] trusts its cosines and sines; a leg below it goes
+/// through the closed form with its angles.
+const WELL_CONDITIONED: f64 = 1e-2;
 
 impl LegArcs {
     /// The arcs of the intervals `[lo_k, hi_k]`; `None` unless each lies inside
@@ -135,8 +137,8 @@ fn rot_z(c: f64, s: f64) -> Matrix3<f64> {
     Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
 }
 
-/// Tolerance on joint limits, rad.
-const LIMIT_TOL: f64 = 1e-9;
+/// Tolerance of [`RobotModel::leg_ik`] on the joint limits, rad.
+pub const LIMIT_TOL: f64 = 1e-9;
 
 impl RobotModel {
     /// Joint angles `[hip_yaw, hip_roll, hip_pitch, knee, ankle_pitch, ankle_roll]` that put the
@@ -318,8 +320,8 @@ impl RobotModel {
     /// The reach checks are `leg_ik_frames`'s; where this accepts a leg, `leg_ik_frames`
     /// followed by the limit check of the same intervals accepts it too (its angles are
     /// inside by at least [`ARC_BAND`] up to rounding), and the frames agree to rounding
-    /// (tests check both). An ankle pitch of |θ| ≥ π/2, where the closed form's angle need
-    /// not lie in (−π, π], is left to `leg_ik_frames`.
+    /// (tests check both). An ankle pitch with cos θ < 1e-2 (|θ| above about 1.56 rad, and
+    /// where the closed form's angle need not lie in (−π, π]) is left to `leg_ik_frames`.
     pub fn leg_links_within(
         &self,
         side: Side,

@@ -191,11 +191,13 @@ impl<'m> Kin<'m> {
     }
 
     /// The mass centre and orientation of every link of the body at `b` (indexed like the
-    /// model's links), with the feasibility of [`Kin::ik`] (the same angles, the same errors).
-    /// On a model the closed form fits, the leg frames come with the IK
-    /// ([`RobotModel::leg_ik_frames`]: they agree with the forward kinematics to rounding, a
-    /// test checks 1e-12); otherwise by forward kinematics into `poses`. After an error `out`
-    /// holds no meaningful frames.
+    /// model's links), with the feasibility of [`Kin::ik`] (the same decisions, the same
+    /// errors). On a model the closed form fits, the leg frames come with the IK: from
+    /// [`RobotModel::leg_links_within`] for a leg certainly inside its limits (no angles), else
+    /// from [`RobotModel::leg_ik_frames`] with the angle checks, which decide and name any
+    /// error (both agree with the forward kinematics to rounding, tests check 1e-12);
+    /// otherwise by forward kinematics into `poses`. After an error `out` holds no meaningful
+    /// frames.
     pub(crate) fn frames(
         &self,
         b: &BodyState,

@@ -86,8 +86,8 @@ proptest! {
     }
 }
 
-/// Counts of `leg_links_within`'s answers in the test below: accepted, left to the closed form
-/// while it accepts (near a limit, an ankle pitch near ±π/2), rejected by both.
+/// Counts of `leg_links_within`'s answers in the property below: accepted, left to the closed
+/// form while it accepts (near a limit, an ankle pitch near ±π/2), refused by both.
 static ANSWERS: [std::sync::atomic::AtomicUsize; 3] =
     [const { std::sync::atomic::AtomicUsize::new(0) }; 3];
 
@@ -95,26 +95,34 @@ proptest! {
     #![proptest_config(ProptestConfig { cases: 4000, ..ProptestConfig::default() })]
 
     /// Where `leg_links_within` accepts a leg, the closed form with its angles accepts it too,
-    /// with the exact limits and with shrunk ones, and the frames agree to 1e-12; random legs on
-    /// both ankle branches, a third of them with one joint put within 1e-8 rad of a limit, or
-    /// just outside it, and some out of reach (run by the test below, which counts the answers).
+    /// each angle at least half of [`model::ARC_BAND`] inside its interval, with the exact
+    /// limits and with shrunk ones, and the frames agree to 1e-12. Random legs on both ankle
+    /// branches; in two thirds of them one joint is put within 1e-8 rad of a limit, inside or
+    /// outside; some out of reach. Run by the test below, which counts the answers.
     fn angle_free_frames_accept_only_what_the_closed_form_accepts(
         left in any::<bool>(),
         yaw in -0.7f64..0.7, roll in -0.7f64..0.7, pitch in -2.3f64..1.1,
         knee in 0.0f64..2.7, ap in -1.8f64..1.8, ar in -0.7f64..0.7,
-        pinned in 0usize..9, offset in -1e-8f64..1e-8,
+        pinned in 0usize..9, at_upper in any::<bool>(), inside in -1e-8f64..1e-8,
         stretch in prop_oneof![3 => Just(0.0), 1 => 0.0f64..0.01],
         shrunk in any::<bool>(),
     ) {
         let m = model();
         let side = if left { Side::Left } else { Side::Right };
         let o = side.index() * 6;
-        let mut leg = [yaw, roll, pitch, knee, ap, ar];
         let shrink = shrunk.then_some(0.02);
+        // The intervals the closed form's angles are checked against.
+        let limits: [(f64, f64); 6] = std::array::from_fn(|k| {
+            let j = m.actuated_joint(o + k);
+            match shrink {
+                None => (j.lower - model::LIMIT_TOL, j.upper + model::LIMIT_TOL),
+                Some(x) => (j.lower + x, j.upper - x),
+            }
+        });
+        let mut leg = [yaw, roll, pitch, knee, ap, ar];
         if pinned < 6 {
-            let j = m.actuated_joint(o + pinned);
-            let x = shrink.unwrap_or(0.0);
-            leg[pinned] = if offset < 0.0 { j.lower + x } else { j.upper - x } + offset;
+            let (lo, hi) = limits[pinned];
+            leg[pinned] = if at_upper { hi - inside } else { lo + inside };
         }
         let mut q = [0.0; 12];
         q[o..o + 6].copy_from_slice(&leg);
@@ -124,14 +132,14 @@ proptest! {
         let mut links = model::LegLinks::default();
         let fast = m.leg_links_within(side, &target, &arcs, &mut links);
         let mut f = model::LegFrames::default();
-        let exact = m.leg_ik_frames(side, &target, &mut f).and_then(|()| match shrink {
-            None => m.check_leg_limits(side, &f.q),
-            Some(x) => (0..6).all(|k| {
-                let j = m.actuated_joint(o + k);
-                f.q[k] >= j.lower + x && f.q[k] <= j.upper - x
-            }).then_some(()).ok_or(IkError::TooClose { side, distance_m: 0.0, min_m: 0.0 }),
+        let exact = m.leg_ik_frames(side, &target, &mut f).map(|()| {
+            (0..6).all(|k| limits[k].0 <= f.q[k] && f.q[k] <= limits[k].1)
         });
-        let answer = match (fast, exact.is_ok()) {
+        // The limit check as `leg_ik` and the search's slack make it, on the same angles.
+        if let (None, Ok(within)) = (shrink, &exact) {
+            prop_assert_eq!(*within, m.check_leg_limits(side, &f.q).is_ok());
+        }
+        let answer = match (fast, exact == Ok(true)) {
             (true, true) => 0,
             (false, true) => 1,
             (false, false) => 2,
@@ -141,7 +149,10 @@ proptest! {
         };
         ANSWERS[answer].fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         if fast {
-            for k in 0..6 {
+            let band = 0.5 * model::ARC_BAND;
+            for (k, &(lo, hi)) in limits.iter().enumerate() {
+                prop_assert!(lo + band <= f.q[k] && f.q[k] <= hi - band,
+                    "joint {k} accepted at {} rad, within {band:e} of [{lo}, {hi}]", f.q[k]);
                 let dr = (links.rot[k] - f.links.rot[k]).abs().max();
                 let dp = (links.origin[k] - f.links.origin[k]).abs().max();
                 prop_assert!(dr < 1e-12 && dp < 1e-12, "link {k}: rotation {dr:e}, origin {dp:e} m");
@@ -151,16 +162,17 @@ proptest! {
 }
 
 /// The property above, whose cases cover every answer: accepted, left to the closed form,
-/// refused.
+/// refused (shares of all the cases run, so that `PROPTEST_CASES` may change their number).
 #[test]
 fn angle_free_frames_are_the_closed_forms_where_they_accept() {
     angle_free_frames_accept_only_what_the_closed_form_accepts();
     let n = ANSWERS
         .each_ref()
-        .map(|a| a.load(std::sync::atomic::Ordering::Relaxed));
+        .map(|a| a.load(std::sync::atomic::Ordering::Relaxed) as f64);
+    let all: f64 = n.iter().sum();
     eprintln!("accepted, left to the closed form, refused: {n:?}");
     assert!(
-        n[0] > 500 && n[1] > 50 && n[2] > 500,
+        n[0] > 0.1 * all && n[1] > 0.01 * all && n[2] > 0.1 * all,
         "accepted, left, refused: {n:?}"
     );
 }
