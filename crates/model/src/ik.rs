@@ -65,9 +65,10 @@ pub struct LegArcs {
 /// How far inside its arc, in `cos(θ − mid)`, an angle must be for
 /// [`RobotModel::leg_links_within`] to accept it: `ARC_BAND / sin(w)` rad inside a limit, at
 /// least 1e-9 rad (1.8e-9 rad for a ±0.6 rad joint). Under that function's conditioning guards
-/// ([`WELL_CONDITIONED`]) its cosines and sines differ from those of the closed form's angles by
-/// at most some 5e-12 (rounding of 1e-16 amplified at most 1e4 times, by the thigh over the
-/// hip-to-ankle distance and by 1/cos α), two hundred times less than the band.
+/// (each cosine, and the hip-to-ankle distance over the leg, at least 1e-2) its cosines and
+/// sines differ from those of the closed form's angles by at most some 5e-12 (rounding of 1e-16
+/// amplified at most 1e4 times, by the thigh over the hip-to-ankle distance and by 1/cos α),
+/// two hundred times less than the band.
 pub const ARC_BAND: f64 = 1e-9;
 
 /// Smallest conditioning (a cosine, or the hip-to-ankle distance over the leg's length) for
