@@ -301,11 +301,7 @@ fn run(cli: Cli) -> Result<ExitCode, HarnessError> {
                 .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
                 .max(1);
             let parts: Vec<harness::BenchPart> = if only.is_empty() {
-                vec![
-                    harness::BenchPart::Plan,
-                    harness::BenchPart::Walk,
-                    harness::BenchPart::Studies,
-                ]
+                harness::BenchPart::ALL.to_vec()
             } else {
                 only.iter().map(|o| o.part()).collect()
             };

@@ -37,6 +37,11 @@ pub enum BenchPart {
     Studies,
 }
 
+impl BenchPart {
+    /// Every part, in the order they are timed.
+    pub const ALL: [BenchPart; 3] = [BenchPart::Plan, BenchPart::Walk, BenchPart::Studies];
+}
+
 /// Runs the timings of `parts` and returns a Markdown table.
 ///
 /// `studies_dir` holds the three study files (`fig7_foot_clearance.toml`, …); without it the

@@ -139,7 +139,7 @@ fn rot_z(c: f64, s: f64) -> Matrix3<f64> {
 }
 
 /// Tolerance of [`RobotModel::leg_ik`] on the joint limits, rad.
-pub const LIMIT_TOL: f64 = 1e-9;
+const LIMIT_TOL: f64 = 1e-9;
 
 impl RobotModel {
     /// Joint angles `[hip_yaw, hip_roll, hip_pitch, knee, ankle_pitch, ankle_roll]` that put the
@@ -150,21 +150,45 @@ impl RobotModel {
         trunk_from_foot: &Isometry3<f64>,
     ) -> Result<[f64; 6], IkError> {
         let q = self.leg_ik_unlimited(side, trunk_from_foot)?;
-        self.check_leg_limits(side, &q)?;
+        self.check_leg_limits(side, &q, None)?;
         Ok(q)
     }
 
-    /// The joint-limit check of [`RobotModel::leg_ik`] on one leg's angles.
-    pub fn check_leg_limits(&self, side: Side, q: &[f64; 6]) -> Result<(), IkError> {
+    /// The interval joint `k` of one leg (`[hip_yaw, …, ankle_roll]`) is checked against:
+    /// [`RobotModel::leg_ik`]'s `[lower − tol, upper + tol]` for `shrink` `None` (tol 1e-9
+    /// rad), `[lower + x, upper − x]` for `Some(x)` (the search's safety margin).
+    pub fn leg_limit_interval(&self, side: Side, k: usize, shrink: Option<f64>) -> (f64, f64) {
+        let j = self.actuated_joint(side.index() * 6 + k);
+        match shrink {
+            None => (j.lower - LIMIT_TOL, j.upper + LIMIT_TOL),
+            Some(x) => (j.lower + x, j.upper - x),
+        }
+    }
+
+    /// The joint-limit check on one leg's angles, against [`RobotModel::leg_limit_interval`]
+    /// (`None`: [`RobotModel::leg_ik`]'s). The error names the first joint outside and its
+    /// limits: the URDF's for `None`, the shrunk ones for `Some`.
+    pub fn check_leg_limits(
+        &self,
+        side: Side,
+        q: &[f64; 6],
+        shrink: Option<f64>,
+    ) -> Result<(), IkError> {
         for (k, &angle) in q.iter().enumerate() {
-            let i = side.index() * 6 + k;
-            let j = self.actuated_joint(i);
-            if angle < j.lower - LIMIT_TOL || angle > j.upper + LIMIT_TOL {
+            let (lo, hi) = self.leg_limit_interval(side, k, shrink);
+            if angle < lo || angle > hi {
+                let i = side.index() * 6 + k;
+                let j = self.actuated_joint(i);
+                let (lower, upper) = if shrink.is_some() {
+                    (lo, hi)
+                } else {
+                    (j.lower, j.upper)
+                };
                 return Err(IkError::JointLimit {
                     joint: JOINT_NAMES[i],
                     angle_rad: angle,
-                    lower: j.lower,
-                    upper: j.upper,
+                    lower,
+                    upper,
                 });
             }
         }
@@ -366,15 +390,11 @@ impl RobotModel {
             && arcs.contain(&[hip[0], hip[1], hip[2], (ck, sk), pitch, roll])
     }
 
-    /// The limits of [`RobotModel::leg_ik`] as arcs (`shrink` `None`: its intervals with its
-    /// tolerance), or `[lower + x, upper − x]` for `Some(x)`; `None` where [`LegArcs::new`] is.
+    /// The intervals of [`RobotModel::check_leg_limits`] as arcs; `None` where
+    /// [`LegArcs::new`] is.
     pub fn leg_limit_arcs(&self, side: Side, shrink: Option<f64>) -> Option<LegArcs> {
         LegArcs::new(std::array::from_fn(|k| {
-            let j = self.actuated_joint(side.index() * 6 + k);
-            match shrink {
-                None => (j.lower - LIMIT_TOL, j.upper + LIMIT_TOL),
-                Some(x) => (j.lower + x, j.upper - x),
-            }
+            self.leg_limit_interval(side, k, shrink)
         }))
     }
 

@@ -19,7 +19,7 @@ mod terrain;
 mod urdf;
 
 pub use error::{IkError, ModelError};
-pub use ik::{ARC_BAND, LIMIT_TOL, LegArcs, LegFrames, LegGeometry, LegLinks};
+pub use ik::{ARC_BAND, LegArcs, LegFrames, LegGeometry, LegLinks};
 pub use kinematics::LinkPoses;
 pub use robot::{
     ContactSphere, JOINT_NAMES, Joint, JointKind, LegJoint, Link, NUM_JOINTS, RobotModel, Side,

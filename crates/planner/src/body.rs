@@ -113,9 +113,7 @@ impl<'m> Kin<'m> {
     /// stretch; zero = exact).
     pub(crate) fn with_slack(mut self, slack: (f64, f64)) -> Self {
         self.slack = slack;
-        // The limits `checked_leg` checks: `leg_ik`'s when exact, else shrunk by `slack.0`.
-        let shrink = (slack != (0.0, 0.0)).then_some(slack.0);
-        let arcs = Side::BOTH.map(|side| self.model.leg_limit_arcs(side, shrink));
+        let arcs = Side::BOTH.map(|side| self.model.leg_limit_arcs(side, self.shrink()));
         self.arcs = match arcs {
             [Some(l), Some(r)] if self.leg_links.is_some() => Some([l, r]),
             _ => None,
@@ -230,7 +228,7 @@ impl<'m> Kin<'m> {
             // other, the closed form with its checks, which decide and name the error.
             let fast = match &self.arcs {
                 Some(arcs) => {
-                    (self.slack == (0.0, 0.0) || self.slack_reach(side, &tf).is_ok())
+                    (self.shrink().is_none() || self.slack_reach(side, &tf).is_ok())
                         && self.model.leg_links_within(
                             side,
                             &tf,
@@ -265,6 +263,12 @@ impl<'m> Kin<'m> {
         Ok(())
     }
 
+    /// The limits this `Kin` checks, for [`RobotModel::check_leg_limits`]: `leg_ik`'s when
+    /// exact, else shrunk by `slack.0`.
+    fn shrink(&self) -> Option<f64> {
+        (self.slack != (0.0, 0.0)).then_some(self.slack.0)
+    }
+
     /// One leg's closed form `solve` (returning its angles) with this `Kin`'s checks: exact, the
     /// joint limits of [`RobotModel::leg_ik`]; with slack, the shrunk reach before and the
     /// shrunk limits after.
@@ -274,16 +278,12 @@ impl<'m> Kin<'m> {
         tf: &Isometry3<f64>,
         solve: impl FnOnce() -> Result<[f64; 6], IkError>,
     ) -> Result<[f64; 6], IkError> {
-        if self.slack == (0.0, 0.0) {
-            let q = solve()?;
-            self.model.check_leg_limits(side, &q)?;
-            Ok(q)
-        } else {
+        if self.shrink().is_some() {
             self.slack_reach(side, tf)?;
-            let q = solve()?;
-            self.slack_limits(side, &q)?;
-            Ok(q)
         }
+        let q = solve()?;
+        self.model.check_leg_limits(side, &q, self.shrink())?;
+        Ok(q)
     }
 
     /// The search's reach check: the hip centre within `slack.1` of the stretched leg.
@@ -297,25 +297,6 @@ impl<'m> Kin<'m> {
                 distance_m: c,
                 reach_m: reach,
             });
-        }
-        Ok(())
-    }
-
-    /// The search's joint-limit check: every angle at least `slack.0` inside its limits; the
-    /// error reports the shrunk limits.
-    fn slack_limits(&self, side: Side, q: &[f64; 6]) -> Result<(), IkError> {
-        for (k, &angle) in q.iter().enumerate() {
-            let i = side.index() * 6 + k;
-            let j = self.model.actuated_joint(i);
-            let (lo, hi) = (j.lower + self.slack.0, j.upper - self.slack.0);
-            if angle < lo || angle > hi {
-                return Err(IkError::JointLimit {
-                    joint: model::JOINT_NAMES[i],
-                    angle_rad: angle,
-                    lower: lo,
-                    upper: hi,
-                });
-            }
         }
         Ok(())
     }

@@ -8,8 +8,8 @@
 //! where L̇_i = I_i ω̇_i + ω_i × I_i ω_i is the rate of change of link i's angular momentum
 //! about its own mass centre, in world axes (I_i = R_i I_i^link R_iᵀ). Link accelerations come
 //! from the planned motion by central differences of the link poses at `t − h, t, t + h`: the
-//! frames the closed-form IK gives with its angles in the search, the tuner and the whole-walk
-//! check (`Kin::frames`), the forward kinematics of the IK solution in a sampled pattern.
+//! frames the closed-form IK gives in the search, the tuner and the whole-walk check
+//! (`Kin::frames`), the forward kinematics of the IK solution in a sampled pattern.
 
 use model::RobotModel;
 use nalgebra::{Isometry3, Point3, UnitQuaternion, Vector3};

@@ -112,13 +112,8 @@ proptest! {
         let o = side.index() * 6;
         let shrink = shrunk.then_some(0.02);
         // The intervals the closed form's angles are checked against.
-        let limits: [(f64, f64); 6] = std::array::from_fn(|k| {
-            let j = m.actuated_joint(o + k);
-            match shrink {
-                None => (j.lower - model::LIMIT_TOL, j.upper + model::LIMIT_TOL),
-                Some(x) => (j.lower + x, j.upper - x),
-            }
-        });
+        let limits: [(f64, f64); 6] =
+            std::array::from_fn(|k| m.leg_limit_interval(side, k, shrink));
         let mut leg = [yaw, roll, pitch, knee, ap, ar];
         if pinned < 6 {
             let (lo, hi) = limits[pinned];
@@ -136,8 +131,8 @@ proptest! {
             (0..6).all(|k| limits[k].0 <= f.q[k] && f.q[k] <= limits[k].1)
         });
         // The limit check as `leg_ik` and the search's slack make it, on the same angles.
-        if let (None, Ok(within)) = (shrink, &exact) {
-            prop_assert_eq!(*within, m.check_leg_limits(side, &f.q).is_ok());
+        if let Ok(within) = &exact {
+            prop_assert_eq!(*within, m.check_leg_limits(side, &f.q, shrink).is_ok());
         }
         let answer = match (fast, exact == Ok(true)) {
             (true, true) => 0,
