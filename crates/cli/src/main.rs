@@ -54,7 +54,7 @@ enum Command {
         #[arg(long, default_value = "summary.json")]
         summary: PathBuf,
         /// Simulated time, s (default: the plan's duration plus the scenario's settle time).
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         duration: Option<f64>,
         /// Log every simulator step (dt, 0.5 ms by default) instead of every control tick
         /// (1 ms): for checking the physics step by step (docs/logging.md).
@@ -75,7 +75,7 @@ enum Command {
         #[arg(long)]
         plot: Option<PathBuf>,
         /// Rate of the CSV rows, Hz.
-        #[arg(long, default_value_t = 1000.0)]
+        #[arg(long, default_value_t = 1000.0, allow_negative_numbers = true)]
         rate: f64,
         /// Override a scenario key, checked like the file: `--set gait.h_ao=0.2` (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE")]
@@ -93,11 +93,11 @@ enum Command {
         #[arg(long, default_value = "target/bench-out")]
         scratch: PathBuf,
         /// Worker threads for the studies (default: all cores).
-        #[arg(short, long)]
-        jobs: Option<usize>,
+        #[arg(short, long, allow_negative_numbers = true)]
+        jobs: Option<i64>,
         /// Repetitions of each timing (the median is reported).
-        #[arg(long, default_value_t = 3)]
-        repeats: usize,
+        #[arg(long, default_value_t = 3, allow_negative_numbers = true)]
+        repeats: i64,
         /// Time only these parts (repeatable; default: all three).
         #[arg(long, value_enum)]
         only: Vec<BenchOnly>,
@@ -129,8 +129,8 @@ struct SweepArgs {
     #[arg(long)]
     shard: Option<String>,
     /// Worker threads (default: all cores).
-    #[arg(short, long)]
-    jobs: Option<usize>,
+    #[arg(short, long, allow_negative_numbers = true)]
+    jobs: Option<i64>,
 }
 
 /// A part of `gaitlab bench`.
@@ -180,6 +180,24 @@ fn main() -> ExitCode {
     }
 }
 
+/// Set by Ctrl-C / SIGTERM: a run stops stepping and finalises its log, a sweep starts no
+/// new case.
+static STOP: AtomicBool = AtomicBool::new(false);
+
+/// Most worker threads `--jobs` takes.
+const MAX_JOBS: i64 = 1024;
+
+/// `--jobs N` checked: 1 to [`MAX_JOBS`]; omitted: every core.
+fn jobs_arg(jobs: Option<i64>) -> Result<usize, HarnessError> {
+    match jobs {
+        None => Ok(std::thread::available_parallelism().map_or(1, |n| n.get())),
+        Some(j) if (1..=MAX_JOBS).contains(&j) => Ok(j as usize),
+        Some(j) => Err(HarnessError::input(format!(
+            "--jobs {j}: allowed 1 to {MAX_JOBS} worker threads"
+        ))),
+    }
+}
+
 fn load(path: &Option<PathBuf>) -> Result<LoadedScenario, HarnessError> {
     match path {
         Some(p) => LoadedScenario::from_file(p),
@@ -205,7 +223,6 @@ fn run(cli: Cli) -> Result<ExitCode, HarnessError> {
                     )));
                 }
             }
-            static STOP: AtomicBool = AtomicBool::new(false);
             // Ctrl-C / SIGTERM: stop stepping, finalise the log, exit 1.
             let _ = ctrlc::set_handler(|| STOP.store(true, Ordering::Relaxed));
             let tty = std::io::stderr().is_terminal();
@@ -271,17 +288,17 @@ fn run(cli: Cli) -> Result<ExitCode, HarnessError> {
                 .as_deref()
                 .map(harness::Shard::parse)
                 .transpose()?;
-            let jobs = match args.jobs {
-                Some(0) => return Err(HarnessError::input("--jobs 0: need at least 1 worker")),
-                Some(j) => j,
-                None => std::thread::available_parallelism().map_or(1, |n| n.get()),
-            };
+            let jobs = jobs_arg(args.jobs)?;
+            harness::check_folder(&args.output)?;
+            // Ctrl-C / SIGTERM: no new case starts, the running ones stop; exit 1, resumable.
+            let _ = ctrlc::set_handler(|| STOP.store(true, Ordering::Relaxed));
             let tty = std::io::stderr().is_terminal();
             let bar = |done: usize, total: usize| eprint!("\r{done}/{total} cases");
             let opts = harness::SweepOptions {
                 jobs,
                 shard,
                 progress: if tty { Some(&bar) } else { None },
+                stop: Some(&STOP),
             };
             let report = harness::run_sweep(&sweep, &args.output, &opts)?;
             if tty {
@@ -297,9 +314,15 @@ fn run(cli: Cli) -> Result<ExitCode, HarnessError> {
             repeats,
             only,
         } => {
-            let jobs = jobs
-                .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
-                .max(1);
+            let jobs = jobs_arg(jobs)?;
+            let repeats = match usize::try_from(repeats) {
+                Ok(r) if (1..=1000).contains(&r) => r,
+                _ => {
+                    return Err(HarnessError::input(format!(
+                        "--repeats {repeats}: allowed 1 to 1000"
+                    )));
+                }
+            };
             let parts: Vec<harness::BenchPart> = if only.is_empty() {
                 harness::BenchPart::ALL.to_vec()
             } else {

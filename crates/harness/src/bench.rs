@@ -186,6 +186,7 @@ fn studies(
                 &sweep,
                 &scratch.join(name),
                 &SweepOptions {
+                    stop: None,
                     jobs,
                     shard: None,
                     progress: None,

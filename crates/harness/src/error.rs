@@ -45,12 +45,13 @@ impl From<model::ModelError> for HarnessError {
 }
 
 impl HarnessError {
-    /// Process exit code: 2 for bad input (nothing written), 1 for a run that started and
-    /// then failed or an output that could not be written.
+    /// Process exit code: 2 for bad input (nothing written), 3 for an output that cannot be
+    /// written, 1 for a run that started and then failed (fell, diverged, interrupted).
     pub fn exit_code(&self) -> u8 {
         match self {
             HarnessError::Input { .. } | HarnessError::Model(_) | HarnessError::Plan { .. } => 2,
-            HarnessError::Io { .. } | HarnessError::RunFailed { .. } => 1,
+            HarnessError::Io { .. } => 3,
+            HarnessError::RunFailed { .. } => 1,
         }
     }
 
@@ -67,5 +68,16 @@ impl HarnessError {
             path: path.display().to_string(),
             message: e.to_string(),
         }
+    }
+}
+
+/// A number for a message: plain where it reads well (0.0005, 81.2), in scientific notation
+/// where it does not (1.000e9, 1.000e-300).
+pub(crate) fn num_text(v: f64) -> String {
+    let a = v.abs();
+    if v != 0.0 && a.is_finite() && !(1e-4..1e6).contains(&a) {
+        format!("{v:.3e}")
+    } else {
+        format!("{v}")
     }
 }

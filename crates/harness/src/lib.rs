@@ -22,7 +22,7 @@ pub use control::{
 pub use error::HarnessError;
 pub use model_report::model_summary;
 pub use observe::{AIRBORNE_TIME, STORM_TIME, SeriesRow, Touchdown, TouchdownMeter};
-pub use output::{PendingFile, write_atomic};
+pub use output::{OutputWriter, PendingFile, check_folder, check_target, write_atomic};
 pub use plan_output::{csv_header, pattern_csv, pattern_plots, plan_to_files};
 pub use resolve::{Resolved, resolve};
 pub use run::{RunOptions, RunOutcome, plan, run, sha256_hex, simulate};

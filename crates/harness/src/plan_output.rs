@@ -198,8 +198,21 @@ pub fn plan_to_files(
             "--rate {rate_hz}: allowed (0, 100000] Hz"
         )));
     }
+    crate::output::check_target(csv)?;
+    if let Some(dir) = plot_dir {
+        crate::output::check_folder(dir)?;
+    }
     let r = resolve(sc)?;
     let pattern = plan(sc, &r)?;
+    let rows = (pattern.duration() * rate_hz).floor() + 1.0;
+    if rows > r.limits.max_steps {
+        return Err(HarnessError::input(format!(
+            "{}: --rate {rate_hz} Hz over the plan's {:.2} s is {rows:.3e} CSV rows, beyond limits.max_steps = {:e}: lower --rate or raise limits.max_steps in the scenario's [limits] table",
+            sc.source_name,
+            pattern.duration(),
+            r.limits.max_steps
+        )));
+    }
     write_atomic(csv, pattern_csv(&pattern, rate_hz).as_bytes())?;
     if let Some(dir) = plot_dir {
         for (name, svg) in pattern_plots(&pattern) {

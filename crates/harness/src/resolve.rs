@@ -9,7 +9,7 @@ use planner::{
 };
 use toml::Spanned;
 
-use crate::error::HarnessError;
+use crate::error::{HarnessError, num_text};
 use crate::scenario::{LoadedScenario, Num};
 
 /// Everything a run needs, checked.
@@ -41,6 +41,33 @@ pub struct Resolved {
     /// Whether the servo's position target ramps with the commanded speed through a control
     /// tick (`sim.servo_target = "ramp"`) instead of being held (`"hold"`).
     pub servo_ramp: bool,
+    /// `search.allow_negative_margin`: run a plan whose planned margin is negative.
+    pub allow_negative_margin: bool,
+    /// The largest time step the ground contact allows, s (`None`: no sole spheres).
+    pub contact_dt_max: Option<f64>,
+    /// `[limits]`: the work a run may ask for.
+    pub limits: Limits,
+}
+
+/// `[limits]`, resolved: bounds on the work of one run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Limits {
+    /// Simulator steps of a run, rows of a plan CSV.
+    pub max_steps: f64,
+    /// Bytes of one MCAP log.
+    pub max_log_bytes: f64,
+    /// Bytes one run keeps in memory for its statistics.
+    pub max_memory_bytes: f64,
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Limits {
+            max_steps: 2.0e6,
+            max_log_bytes: 2.0e9,
+            max_memory_bytes: 4.0e9,
+        }
+    }
 }
 
 /// Default moving window of the windowed torque and speed peaks, s: 10 ms averages out the
@@ -63,6 +90,14 @@ enum Bound {
 }
 
 impl Checker<'_> {
+    /// Where `num` was set (`file: line N`), or the file alone for a default.
+    fn at_num(&self, num: &Num) -> String {
+        match num {
+            Some(s) => self.at(s.span()),
+            None => self.sc.source_name.clone(),
+        }
+    }
+
     fn at(&self, span: std::ops::Range<usize>) -> String {
         if self.sc.text.is_empty() {
             self.sc.source_name.clone()
@@ -203,6 +238,8 @@ pub fn resolve(sc: &LoadedScenario) -> Result<Resolved, HarnessError> {
             "Hz (at most 1/dt)",
         )?),
     };
+    let limits = resolve_limits(&c)?;
+    let contact_dt_max = check_contact_step(&c, &model, &sim)?;
     let peak_window_s = c.num(
         "output.peak_window_s",
         &f.output.peak_window_s,
@@ -228,7 +265,62 @@ pub fn resolve(sc: &LoadedScenario) -> Result<Resolved, HarnessError> {
             &f.sim.servo_target,
             &[("ramp", true), ("hold", false)],
         )?,
+        allow_negative_margin: f.search.allow_negative_margin.unwrap_or(false),
+        contact_dt_max,
+        limits,
     })
+}
+
+/// `[limits]`.
+fn resolve_limits(c: &Checker<'_>) -> Result<Limits, HarnessError> {
+    let l = &c.sc.file.limits;
+    let d = Limits::default();
+    let key = |name: &str, num: &Num, default: f64, unit: &str| {
+        c.num(name, num, default, Bound::Closed(1.0), Bound::Closed(1e15), unit)
+    };
+    Ok(Limits {
+        max_steps: key("limits.max_steps", &l.max_steps, d.max_steps, "steps")?,
+        max_log_bytes: key("limits.max_log_bytes", &l.max_log_bytes, d.max_log_bytes, "bytes")?,
+        max_memory_bytes: key(
+            "limits.max_memory_bytes",
+            &l.max_memory_bytes,
+            d.max_memory_bytes,
+            "bytes",
+        )?,
+    })
+}
+
+/// `sim.dt` against the ground contact (`sim::contact_step_limit`): refused when the step
+/// cannot resolve the sole's contact oscillation, unless `sim.check_contact_step = false`.
+/// Returns the largest allowed step.
+fn check_contact_step(
+    c: &Checker<'_>,
+    model: &RobotModel,
+    cfg: &sim::SimConfig,
+) -> Result<Option<f64>, HarnessError> {
+    let Some(lim) = sim::contact_step_limit(model, &cfg.contact, cfg.gravity) else {
+        return Ok(None);
+    };
+    let f = &c.sc.file;
+    if cfg.dt <= lim.dt_max_s || f.sim.check_contact_step == Some(false) {
+        return Ok(Some(lim.dt_max_s));
+    }
+    let law = match cfg.contact.model {
+        sim::NormalLaw::Hertz => format!("contact.e_m = {} Pa", num_text(cfg.contact.e_m)),
+        sim::NormalLaw::SpringDamper { k, .. } => format!("contact.k_f = {} N/m", num_text(k)),
+    };
+    Err(HarnessError::input(format!(
+        "{}: sim.dt = {} s is too large for the ground contact: with {law} a sole sphere at its static load ({:.0} N) has a stiffness of {:.3e} N/m and rings on the foot (effective mass {:.3} kg) at {:.0} rad/s, a period of {:.3} ms, which a step must resolve in {} steps: set sim.dt <= {:.3e} s (or sim.check_contact_step = false to run it anyway; docs/contact.md)",
+        c.at_num(&f.sim.dt),
+        num_text(cfg.dt),
+        lim.load_n,
+        lim.stiffness_n_m,
+        lim.effective_mass_kg,
+        lim.omega_rad_s,
+        lim.period_s * 1e3,
+        sim::STEPS_PER_CONTACT_PERIOD,
+        lim.dt_max_s
+    )))
 }
 
 fn resolve_control(

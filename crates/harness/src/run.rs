@@ -9,7 +9,7 @@ use planner::{Planner, WalkingPattern};
 use sha2::{Digest, Sha256};
 use sim::{Command, SimError, Simulation};
 
-use crate::error::HarnessError;
+use crate::error::{HarnessError, num_text};
 use crate::log::RecorderOptions;
 use crate::observe::{
     Events, FallWatch, LogWriter, Observer, PhaseEvents, Progress, SaturationWatch, SeriesKeeper,
@@ -77,8 +77,13 @@ impl RunOutcome {
         let knee = &s.joints["l_knee"];
         let mut p = if s.fell {
             format!(
-                "{}: FELL at t = {:.3} s after {}/{} steps: {}.",
+                "{}: {} at t = {:.3} s after {}/{} steps: {}.",
                 s.scenario,
+                if s.outcome == "diverged" {
+                    "DIVERGED (the simulation left physics; not a walk)"
+                } else {
+                    "FELL"
+                },
                 s.fall_time_s.unwrap_or(0.0),
                 s.steps_completed,
                 s.steps_planned,
@@ -133,7 +138,60 @@ pub fn plan(sc: &LoadedScenario, r: &Resolved) -> Result<WalkingPattern, Harness
             error: Box::new(error),
         })?;
     check_swing_clearance(sc, r, &pattern)?;
+    check_margin(sc, r, &pattern)?;
     Ok(pattern)
+}
+
+/// The largest negative planned margin that counts as zero, m: the rounding of the margin's
+/// own arithmetic (nanometres), not a tolerance of the method.
+const MARGIN_ROUNDING: f64 = 1e-9;
+
+/// Refuses a plan whose planned minimum ZMP margin is negative: the planned ZMP leaves the
+/// support polygon, so the pattern cannot balance by itself (the paper's premise), unless the
+/// scenario asks for it with `search.allow_negative_margin = true`.
+fn check_margin(
+    sc: &LoadedScenario,
+    r: &Resolved,
+    pattern: &WalkingPattern,
+) -> Result<(), HarnessError> {
+    let m = pattern.min_margin();
+    if m >= -MARGIN_ROUNDING || r.allow_negative_margin {
+        return Ok(());
+    }
+    let t = pattern.min_margin_time();
+    Err(HarnessError::input(format!(
+        "{}: the plan cannot balance: its planned ZMP leaves the support polygon, minimum margin {:.2} mm at t = {t:.3} s ({}); change the gait (a shorter step, a longer T_c or T_d, a lower hip) or set search.allow_negative_margin = true to run it anyway",
+        sc.source_name,
+        m * 1e3,
+        phase_at(pattern, t)
+    )))
+}
+
+/// The phase of the plan at `t`, in words: start / steady / end, the step, and the support.
+pub(crate) fn phase_at(pattern: &WalkingPattern, t: f64) -> String {
+    let (t_a, t_b) = pattern.steady_interval();
+    let phase = if t < t_a {
+        "start phase"
+    } else if t <= t_b {
+        "steady phase"
+    } else {
+        "end phase"
+    };
+    let k = (0..pattern.steps())
+        .rev()
+        .find(|&k| pattern.step_time(k) <= t + 1e-12);
+    let feet = pattern.feet_at(t);
+    let air = |i: usize| feet[i].contact == planner::Contact::Air;
+    let support = match (air(Side::Left.index()), air(Side::Right.index())) {
+        (false, false) => "double support",
+        (true, false) => "single support on the right foot",
+        (false, true) => "single support on the left foot",
+        (true, true) => "both feet in the air",
+    };
+    match k {
+        Some(k) => format!("{phase}, step {} of {}, {support}", k + 1, pattern.steps()),
+        None => format!("{phase}, before the first step, {support}"),
+    }
 }
 
 /// How far a swinging sole sphere may dip below the ground under it before the plan is
@@ -178,8 +236,13 @@ fn check_swing_clearance(
     Ok(())
 }
 
-/// Refuses a log and a summary that name the same file (the summary would replace the log).
+/// Refuses, before any work, an output that cannot be written (a folder, a path under a
+/// file, a name too long; `crate::output::check_target`) and a log and a summary that name
+/// the same file (the summary would replace the log).
 fn check_outputs(opts: &RunOptions<'_>) -> Result<(), HarnessError> {
+    for p in opts.mcap.iter().chain(&opts.summary) {
+        crate::output::check_target(p)?;
+    }
     if let (Some(a), Some(b)) = (&opts.mcap, &opts.summary) {
         let abs = |p: &PathBuf| std::path::absolute(p).unwrap_or_else(|_| p.clone());
         if abs(a) == abs(b) {
@@ -238,11 +301,68 @@ impl Clock {
     }
 }
 
+/// Log bytes per logged control tick (or step with `--every-step`), for the estimate before a
+/// run: the default walk's log holds 1.40 kB per tick (16.47 MB for 11 800 ticks) and its
+/// every-step log 1.29 kB per step; 1.5 kB bounds both.
+const LOG_BYTES_PER_RECORD: f64 = 1500.0;
+
+/// Bytes the run's statistics keep per simulator step: |τ| and |q̇| of 12 joints as f32 for
+/// the percentiles ([`JointStats`]).
+const STATS_BYTES_PER_STEP: f64 = 96.0;
+
+/// The work a run asks for, estimated before it starts, against `[limits]`: refused with the
+/// estimate and the key to raise. Computed in floating point, so no value of `sim.dt` or of
+/// the duration overflows it.
+fn check_work(
+    sc: &LoadedScenario,
+    r: &Resolved,
+    total: f64,
+    opts: &RunOptions<'_>,
+) -> Result<(), HarnessError> {
+    let steps = (total / r.sim.dt).ceil();
+    let window = (r.peak_window_s / r.sim.dt).round();
+    let memory = STATS_BYTES_PER_STEP * steps + 2.0 * 8.0 * 12.0 * window;
+    let ticks = (total / r.control_period.max(r.sim.dt)).ceil();
+    let records = if opts.log_every_step { steps } else { ticks };
+    let log = if opts.mcap.is_some() {
+        LOG_BYTES_PER_RECORD * records
+    } else {
+        0.0
+    };
+    let l = &r.limits;
+    let what = format!(
+        "{} s simulated at sim.dt = {} s is {} simulator steps, about {} GB of memory and a {} GB log",
+        num_text(total),
+        num_text(r.sim.dt),
+        num_text(steps),
+        num_text(memory / 1e9),
+        num_text(log / 1e9)
+    );
+    let refuse = |over: &str, key: &str, limit: f64| {
+        Err(HarnessError::input(format!(
+            "{}: the run is too large: {what}; {over} beyond limits.{key} = {limit:e}: shorten the run, raise sim.dt, or raise limits.{key} in the scenario's [limits] table",
+            sc.source_name
+        )))
+    };
+    if !(steps <= l.max_steps) {
+        return refuse("the steps are", "max_steps", l.max_steps);
+    }
+    if !(memory <= l.max_memory_bytes) {
+        return refuse("the memory is", "max_memory_bytes", l.max_memory_bytes);
+    }
+    if !(log <= l.max_log_bytes) {
+        return refuse("the log is", "max_log_bytes", l.max_log_bytes);
+    }
+    Ok(())
+}
+
 /// How the step loop ended.
 #[derive(Debug, Default)]
 struct LoopEnd {
     /// The simulator's fall or divergence: (time s, reason).
     fall: Option<(f64, String)>,
+    /// Whether that end was a divergence (a non-physical state), not a fall.
+    diverged: bool,
     /// Stopped from outside.
     interrupted: bool,
 }
@@ -267,8 +387,8 @@ fn step_loop(
     for n in 1..=clock.n_ticks {
         if stop.is_some_and(|s| s.load(Ordering::Relaxed)) {
             return Ok(LoopEnd {
-                fall: None,
                 interrupted: true,
+                ..LoopEnd::default()
             });
         }
         let t_tick = n as f64 * clock.tick_dt;
@@ -292,14 +412,14 @@ fn step_loop(
             }) {
                 Ok(state) => state,
                 Err(e) => {
-                    let fall = match e {
-                        SimError::Fell { t, reason } | SimError::Diverged { t, reason } => {
-                            (t, reason)
-                        }
-                        e => (simulation.state().t, e.to_string()),
+                    let (fall, diverged) = match e {
+                        SimError::Fell { t, reason } => ((t, reason), false),
+                        SimError::Diverged { t, reason } => ((t, reason), true),
+                        e => ((simulation.state().t, e.to_string()), true),
                     };
                     return Ok(LoopEnd {
                         fall: Some(fall),
+                        diverged,
                         interrupted: false,
                     });
                 }
@@ -432,6 +552,8 @@ struct Measured<'a> {
     t_end: f64,
     /// Time of the fall, s.
     fall_time: Option<f64>,
+    /// How the run ended: `walked`, `fell`, `diverged` or `interrupted`.
+    outcome: &'static str,
     /// The "why did it fall" line.
     fall_reason: Option<String>,
     /// Distance the trunk travelled forward, m.
@@ -472,6 +594,9 @@ fn summarize(
         }
         .to_string(),
         fell: m.fall_time.is_some(),
+        outcome: m.outcome.to_string(),
+        allow_negative_margin: r.allow_negative_margin,
+        contact_dt_max_s: r.contact_dt_max,
         fall_time_s: m.fall_time,
         fall_reason: m.fall_reason,
         duration_s: m.t_end,
@@ -502,6 +627,7 @@ pub fn simulate(
 ) -> Result<RunOutcome, HarnessError> {
     let model = &r.model;
     let clock = Clock::new(r, pattern, opts);
+    check_work(sc, r, clock.total, opts)?;
     let s0 = pattern.sample(0.0);
     let mut simulation =
         Simulation::new(model, &r.terrain, r.sim.clone(), s0.world_from_trunk, &s0.q).map_err(
@@ -551,6 +677,12 @@ pub fn simulate(
     let measured = Measured {
         t_end,
         fall_time: end.fall.as_ref().map(|f| f.0),
+        outcome: match (&end.fall, end.diverged, end.interrupted) {
+            (Some(_), true, _) => "diverged",
+            (Some(_), false, _) => "fell",
+            (None, _, true) => "interrupted",
+            (None, _, false) => "walked",
+        },
         fall_reason,
         distance: st.world_from_link[model::RobotModel::ROOT].translation.x - x0,
         observers: &obs,

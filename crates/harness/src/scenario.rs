@@ -51,6 +51,9 @@ pub struct ScenarioFile {
     /// `[output]`.
     #[serde(default)]
     pub output: OutputSection,
+    /// `[limits]`: how much work a run may ask for before it is refused.
+    #[serde(default)]
+    pub limits: LimitsSection,
 }
 
 /// `[robot]`.
@@ -124,6 +127,9 @@ pub struct SearchSection {
     pub y_ed: Num,
     /// See `x_sd`.
     pub y_ms: Num,
+    /// Run a plan whose planned minimum margin is negative (default `false`: refused, as the
+    /// walk cannot balance by itself); recorded in `summary.json`.
+    pub allow_negative_margin: Option<bool>,
 }
 
 /// `[terrain]`.
@@ -259,6 +265,10 @@ pub struct SimSection {
     /// The dynamics engine: `"tree"` (default: gaitlab's own tree dynamics,
     /// `crates/sim/src/tree.rs`) or `"rapier"` (rapier3d-f64's multibody).
     pub engine: Option<Spanned<String>>,
+    /// Check `dt` against the ground contact's natural period (default `true`;
+    /// `sim::contact_step_limit`): `false` runs a step the contact cannot resolve, for a study
+    /// of exactly that (the divergence watch still ends a non-physical run).
+    pub check_contact_step: Option<bool>,
 }
 
 /// `[control]`: the walking controller (see `docs/control.md`).
@@ -305,6 +315,19 @@ pub struct OutputSection {
     pub log_rate_hz: Num,
     /// Moving window of the summary's windowed torque and speed peaks, s (default 0.01).
     pub peak_window_s: Num,
+}
+
+/// `[limits]`: bounds on the work a run asks for, checked against an estimate before it
+/// starts (a run beyond one is refused with the estimate and the key to raise).
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LimitsSection {
+    /// Simulator steps of one run, and rows of one `gaitlab plan` CSV (default 2e6).
+    pub max_steps: Num,
+    /// Size of one MCAP log, bytes (default 2e9).
+    pub max_log_bytes: Num,
+    /// Memory one run keeps for its statistics, bytes (default 4e9).
+    pub max_memory_bytes: Num,
 }
 
 /// A scenario file read from disk or the built-in default, with its text and origin.

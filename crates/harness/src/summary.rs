@@ -83,9 +83,23 @@ pub struct Summary {
     pub urdf_sha256: String,
     /// The dynamics engine that stepped the run: `"tree"` or `"rapier"` (`sim.engine`).
     pub sim_engine: String,
-    /// Whether the robot fell (or the simulation diverged).
+    /// Whether the run ended before its time: the robot fell or the simulation diverged
+    /// (`outcome` says which).
     pub fell: bool,
-    /// When, s.
+    /// How the run ended: `"walked"` (ran its whole time), `"fell"` (trunk too low or too
+    /// tilted), `"diverged"` (the divergence watch: a non-physical speed, a non-finite state;
+    /// never a walk) or `"interrupted"` (stopped from outside).
+    #[serde(default)]
+    pub outcome: String,
+    /// `search.allow_negative_margin`: whether the scenario asked to run a plan whose planned
+    /// margin is negative (refused otherwise).
+    #[serde(default)]
+    pub allow_negative_margin: bool,
+    /// The largest time step the ground contact allows (`sim::contact_step_limit`), s; the
+    /// run's `sim.dt` is at most this unless `sim.check_contact_step = false`.
+    #[serde(default)]
+    pub contact_dt_max_s: Option<f64>,
+    /// When it fell or diverged, s.
     pub fall_time_s: Option<f64>,
     /// Why, and what happened before (first ZMP exit from the support polygon, slip, joint
     /// at its limit).

@@ -95,6 +95,10 @@ pub struct Sweep {
     pub keys: Vec<String>,
     /// All cases.
     pub cases: Vec<Case>,
+    /// The study's identity: SHA-256 of the resolved sweep (name, columns, plotted joints,
+    /// logs, and every case's id and scenario text). Each case folder records it, so that a
+    /// folder never mixes two studies.
+    pub id: String,
 }
 
 fn set_dotted(table: &mut toml::Table, key: &str, value: toml::Value) -> Result<(), String> {
@@ -232,6 +236,12 @@ impl Sweep {
         }
         let mut axes: Vec<(String, Vec<toml::Value>)> = Vec::new();
         for (i, a) in file.axis.iter().enumerate() {
+            if let Some(j) = file.axis[..i].iter().position(|b| b.key == a.key) {
+                return Err(HarnessError::input(format!(
+                    "{src}: axis[{i}] and axis[{j}] both sweep key = \"{}\": one [[axis]] per key (sweep several keys together with a table key and inline-table values)",
+                    a.key
+                )));
+            }
             axes.push((a.key.clone(), axis_values(&src, i, a)?));
         }
         let total = axes
@@ -263,14 +273,18 @@ impl Sweep {
                 )));
             }
         }
+        let name = file.name.clone().unwrap_or_else(|| stem.to_string());
+        let keys = column_keys(&cases);
+        let id = study_id(&name, &keys, &plot_joints, file.mcap, &cases);
         Ok(Sweep {
-            name: file.name.clone().unwrap_or_else(|| stem.to_string()),
+            name,
             source_name: src,
             base_dir,
             mcap: file.mcap,
             plot_joints,
-            keys: column_keys(&cases),
+            keys,
             cases,
+            id,
         })
     }
 }
@@ -292,13 +306,16 @@ fn axis_values(src: &str, i: usize, a: &Axis) -> Result<Vec<toml::Value>, Harnes
                     a.key
                 )));
             }
-            let n = ((stop - start) / step + 1e-9).floor() as usize + 1;
-            if n > MAX_CASES {
+            // Counted in floating point, so that no range overflows the count.
+            let count = ((stop - start) / step + 1e-9).floor() + 1.0;
+            if !(count >= 1.0 && count <= MAX_CASES as f64) {
                 return Err(HarnessError::input(format!(
-                    "{src}: axis[{i}] ({}): {n} values, allowed at most {MAX_CASES}",
-                    a.key
+                    "{src}: axis[{i}] ({}): range = [{start}, {stop}, {step}] has {} values, allowed 1 to {MAX_CASES}",
+                    a.key,
+                    crate::error::num_text(count)
                 )));
             }
+            let n = count as usize;
             // Rounded to 12 significant digits: 0.145, not 0.14500000000000002, in the
             // case labels and scenario text.
             (0..n)
@@ -350,6 +367,13 @@ fn grid_case(
             _ => values.push((key.clone(), value_text(&v))),
         }
     }
+    for (k, (key, _)) in values.iter().enumerate() {
+        if values[..k].iter().any(|(other, _)| other == key) {
+            return Err(HarnessError::input(format!(
+                "{src}: two axes set {key}: one [[axis]] per key"
+            )));
+        }
+    }
     let id = format!("c{index:04}");
     t.insert("name".into(), toml::Value::String(format!("{name}-{id}")));
     let scenario_text =
@@ -371,6 +395,25 @@ fn grid_case(
         values,
         scenario_text,
     })
+}
+
+/// The study's identity ([`Sweep::id`]): SHA-256 over its name, columns, plotted joints,
+/// logs flag and every case's id and scenario text, each length-prefixed.
+fn study_id(name: &str, keys: &[String], plot_joints: &[String], mcap: bool, cases: &[Case]) -> String {
+    let mut text = String::new();
+    let mut part = |s: &str| {
+        let _ = write!(text, "{}:{s};", s.len());
+    };
+    part(name);
+    keys.iter().for_each(|k| part(k));
+    part("|");
+    plot_joints.iter().for_each(|j| part(j));
+    part(if mcap { "mcap" } else { "no-mcap" });
+    for c in cases {
+        part(&c.id);
+        part(&c.scenario_text);
+    }
+    crate::run::sha256_hex(text.as_bytes())
 }
 
 /// A swept value as table text: strings without their TOML quotes.
@@ -432,6 +475,9 @@ pub struct SweepOptions<'a> {
     pub shard: Option<Shard>,
     /// Called after each case with (cases done, cases to run).
     pub progress: Option<&'a (dyn Fn(usize, usize) + Sync)>,
+    /// Set from another thread (Ctrl-C, SIGTERM) to stop: no new case starts, the running
+    /// ones stop and are left incomplete, and a rerun of the same command resumes.
+    pub stop: Option<&'a std::sync::atomic::AtomicBool>,
 }
 
 impl std::fmt::Debug for SweepOptions<'_> {
@@ -450,11 +496,22 @@ pub fn run_sweep(
     out: &Path,
     opts: &SweepOptions<'_>,
 ) -> Result<String, HarnessError> {
-    let todo: Vec<&Case> = sweep
+    crate::output::check_folder(out)?;
+    check_study_folder(sweep, out)?;
+    let mine: Vec<&Case> = sweep
         .cases
         .iter()
         .filter(|c| opts.shard.is_none_or(|s| c.index % s.count == s.index))
         .collect();
+    // A case already complete in this folder (same study, checked) is not run again: an
+    // interrupted sweep resumes where it stopped.
+    let todo: Vec<&Case> = mine
+        .iter()
+        .copied()
+        .filter(|c| !case_complete(&out.join("cases").join(&c.id)))
+        .collect();
+    write_manifest(sweep, out)?;
+    let stopped = || opts.stop.is_some_and(|s| s.load(Ordering::Relaxed));
     let next = AtomicUsize::new(0);
     let done = AtomicUsize::new(0);
     let first_error: Mutex<Option<HarnessError>> = Mutex::new(None);
@@ -462,9 +519,12 @@ pub fn run_sweep(
         for _ in 0..opts.jobs.max(1).min(todo.len().max(1)) {
             scope.spawn(|| {
                 loop {
+                    if stopped() {
+                        break;
+                    }
                     let k = next.fetch_add(1, Ordering::Relaxed);
                     let Some(case) = todo.get(k) else { break };
-                    if let Err(e) = run_case(sweep, case, out) {
+                    if let Err(e) = run_case(sweep, case, out, opts.stop) {
                         let mut g = first_error.lock().unwrap_or_else(|p| p.into_inner());
                         g.get_or_insert(e);
                     }
@@ -479,7 +539,20 @@ pub fn run_sweep(
     if let Some(e) = first_error.into_inner().unwrap_or_else(|p| p.into_inner()) {
         return Err(e);
     }
-    write_manifest(sweep, out)?;
+    if stopped() {
+        let left = mine
+            .iter()
+            .filter(|c| !case_complete(&out.join("cases").join(&c.id)))
+            .count();
+        return Err(HarnessError::RunFailed {
+            message: format!(
+                "{}: interrupted with {left} of {} cases not done; the finished ones are kept in {}: rerun the same command to resume",
+                sweep.source_name,
+                mine.len(),
+                out.display()
+            ),
+        });
+    }
     let Some(shard) = opts.shard else {
         return finalize(out);
     };
@@ -510,6 +583,165 @@ pub fn run_sweep(
     ))
 }
 
+/// The file in each case folder that ties it to its study: the study's identity, the case's
+/// id, index and grid point, and the SHA-256 of the scenario text it runs.
+const CASE_JSON: &str = "case.json";
+
+/// What [`CASE_JSON`] holds.
+#[derive(Debug, serde::Serialize, Deserialize)]
+struct CaseRecord {
+    /// [`Sweep::id`].
+    study_sha256: String,
+    /// `c0000`, …
+    id: String,
+    /// Index in the full grid.
+    index: usize,
+    /// The grid point: (column, value as text) per swept key.
+    values: Vec<(String, String)>,
+    /// SHA-256 of `case.toml`.
+    scenario_sha256: String,
+}
+
+/// The text of a case's [`CASE_JSON`].
+fn case_record(sweep: &Sweep, case: &Case) -> String {
+    let r = CaseRecord {
+        study_sha256: sweep.id.clone(),
+        id: case.id.clone(),
+        index: case.index,
+        values: case.values.clone(),
+        scenario_sha256: crate::run::sha256_hex(case.scenario_text.as_bytes()),
+    };
+    let mut text = serde_json::to_string_pretty(&r).unwrap_or_default();
+    text.push('\n');
+    text
+}
+
+/// Refuses to run `sweep` into a folder that holds another study: a `sweep.json` of another
+/// study, or a case folder that is not one of this study's (another study's shard, a case
+/// from an older gaitlab without its record, an edited record).
+fn check_study_folder(sweep: &Sweep, out: &Path) -> Result<(), HarnessError> {
+    if let Ok(text) = std::fs::read_to_string(out.join("sweep.json")) {
+        let m: ManifestIn = serde_json::from_str(&text).map_err(|e| {
+            HarnessError::input(format!(
+                "{}: not a study's sweep.json ({e}): use another output folder",
+                out.join("sweep.json").display()
+            ))
+        })?;
+        if m.study_sha256 != sweep.id {
+            return Err(HarnessError::input(format!(
+                "{}: the folder holds another study (\"{}\", study_sha256 {}), not {} (\"{}\", study_sha256 {}): write each study into its own folder",
+                out.display(),
+                m.name,
+                short(&m.study_sha256),
+                sweep.source_name,
+                sweep.name,
+                short(&sweep.id)
+            )));
+        }
+    }
+    let cases = out.join("cases");
+    let Ok(rd) = std::fs::read_dir(&cases) else {
+        return Ok(());
+    };
+    let mut entries: Vec<PathBuf> = rd.filter_map(|e| e.ok().map(|e| e.path())).collect();
+    entries.sort();
+    for dir in entries {
+        let name = dir.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+        let Some(case) = sweep.cases.iter().find(|c| c.id == name) else {
+            return Err(HarnessError::input(format!(
+                "{}: case {name} is not a case of {} ({} cases): the folder holds another study; write each study into its own folder",
+                dir.display(),
+                sweep.source_name,
+                sweep.cases.len()
+            )));
+        };
+        // A case folder made but not yet written (a run killed at its start) is redone.
+        if !dir.join(CASE_JSON).exists() && !case_complete(&dir) {
+            continue;
+        }
+        let rec = read_case_record(&dir)?;
+        if rec.study_sha256 != sweep.id || rec.index != case.index {
+            return Err(HarnessError::input(format!(
+                "{}: case {name} belongs to another study (study_sha256 {}, not {}'s {}): write each study into its own folder",
+                dir.display(),
+                short(&rec.study_sha256),
+                sweep.source_name,
+                short(&sweep.id)
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// The first 12 hex digits of a hash, for messages.
+fn short(h: &str) -> &str {
+    &h[..h.len().min(12)]
+}
+
+fn read_case_record(dir: &Path) -> Result<CaseRecord, HarnessError> {
+    let p = dir.join(CASE_JSON);
+    let text = std::fs::read_to_string(&p).map_err(|e| {
+        HarnessError::input(format!(
+            "{}: {e}: the case has no record of its study (written by another program, or by a gaitlab before 0.2): run the study again into a new folder",
+            p.display()
+        ))
+    })?;
+    serde_json::from_str(&text)
+        .map_err(|e| HarnessError::input(format!("{}: not a case record: {e}", p.display())))
+}
+
+/// Checks a finished case against its study before its figures are used: its record names
+/// the study and this case, its `case.toml` and `summary.json` are the scenario it recorded,
+/// and its `series.csv` is whole (every row of the header's width, ending in a newline).
+fn check_case(out: &Path, m: &ManifestIn, id: &str) -> Result<(), HarnessError> {
+    let dir = out.join("cases").join(id);
+    let rec = read_case_record(&dir)?;
+    let bad = |what: String| HarnessError::input(format!("{}: case {id}: {what}", dir.display()));
+    if m.study_sha256.is_empty() || rec.study_sha256 != m.study_sha256 || rec.id != id {
+        return Err(bad(format!(
+            "belongs to another study (its record: study_sha256 {}, id {}; the folder's sweep.json: {})",
+            short(&rec.study_sha256),
+            rec.id,
+            short(&m.study_sha256)
+        )));
+    }
+    let toml_text = std::fs::read(dir.join("case.toml"))
+        .map_err(|e| bad(format!("case.toml: {e}")))?;
+    if crate::run::sha256_hex(&toml_text) != rec.scenario_sha256 {
+        return Err(bad(
+            "case.toml is not the scenario the case ran (edited after the run): run the case again".into(),
+        ));
+    }
+    if let Ok(text) = std::fs::read_to_string(dir.join("summary.json")) {
+        let sm: Summary = serde_json::from_str(&text)
+            .map_err(|e| bad(format!("summary.json is not a run summary: {e}")))?;
+        if sm.scenario_sha256 != rec.scenario_sha256 {
+            return Err(bad(
+                "summary.json is of another scenario than case.toml: run the case again".into(),
+            ));
+        }
+    }
+    let series = dir.join("series.csv");
+    if let Ok(text) = std::fs::read_to_string(&series) {
+        let width = 1 + 2 * NUM_JOINTS;
+        if !text.ends_with('\n') {
+            return Err(bad("series.csv is truncated (its last row has no end)".into()));
+        }
+        for (n, line) in text.lines().enumerate() {
+            let fields: Vec<&str> = line.split(',').collect();
+            let ok = fields.len() == width
+                && (n == 0 || fields.iter().all(|f| f.parse::<f64>().is_ok()));
+            if !ok {
+                return Err(bad(format!(
+                    "series.csv line {} is malformed (expected {width} numbers): the file is damaged; run the case again",
+                    n + 1
+                )));
+            }
+        }
+    }
+    Ok(())
+}
+
 /// A case folder is complete when its last file is there: `series.csv` after a simulation,
 /// `error.txt` for a case that could not be planned.
 fn case_complete(dir: &Path) -> bool {
@@ -525,7 +757,12 @@ fn missing_cases(out: &Path, m: &ManifestIn) -> Vec<String> {
         .collect()
 }
 
-fn run_case(sweep: &Sweep, case: &Case, out: &Path) -> Result<(), HarnessError> {
+fn run_case(
+    sweep: &Sweep,
+    case: &Case,
+    out: &Path,
+    stop: Option<&std::sync::atomic::AtomicBool>,
+) -> Result<(), HarnessError> {
     let dir = out.join("cases").join(&case.id);
     std::fs::create_dir_all(&dir).map_err(|e| HarnessError::io(&dir, e))?;
     // A folder reused from an earlier run must not keep that run's outcome: a stale
@@ -538,6 +775,7 @@ fn run_case(sweep: &Sweep, case: &Case, out: &Path) -> Result<(), HarnessError> 
             _ => {}
         }
     }
+    write_atomic(&dir.join(CASE_JSON), case_record(sweep, case).as_bytes())?;
     write_atomic(&dir.join("case.toml"), case.scenario_text.as_bytes())?;
     let mut sc = LoadedScenario::from_str(
         &case.scenario_text,
@@ -548,9 +786,12 @@ fn run_case(sweep: &Sweep, case: &Case, out: &Path) -> Result<(), HarnessError> 
         mcap: sweep.mcap.then(|| dir.join("run.mcap")),
         summary: Some(dir.join("summary.json")),
         series_hz: Some(100.0),
+        stop,
         ..RunOptions::default()
     };
     match run(&sc, &opts) {
+        // Left incomplete (no series.csv): a rerun runs it again.
+        Ok(outcome) if outcome.interrupted => Ok(()),
         Ok(outcome) => {
             let mut csv = String::from("t");
             for n in JOINT_NAMES {
@@ -582,6 +823,7 @@ fn write_manifest(sweep: &Sweep, out: &Path) -> Result<(), HarnessError> {
     #[derive(serde::Serialize)]
     struct Manifest<'a> {
         name: &'a str,
+        study_sha256: &'a str,
         keys: &'a [String],
         plot_joints: &'a [String],
         cases: Vec<BTreeMap<&'a str, String>>,
@@ -600,6 +842,7 @@ fn write_manifest(sweep: &Sweep, out: &Path) -> Result<(), HarnessError> {
         .collect();
     let m = Manifest {
         name: &sweep.name,
+        study_sha256: &sweep.id,
         keys: &sweep.keys,
         plot_joints: &sweep.plot_joints,
         cases,
@@ -612,6 +855,9 @@ fn write_manifest(sweep: &Sweep, out: &Path) -> Result<(), HarnessError> {
 #[derive(Debug, Deserialize)]
 struct ManifestIn {
     name: String,
+    /// [`Sweep::id`] (empty in a folder written before studies recorded it).
+    #[serde(default)]
+    study_sha256: String,
     keys: Vec<String>,
     plot_joints: Vec<String>,
     cases: Vec<BTreeMap<String, String>>,
@@ -625,14 +871,26 @@ fn read_manifest(dir: &Path) -> Result<ManifestIn, HarnessError> {
 }
 
 /// `gaitlab sweep merge`: copies the case folders of several shard outputs into `out` and
-/// writes the tables and plots there. The shards must come from the same sweep file.
+/// writes the tables and plots there. The shards must come from the same sweep file, and
+/// every case is checked ([`check_case`]) before anything is written. The merged folder is
+/// built beside `out` and moved into place when complete: a merge that fails leaves no
+/// `out` (or the one that was there). `out` must be new, empty, or an earlier merge of the
+/// same study.
 pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<String, HarnessError> {
     let first = dirs.first().ok_or_else(|| {
         HarnessError::input("gaitlab sweep merge: name at least one shard folder")
     })?;
+    crate::output::check_folder(out)?;
     let manifest_text = std::fs::read(first.join("sweep.json"))
         .map_err(|e| HarnessError::input(format!("{}: {e}", first.join("sweep.json").display())))?;
+    let abs = |p: &Path| std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf());
     for d in dirs {
+        if abs(d) == abs(out) {
+            return Err(HarnessError::input(format!(
+                "{}: the merge's output is one of its shards: give -o a new folder",
+                out.display()
+            )));
+        }
         let t = std::fs::read(d.join("sweep.json"))
             .map_err(|e| HarnessError::input(format!("{}: {e}", d.join("sweep.json").display())))?;
         if t != manifest_text {
@@ -643,8 +901,29 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<String, HarnessError> {
             )));
         }
     }
-    std::fs::create_dir_all(out.join("cases")).map_err(|e| HarnessError::io(out, e))?;
-    write_atomic(&out.join("sweep.json"), &manifest_text)?;
+    let m = read_manifest(first)?;
+    if m.study_sha256.is_empty() {
+        return Err(HarnessError::input(format!(
+            "{}: sweep.json has no study_sha256 (written by a gaitlab before 0.2): run the study again",
+            first.join("sweep.json").display()
+        )));
+    }
+    // The output: new, empty, or an earlier merge of this study (replaced when complete).
+    let replace = match std::fs::read_dir(out).map(|mut rd| rd.next().is_none()) {
+        Err(_) => false,
+        Ok(true) => true,
+        Ok(false) => match read_manifest(out) {
+            Ok(o) if o.study_sha256 == m.study_sha256 => true,
+            _ => {
+                return Err(HarnessError::input(format!(
+                    "{}: the folder exists and is not a merge of this study: give -o a new or empty folder",
+                    out.display()
+                )));
+            }
+        },
+    };
+    // Every case of every shard checked before anything is written.
+    let mut sources: BTreeMap<String, PathBuf> = BTreeMap::new();
     for d in dirs {
         let cases = d.join("cases");
         let rd = std::fs::read_dir(&cases)
@@ -652,9 +931,33 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<String, HarnessError> {
         let mut entries: Vec<PathBuf> = rd.filter_map(|e| e.ok().map(|e| e.path())).collect();
         entries.sort();
         for case in entries {
-            let target = out.join("cases").join(case.file_name().unwrap_or_default());
+            let id = case.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+            if !m.cases.iter().any(|row| row.get("id") == Some(&id)) {
+                return Err(HarnessError::input(format!(
+                    "{}: case {id} is not a case of the study \"{}\"",
+                    case.display(),
+                    m.name
+                )));
+            }
+            if !case_complete(&case) {
+                continue;
+            }
+            check_case(d, &m, &id)?;
+            sources.entry(id).or_insert(case);
+        }
+    }
+    let parent = out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    std::fs::create_dir_all(parent).map_err(|e| HarnessError::io(parent, e))?;
+    let name = out.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "merge".into());
+    let temp = parent.join(format!(".{name}.{}.merge.partial", std::process::id()));
+    let _ = std::fs::remove_dir_all(&temp);
+    let built = (|| {
+        std::fs::create_dir_all(temp.join("cases")).map_err(|e| HarnessError::io(&temp, e))?;
+        write_atomic(&temp.join("sweep.json"), &manifest_text)?;
+        for (id, case) in &sources {
+            let target = temp.join("cases").join(id);
             std::fs::create_dir_all(&target).map_err(|e| HarnessError::io(&target, e))?;
-            let rd = std::fs::read_dir(&case).map_err(|e| HarnessError::io(&case, e))?;
+            let rd = std::fs::read_dir(case).map_err(|e| HarnessError::io(case, e))?;
             let mut files: Vec<PathBuf> = rd.filter_map(|e| e.ok().map(|e| e.path())).collect();
             files.sort();
             for f in files {
@@ -662,8 +965,24 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<String, HarnessError> {
                 write_atomic(&target.join(f.file_name().unwrap_or_default()), &bytes)?;
             }
         }
+        finalize(&temp)
+    })();
+    let report = match built {
+        Ok(r) => r,
+        Err(e) => {
+            let _ = std::fs::remove_dir_all(&temp);
+            return Err(e);
+        }
+    };
+    if replace {
+        std::fs::remove_dir_all(out).map_err(|e| HarnessError::io(out, e))?;
     }
-    finalize(out)
+    std::fs::rename(&temp, out).map_err(|e| {
+        let _ = std::fs::remove_dir_all(&temp);
+        HarnessError::io(out, e)
+    })?;
+    // The report names the folder the tables are in now.
+    Ok(report.replace(&temp.display().to_string(), &out.display().to_string()))
 }
 
 struct CaseData {
@@ -1068,6 +1387,7 @@ pub fn finalize(out: &Path) -> Result<String, HarnessError> {
     let mut cases = Vec::new();
     for row in &m.cases {
         let id = row.get("id").cloned().unwrap_or_default();
+        check_case(out, &m, &id)?;
         cases.push(read_case(
             out,
             &id,

@@ -26,6 +26,15 @@ pub struct FallLimits {
     pub max_speed: f64,
     /// Largest allowed angular speed of any link, rad/s (divergence). Default 200.
     pub max_angular_speed: f64,
+    /// Largest allowed joint speed as a multiple of the joint's URDF velocity limit
+    /// (divergence). Default 3: a geared joint cannot reach it, and a run that does is ringing
+    /// on its contact or servo, not walking.
+    pub max_joint_speed_factor: f64,
+    /// Largest allowed speed at which a sole sphere's contact point moves into the ground
+    /// while it is within one radius of it, m/s (divergence). Default 4: a foot dropped from
+    /// the trunk's height (0.8 m) meets the ground at this speed; the planned walk lands at
+    /// zero speed and its touchdowns measure below 0.5 m/s.
+    pub max_touchdown_speed: f64,
 }
 
 impl Default for FallLimits {
@@ -35,6 +44,8 @@ impl Default for FallLimits {
             max_tilt: 0.8,
             max_speed: 20.0,
             max_angular_speed: 200.0,
+            max_joint_speed_factor: 3.0,
+            max_touchdown_speed: 4.0,
         }
     }
 }

@@ -14,6 +14,7 @@ mod mechanism;
 mod servo;
 mod simulation;
 mod state;
+mod step_limit;
 mod tree;
 mod world;
 
@@ -23,6 +24,7 @@ pub use config::{
 pub use servo::{Command, ServoGains, joint_inertia};
 pub use simulation::{Simulation, foot_contacts};
 pub use state::SimState;
+pub use step_limit::{ContactStepLimit, STEPS_PER_CONTACT_PERIOD, contact_step_limit};
 
 pub use contact::{ContactParams, ContactPoint, FrictionParams, NormalForce, NormalLaw};
 pub use error::SimError;

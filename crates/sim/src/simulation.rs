@@ -28,8 +28,12 @@ pub struct Simulation {
     /// World joint index of actuated joint i.
     jmap: [usize; NUM_JOINTS],
     effort: [f64; NUM_JOINTS],
+    /// URDF velocity limits, rad/s (the divergence watch's joint-speed bound).
+    velocity: [f64; NUM_JOINTS],
     masses: Vec<f64>,
     link_com: Vec<Vector3<f64>>,
+    /// Radii of each link's sole spheres, m.
+    radii: Vec<Vec<f64>>,
     feet: [usize; 2],
     state: SimState,
     stopped: Option<SimError>,
@@ -120,8 +124,14 @@ impl Simulation {
             terrain: terrain.clone(),
             jmap,
             effort: std::array::from_fn(|i| model.actuated_joint(i).effort),
+            velocity: std::array::from_fn(|i| model.actuated_joint(i).velocity),
             masses: model.links.iter().map(|l| l.mass).collect(),
             link_com: model.links.iter().map(|l| l.com).collect(),
+            radii: model
+                .links
+                .iter()
+                .map(|l| l.contacts.iter().map(|c| c.radius).collect())
+                .collect(),
             feet: model.feet,
             state,
             stopped: None,
@@ -349,6 +359,24 @@ impl Simulation {
                 });
             }
         }
+        for (i, (&qd, &v_lim)) in s.qd.iter().zip(&self.velocity).enumerate() {
+            let bound = lim.max_joint_speed_factor * v_lim;
+            if qd.abs() > bound {
+                return Some(SimError::Diverged {
+                    t,
+                    reason: format!(
+                        "joint {} speed {:.2} rad/s exceeds {} x its velocity limit {} rad/s",
+                        model::JOINT_NAMES[i],
+                        qd.abs(),
+                        lim.max_joint_speed_factor,
+                        v_lim
+                    ),
+                });
+            }
+        }
+        if let Some(e) = self.touchdown_watch() {
+            return Some(e);
+        }
         let p = s.world_from_trunk.translation.vector;
         let h = p.z - self.terrain.height(p.x, p.y);
         if h < lim.min_trunk_height {
@@ -364,6 +392,39 @@ impl Simulation {
                 t,
                 reason: format!("trunk tilt {tilt:.4} rad beyond {} rad", lim.max_tilt),
             });
+        }
+        None
+    }
+}
+
+impl Simulation {
+    /// The divergence watch on the soles: a contact point moving into the ground faster than
+    /// [`crate::FallLimits::max_touchdown_speed`] while its sphere is within one radius of
+    /// it.
+    fn touchdown_watch(&self) -> Option<SimError> {
+        let s = &self.state;
+        let lim = self.cfg.fall.max_touchdown_speed;
+        for c in &s.contacts {
+            let Some(&radius) = self.radii.get(c.body).and_then(|r| r.get(c.sphere)) else {
+                continue;
+            };
+            if c.penetration < -radius {
+                continue;
+            }
+            let pose = s.world_from_link[c.body];
+            let com = (pose * Point3::from(self.link_com[c.body])).coords;
+            let v = s.link_linear_velocity[c.body]
+                + s.link_angular_velocity[c.body].cross(&(c.position - com));
+            let into = -v.dot(&c.normal);
+            if into > lim {
+                return Some(SimError::Diverged {
+                    t: s.t,
+                    reason: format!(
+                        "sole sphere {} of link {} moves into the ground at {into:.2} m/s, beyond {lim} m/s",
+                        c.sphere, c.body
+                    ),
+                });
+            }
         }
         None
     }

@@ -27,6 +27,9 @@ pub struct RecorderOptions {
     /// Epoch time of sim time 0, ns: every `log_time`, `publish_time` and `header.stamp` is
     /// `epoch_offset_ns + round(t · 10⁹)`. Default [`DEFAULT_EPOCH_OFFSET_NS`].
     pub epoch_offset_ns: u64,
+    /// Whether the writer may seek back over what it wrote (default `true`); `false` for a
+    /// stream such as a FIFO, where the MCAP writer buffers each chunk in memory instead.
+    pub seekable: bool,
 }
 
 /// Default epoch of sim time 0: the Unix epoch itself, so every timestamp *is* sim time in ns,
@@ -47,6 +50,7 @@ impl Default for RecorderOptions {
             compression: LogCompression::Lz4,
             chunk_size: 1 << 20,
             epoch_offset_ns: DEFAULT_EPOCH_OFFSET_NS,
+            seekable: true,
         }
     }
 }

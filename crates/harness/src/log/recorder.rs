@@ -248,6 +248,7 @@ impl<W: Write + Seek> Core<W> {
             .chunk_size(Some(opts.chunk_size))
             .profile("ros2")
             .library(concat!("gaitlab ", env!("CARGO_PKG_VERSION")))
+            .disable_seeking(!opts.seekable)
             .create(writer)?;
 
         let mut schema_ids: BTreeMap<&'static str, u16> = BTreeMap::new();

@@ -2,8 +2,6 @@
 //! the [`Recorder`], after the events the other observers pushed for it. Written under a
 //! temporary name and moved into place by [`LogWriter::finish`].
 
-use std::fs::File;
-use std::io::{BufWriter, Write};
 use std::path::Path;
 
 use model::{RobotModel, Side};
@@ -13,12 +11,12 @@ use sim::SimState;
 use super::{Events, Observer, Step};
 use crate::error::HarnessError;
 use crate::log::{LogError, LogEvent, LogTick, Recorder, RecorderOptions};
-use crate::output::{PendingFile, leftovers};
+use crate::output::{OutputWriter, PendingFile, leftovers};
 
 /// The log writer; last in the observer list, so that it sees every event of a step.
 pub(crate) struct LogWriter {
     pending: PendingFile,
-    rec: Recorder<BufWriter<File>>,
+    rec: Recorder<OutputWriter>,
     /// The target path as text, for error messages.
     path: String,
     every_step: bool,
@@ -45,6 +43,10 @@ impl LogWriter {
             ));
         }
         let (pending, w) = PendingFile::create(path)?;
+        let options = RecorderOptions {
+            seekable: w.seekable(),
+            ..options
+        };
         let rec = Recorder::new(w, model, options).map_err(|e| HarnessError::io(path, e))?;
         let mut log = LogWriter {
             pending,
@@ -129,14 +131,11 @@ impl LogWriter {
         let LogWriter {
             pending, rec, path, ..
         } = self;
-        let mut w = rec.finish().map_err(|e| HarnessError::Io {
+        let w = rec.finish().map_err(|e| HarnessError::Io {
             path,
             message: e.to_string(),
         })?;
-        w.flush()
-            .map_err(|e| HarnessError::io(pending.target(), e))?;
-        drop(w);
-        pending.commit_unsynced()
+        pending.finish(w, false)
     }
 }
 
