@@ -953,7 +953,7 @@ case("out/run_summary_char_device_full", ["run", *D, "--summary", "full"], exit=
 case("out/plan_o_char_device_full", ["plan", "-o", "full"], exit=3, group=G, root=True,
      setup=[Dev("full", 1, 7)], needles=["full"])
 case("out/run_o_symlink_to_full", ["run", *D, "-o", "log.mcap"], exit=3, group=G, root=True,
-     setup=[Dev("full", 1, 7), Link("log.mcap", "full")], needles=["log.mcap"], allow_new=["summary.json"])
+     setup=[Dev("full", 1, 7), Link("log.mcap", "full")], needles=[("log.mcap", "full")], allow_new=["summary.json"])
 case("out/run_summary_fifo", ["run", *D, "--summary", "fifo.json"], exit=0, group=G,
      setup=[Fifo("fifo.json")], fifo="fifo.json",
      post=[Content("FIFO", is_summary, "summary JSON read from the FIFO"), Mcap("run.mcap")])
@@ -1055,6 +1055,10 @@ case("out/run_o_read_only_folder", ["run", *D, "-o", "ro/x.mcap"], exit=3, group
      setup=[Dir("ro", 0o555)], needles=["ro/x.mcap"], post=nothing("summary.json"))
 case("out/plan_o_read_only_folder", ["plan", "-o", "ro/p.csv"], exit=3, group=G, nonroot=True,
      setup=[Dir("ro", 0o555)], needles=["ro/p.csv"])
+case("out/run_o_in_procfs", ["run", *D, "-o", "/proc/self/x.mcap"], exit=3, group=G,
+     needles=["/proc/self/x.mcap"], post=nothing("summary.json"),
+     note="a folder nobody (not even root) can create files in: procfs")
+case("out/plan_o_in_procfs", ["plan", "-o", "/proc/self/p.csv"], exit=3, group=G, needles=["/proc/self/p.csv"])
 case("out/bad_input_keeps_old_outputs", ["run", "--set", "gait.td=2.0", *D], group=G,
      setup=[W("run.mcap", "previous"), W("summary.json", "previous")], needles=["gait.td"])
 case("out/bad_input_keeps_old_plan_and_plots", ["plan", "--set", "gait.td=2.0", "--plot", "plots"], group=G,
@@ -1297,7 +1301,12 @@ case("limits/duration_flag_3600_every_step", ["run", "--duration", "3600", "--ev
 case("limits/duration_3600_log_bytes", ["run", "--duration", "3600", "--set", "limits.max_steps=1e8"], group=G,
      timeout=15, needles=LIM, post=nothing(*NO_OUT_RUN),
      note="with the step limit raised, the log (~1.4 MB per simulated second) is still too large")
-case("limits/plan_rate_1e9", ["plan", "--rate", "1e9"], group=G, timeout=15, needles=LIM, post=nothing("plan.csv"))
+# --rate has its own documented bound, (0, 1e5] Hz, checked before the plan.
+case("limits/plan_rate_1e9", ["plan", "--rate", "1e9"], group=G, timeout=15, needles=["--rate", "100000"],
+     post=nothing("plan.csv"))
+# Within --rate's bound, the rows of a long plan still meet limits.max_steps.
+case("limits/plan_rows_beyond_max_steps", ["plan", "--rate", "100000", "--set", "limits.max_steps=1000"], group=G,
+     timeout=15, needles=LIM, post=nothing("plan.csv"))
 case("limits/max_steps_lowered", ["run", *D, "--set", "limits.max_steps=100"], group=G, needles=["limits.max_steps"],
      post=nothing(*NO_OUT_RUN))
 case("limits/max_steps_negative", ["run", *D, "--set", "limits.max_steps=-1"], group=G,
@@ -1374,6 +1383,10 @@ case("set/header_with_comment", ["plan", "h.toml", "--set", "gait.ds=0.4"], exit
 case("set/header_inside_multiline_string", ["plan", "m.toml", "--set", "gait.ds=0.4"], exit=0, group=G,
      setup=[W("m.toml", 'description = """\n[gait]\nnot a table\n"""\n\n[gait]\nds = 0.45\n')],
      post=[SameAsRef("plan.csv", ["plan", "--set", "gait.ds=0.4"], "plan.csv")])
+case("set/header_inside_multiline_string_insert", ["plan", "m.toml", "--set", "gait.ds=0.4"], exit=0, group=G,
+     setup=[W("m.toml", 'description = """\n[gait]\nnot a table\n"""\n\n[gait]\ntc = 0.9\n')],
+     post=[SameAsRef("plan.csv", ["plan", "--set", "gait.ds=0.4"], "plan.csv")],
+     note="the key is new to [gait]: it must go into the real table, not the string's fake header")
 case("set/key_in_subtable_not_taken", ["plan", "p.toml", "--set", "terrain.z0=0.05"], group=G,
      setup=[W("p.toml", "[terrain]\nkind = \"flat\"\n\n[[terrain.patch]]\nx_min = 2.0\nx_max = 2.1\nz0 = 0.0\n")],
      needles=["z0"], post=nothing("plan.csv"),
@@ -1488,6 +1501,8 @@ case("file/dangling_symlink", ["plan", "dl.toml"], group=G, setup=[Link("dl.toml
      needles=["dl.toml"], post=nothing("plan.csv"))
 case("file/unreadable", ["plan", "secret.toml"], group=G, nonroot=True,
      setup=[W("secret.toml", "[gait]\n", mode=0o000)], needles=["secret.toml"], post=nothing("plan.csv"))
+case("file/unreadable_as_root_too", ["plan", "/proc/self/mem"], group=G, needles=["/proc/self/mem"],
+     post=nothing("plan.csv"), note="reading /proc/self/mem from offset 0 fails (EIO) even for root")
 case("file/binary_garbage", ["plan", "garbage.toml"], group=G, setup=[W("garbage.toml", bytes(range(256)) * 8)],
      needles=["garbage.toml"], post=nothing("plan.csv"))
 case("file/nul_in_comment", ["plan", "nul.toml"], group=G, setup=[W("nul.toml", b"[gait]\n# a\x00b\n")],

@@ -3,4 +3,5 @@
 mod input;
 mod newton;
 mod run;
+mod trust;
 mod zmp;

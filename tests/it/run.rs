@@ -177,7 +177,7 @@ fn same_inputs_same_bytes() {
 /// libm may change the last bits and so the digest; the determinism test above still holds.)
 const GOLDEN_MCAP_SHA256: &str = "61b3722d706f007b65e9896ba021da81ae1bd9b247c41eeb6fc6131bb065ce0d";
 const GOLDEN_SUMMARY_SHA256: &str =
-    "0f0e8f22a1e5082c66db26d551597a9d2ed1f3f17a332ccd5ea5d9dffb006079";
+    "07c76408b1ab9299168c271af61588ddd6f7a3cf82103596dc59cd53291bc2fb";
 
 #[test]
 fn golden_digest_of_a_short_default_walk() {
@@ -264,6 +264,7 @@ fn merged_shards_equal_an_unsharded_sweep() {
             jobs: 2,
             shard: None,
             progress: None,
+            stop: None,
         },
     )
     .unwrap();
@@ -277,6 +278,7 @@ fn merged_shards_equal_an_unsharded_sweep() {
                 jobs: 1,
                 shard: Some(harness::Shard { index: i, count: 2 }),
                 progress: None,
+                stop: None,
             },
         )
         .unwrap();
@@ -303,6 +305,7 @@ fn merged_shards_equal_an_unsharded_sweep() {
                             jobs: 1,
                             shard: Some(harness::Shard { index: i, count: 2 }),
                             progress: None,
+                            stop: None,
                         },
                     )
                     .unwrap()
@@ -450,9 +453,9 @@ fn an_unclipped_study_reports_the_demand_above_the_limit() {
     );
 }
 
-/// A sweep run again into the same folder reports this run's outcome, not a stale one.
+/// A sweep refuses an outcome in its folder that no run of its study wrote, and a rerun resumes: complete cases are kept, not run again.
 #[test]
-fn a_rerun_sweep_replaces_the_old_outcome_of_a_case() {
+fn a_sweep_refuses_a_case_folder_it_did_not_write_and_resumes_its_own() {
     let dir = out_dir("sweep_rerun");
     write_sweep_files(
         &dir,
@@ -460,17 +463,42 @@ fn a_rerun_sweep_replaces_the_old_outcome_of_a_case() {
         "name = \"t\"\nbase = \"base.toml\"\n[[axis]]\nkey = \"gait.h_ao\"\nvalues = [0.16]\n",
     );
     let out = dir.join("out");
-    // What an earlier run in which the case had no feasible plan left behind.
+    // An outcome that no run of this study wrote (no record of the study beside it).
     std::fs::create_dir_all(out.join("cases/c0000")).unwrap();
     std::fs::write(
         out.join("cases/c0000/error.txt"),
         "no feasible walking pattern\n",
     )
     .unwrap();
+    let sweep = harness::Sweep::from_file(&dir.join("s.toml")).unwrap();
+    let opts = harness::SweepOptions {
+        jobs: 1,
+        shard: None,
+        progress: None,
+        stop: None,
+    };
+    let e = harness::run_sweep(&sweep, &out, &opts).unwrap_err();
+    assert!(e.to_string().contains("c0000"), "{e}");
+    std::fs::remove_dir_all(&out).unwrap();
     run_sweep_file(&dir.join("s.toml"), &out);
-    assert!(!out.join("cases/c0000/error.txt").exists());
     let csv = std::fs::read_to_string(out.join("summary.csv")).unwrap();
     assert_eq!(csv.lines().count(), 1 + 12, "{csv}");
+    // A rerun finds the case complete and does not run it again: same bytes.
+    let before = std::fs::read(out.join("cases/c0000/summary.json")).unwrap();
+    let modified = std::fs::metadata(out.join("cases/c0000/summary.json"))
+        .unwrap()
+        .modified()
+        .unwrap();
+    run_sweep_file(&dir.join("s.toml"), &out);
+    assert_eq!(
+        std::fs::read(out.join("cases/c0000/summary.json")).unwrap(),
+        before
+    );
+    let again = std::fs::metadata(out.join("cases/c0000/summary.json"))
+        .unwrap()
+        .modified()
+        .unwrap();
+    assert_eq!(modified, again, "the complete case was not run again");
 }
 
 /// Runs a sweep file into `out` on one thread.
@@ -483,6 +511,7 @@ fn run_sweep_file(file: &Path, out: &Path) {
             jobs: 1,
             shard: None,
             progress: None,
+            stop: None,
         },
     )
     .unwrap();
@@ -512,6 +541,7 @@ fn a_large_study_plots_envelopes_not_every_case() {
             jobs: 2,
             shard: None,
             progress: None,
+            stop: None,
         },
     )
     .unwrap();

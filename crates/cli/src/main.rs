@@ -54,7 +54,7 @@ enum Command {
         #[arg(long, default_value = "summary.json")]
         summary: PathBuf,
         /// Simulated time, s (default: the plan's duration plus the scenario's settle time).
-        #[arg(long, allow_negative_numbers = true)]
+        #[arg(long, allow_hyphen_values = true)]
         duration: Option<f64>,
         /// Log every simulator step (dt, 0.5 ms by default) instead of every control tick
         /// (1 ms): for checking the physics step by step (docs/logging.md).
@@ -75,7 +75,7 @@ enum Command {
         #[arg(long)]
         plot: Option<PathBuf>,
         /// Rate of the CSV rows, Hz.
-        #[arg(long, default_value_t = 1000.0, allow_negative_numbers = true)]
+        #[arg(long, default_value_t = 1000.0, allow_hyphen_values = true)]
         rate: f64,
         /// Override a scenario key, checked like the file: `--set gait.h_ao=0.2` (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE")]
@@ -93,10 +93,10 @@ enum Command {
         #[arg(long, default_value = "target/bench-out")]
         scratch: PathBuf,
         /// Worker threads for the studies (default: all cores).
-        #[arg(short, long, allow_negative_numbers = true)]
+        #[arg(short, long, allow_hyphen_values = true)]
         jobs: Option<i64>,
         /// Repetitions of each timing (the median is reported).
-        #[arg(long, default_value_t = 3, allow_negative_numbers = true)]
+        #[arg(long, default_value_t = 3, allow_hyphen_values = true)]
         repeats: i64,
         /// Time only these parts (repeatable; default: all three).
         #[arg(long, value_enum)]
@@ -126,10 +126,10 @@ struct SweepArgs {
     #[arg(short, long, default_value = "sweep-out")]
     output: PathBuf,
     /// Run only every N-th case from I (`I/N`, 0 <= I < N), for job arrays; join with `merge`.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     shard: Option<String>,
     /// Worker threads (default: all cores).
-    #[arg(short, long, allow_negative_numbers = true)]
+    #[arg(short, long, allow_hyphen_values = true)]
     jobs: Option<i64>,
 }
 

@@ -21,6 +21,14 @@ pub enum HarnessError {
         /// The planner's reason.
         error: Box<planner::PlanError>,
     },
+    /// The plan exists but cannot be walked as asked: its planned ZMP leaves the support
+    /// polygon, or its swing foot passes through the ground. In a study, a result of the case
+    /// (like [`HarnessError::Plan`]), not an abort.
+    #[error("{message}")]
+    Infeasible {
+        /// What is wrong, with the instant and the key to change.
+        message: String,
+    },
     /// Writing an output failed.
     #[error("{path}: {message}")]
     Io {
@@ -49,7 +57,10 @@ impl HarnessError {
     /// written, 1 for a run that started and then failed (fell, diverged, interrupted).
     pub fn exit_code(&self) -> u8 {
         match self {
-            HarnessError::Input { .. } | HarnessError::Model(_) | HarnessError::Plan { .. } => 2,
+            HarnessError::Input { .. }
+            | HarnessError::Model(_)
+            | HarnessError::Plan { .. }
+            | HarnessError::Infeasible { .. } => 2,
             HarnessError::Io { .. } => 3,
             HarnessError::RunFailed { .. } => 1,
         }

@@ -230,7 +230,10 @@ pub fn check_target(path: &Path) -> Result<(), HarnessError> {
 pub fn check_folder(dir: &Path) -> Result<(), HarnessError> {
     match std::fs::metadata(dir) {
         Ok(m) if m.is_dir() => Ok(()),
-        Ok(_) => Err(HarnessError::io(dir, "is a file, not a folder: name a folder")),
+        Ok(_) => Err(HarnessError::io(
+            dir,
+            "is a file, not a folder: name a folder",
+        )),
         Err(e)
             if matches!(
                 e.kind(),
@@ -296,7 +299,10 @@ impl PendingFile {
         };
         if let Some(dir) = file.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir).map_err(|e| {
-                HarnessError::io(target, format!("cannot make the folder {}: {e}", dir.display()))
+                HarnessError::io(
+                    target,
+                    format!("cannot make the folder {}: {e}", dir.display()),
+                )
             })?;
         }
         let name = file_name(&file);
@@ -309,7 +315,10 @@ impl PendingFile {
             .map_err(|e| {
                 HarnessError::io(
                     target,
-                    format!("cannot create a file in {}: {e}", folder_of(&temp).display()),
+                    format!(
+                        "cannot create a file in {}: {e}",
+                        folder_of(&temp).display()
+                    ),
                 )
             })?;
         Ok((
@@ -331,7 +340,9 @@ impl PendingFile {
     /// device) syncs it when `sync`, then moves it into place ([`PendingFile::commit`] or,
     /// unsynced, [`PendingFile::commit_unsynced`]).
     pub fn finish(self, w: OutputWriter, sync: bool) -> Result<(), HarnessError> {
-        let f = w.into_file().map_err(|e| HarnessError::io(&self.target, e))?;
+        let f = w
+            .into_file()
+            .map_err(|e| HarnessError::io(&self.target, e))?;
         match self.dest {
             Dest::InPlace => {
                 let mut s = self;
@@ -339,7 +350,8 @@ impl PendingFile {
                 Ok(())
             }
             Dest::Temp { .. } if sync => {
-                f.sync_all().map_err(|e| HarnessError::io(&self.target, e))?;
+                f.sync_all()
+                    .map_err(|e| HarnessError::io(&self.target, e))?;
                 drop(f);
                 self.commit()
             }

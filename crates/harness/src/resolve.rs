@@ -99,15 +99,7 @@ impl Checker<'_> {
     }
 
     fn at(&self, span: std::ops::Range<usize>) -> String {
-        if self.sc.text.is_empty() {
-            self.sc.source_name.clone()
-        } else {
-            format!(
-                "{}: line {}",
-                self.sc.source_name,
-                self.sc.line_of(span.start)
-            )
-        }
+        self.sc.place(span.start)
     }
 
     /// The value of `num` (or `default`), checked against `(lo, hi)`.
@@ -276,11 +268,23 @@ fn resolve_limits(c: &Checker<'_>) -> Result<Limits, HarnessError> {
     let l = &c.sc.file.limits;
     let d = Limits::default();
     let key = |name: &str, num: &Num, default: f64, unit: &str| {
-        c.num(name, num, default, Bound::Closed(1.0), Bound::Closed(1e15), unit)
+        c.num(
+            name,
+            num,
+            default,
+            Bound::Closed(1.0),
+            Bound::Closed(1e15),
+            unit,
+        )
     };
     Ok(Limits {
         max_steps: key("limits.max_steps", &l.max_steps, d.max_steps, "steps")?,
-        max_log_bytes: key("limits.max_log_bytes", &l.max_log_bytes, d.max_log_bytes, "bytes")?,
+        max_log_bytes: key(
+            "limits.max_log_bytes",
+            &l.max_log_bytes,
+            d.max_log_bytes,
+            "bytes",
+        )?,
         max_memory_bytes: key(
             "limits.max_memory_bytes",
             &l.max_memory_bytes,
@@ -837,7 +841,14 @@ fn patch(
     p: &crate::scenario::PatchSection,
 ) -> Result<Patch, HarnessError> {
     let key = |k: &str| format!("terrain.patch[{i}].{k}");
-    let x_min = *p.x_min.get_ref();
+    let x_min = c.num(
+        &key("x_min"),
+        &Some(p.x_min.clone()),
+        0.0,
+        Bound::None,
+        Bound::None,
+        "m",
+    )?;
     let x_max = c.num(
         &key("x_max"),
         &Some(p.x_max.clone()),

@@ -159,12 +159,14 @@ fn check_margin(
         return Ok(());
     }
     let t = pattern.min_margin_time();
-    Err(HarnessError::input(format!(
-        "{}: the plan cannot balance: its planned ZMP leaves the support polygon, minimum margin {:.2} mm at t = {t:.3} s ({}); change the gait (a shorter step, a longer T_c or T_d, a lower hip) or set search.allow_negative_margin = true to run it anyway",
-        sc.source_name,
-        m * 1e3,
-        phase_at(pattern, t)
-    )))
+    Err(HarnessError::Infeasible {
+        message: format!(
+            "{}: the plan cannot balance: its planned ZMP leaves the support polygon, minimum margin {:.2} mm at t = {t:.3} s ({}); change the gait (a shorter step, a longer T_c or T_d, a lower hip) or set search.allow_negative_margin = true to run it anyway",
+            sc.source_name,
+            m * 1e3,
+            phase_at(pattern, t)
+        ),
+    })
 }
 
 /// The phase of the plan at `t`, in words: start / steady / end, the step, and the support.
@@ -220,15 +222,17 @@ fn check_swing_clearance(
                 let ground = r.terrain.height(p.x, p.y);
                 let dip = ground - (p.z - c.radius);
                 if dip > SWING_DIP_TOLERANCE {
-                    return Err(HarnessError::input(format!(
-                        "{}: gait.h_ao = {} m is too low: the {side} swing foot's sole passes {:.1} mm below the ground at t = {:.3} s, x = {:.3} m (ground height {:.3} m): raise h_ao",
-                        sc.source_name,
-                        r.gait.h_ao,
-                        dip * 1e3,
-                        t,
-                        p.x,
-                        ground
-                    )));
+                    return Err(HarnessError::Infeasible {
+                        message: format!(
+                            "{}: gait.h_ao = {} m is too low: the {side} swing foot's sole passes {:.1} mm below the ground at t = {:.3} s, x = {:.3} m (ground height {:.3} m): raise h_ao",
+                            sc.source_name,
+                            r.gait.h_ao,
+                            dip * 1e3,
+                            t,
+                            p.x,
+                            ground
+                        ),
+                    });
                 }
             }
         }
@@ -244,8 +248,23 @@ fn check_outputs(opts: &RunOptions<'_>) -> Result<(), HarnessError> {
         crate::output::check_target(p)?;
     }
     if let (Some(a), Some(b)) = (&opts.mcap, &opts.summary) {
-        let abs = |p: &PathBuf| std::path::absolute(p).unwrap_or_else(|_| p.clone());
-        if abs(a) == abs(b) {
+        // The file each path ends at: links followed, `..` and the folder's own links
+        // resolved through the folder that exists.
+        let file = |p: &PathBuf| {
+            let end = match crate::output::resolve_target(p) {
+                Ok(crate::output::Target::File(f)) => f,
+                _ => p.clone(),
+            };
+            let abs = std::path::absolute(&end).unwrap_or(end);
+            match (
+                abs.parent().and_then(|d| std::fs::canonicalize(d).ok()),
+                abs.file_name(),
+            ) {
+                (Some(d), Some(n)) => d.join(n),
+                _ => abs,
+            }
+        };
+        if file(a) == file(b) {
             return Err(HarnessError::input(format!(
                 "the MCAP log and the summary are both {}: give them different files",
                 a.display()
@@ -313,7 +332,7 @@ const STATS_BYTES_PER_STEP: f64 = 96.0;
 /// The work a run asks for, estimated before it starts, against `[limits]`: refused with the
 /// estimate and the key to raise. Computed in floating point, so no value of `sim.dt` or of
 /// the duration overflows it.
-fn check_work(
+pub(crate) fn check_work(
     sc: &LoadedScenario,
     r: &Resolved,
     total: f64,
@@ -344,13 +363,13 @@ fn check_work(
             sc.source_name
         )))
     };
-    if !(steps <= l.max_steps) {
+    if steps.is_nan() || steps > l.max_steps {
         return refuse("the steps are", "max_steps", l.max_steps);
     }
-    if !(memory <= l.max_memory_bytes) {
+    if memory.is_nan() || memory > l.max_memory_bytes {
         return refuse("the memory is", "max_memory_bytes", l.max_memory_bytes);
     }
-    if !(log <= l.max_log_bytes) {
+    if log.is_nan() || log > l.max_log_bytes {
         return refuse("the log is", "max_log_bytes", l.max_log_bytes);
     }
     Ok(())

@@ -343,6 +343,13 @@ pub struct LoadedScenario {
     pub file: ScenarioFile,
     /// The `--set KEY=VALUE` overrides applied to the file's text (already in `text`).
     pub overrides: Vec<String>,
+    /// Where each line of `text` came from: `None` for the file's own line (its number is
+    /// kept in `file_lines`), `Some(i)` for the line `overrides[i]` wrote.
+    origins: Vec<Option<usize>>,
+    /// The file's own line number of each line of `text` (0 for an override's line).
+    file_lines: Vec<usize>,
+    /// The file's name alone (`source_name` adds the overrides), for line messages.
+    file_name: String,
 }
 
 impl LoadedScenario {
@@ -361,9 +368,7 @@ impl LoadedScenario {
 
     /// Reads and parses a scenario file.
     pub fn from_file(path: &Path) -> Result<LoadedScenario, HarnessError> {
-        let text = std::fs::read_to_string(path).map_err(|e| HarnessError::Input {
-            message: format!("{}: cannot read scenario: {e}", path.display()),
-        })?;
+        let text = read_text(path, "scenario")?;
         let mut s = Self::from_str(&text, &path.display().to_string())?;
         s.base_dir = path
             .parent()
@@ -377,52 +382,152 @@ impl LoadedScenario {
 
     /// Parses scenario text; `source_name` appears in messages.
     pub fn from_str(text: &str, source_name: &str) -> Result<LoadedScenario, HarnessError> {
-        let file: ScenarioFile = toml::from_str(text).map_err(|e| HarnessError::Input {
-            message: format!("{source_name}: {}", toml_error(text, &e)),
-        })?;
-        Ok(LoadedScenario {
-            source_name: source_name.into(),
+        let n = text.lines().count().max(1);
+        Self::parse_with(
+            text.to_string(),
+            source_name.into(),
+            Vec::new(),
+            vec![None; n],
+            (1..=n).collect(),
+        )
+    }
+
+    fn parse_with(
+        text: String,
+        source_name: String,
+        overrides: Vec<String>,
+        origins: Vec<Option<usize>>,
+        file_lines: Vec<usize>,
+    ) -> Result<LoadedScenario, HarnessError> {
+        let file_name = source_name.clone();
+        let mut sc = LoadedScenario {
+            source_name,
+            file_name,
             base_dir: PathBuf::from("."),
-            text: text.into(),
-            file,
-            overrides: Vec::new(),
-        })
+            text,
+            file: ScenarioFile::default(),
+            overrides,
+            origins,
+            file_lines,
+        };
+        sc.file = toml::from_str(&sc.text).map_err(|e| HarnessError::Input {
+            message: sc.toml_message(&e),
+        })?;
+        Ok(sc)
+    }
+
+    /// A TOML parse or type error as `file: line N: key: message`, or `file: --set K=V: …`
+    /// where an override wrote the line.
+    fn toml_message(&self, e: &toml::de::Error) -> String {
+        let msg = toml_error(&self.text, e);
+        match e.span() {
+            Some(span) => {
+                let line = line_of(&self.text, span.start);
+                let rest = msg
+                    .strip_prefix(&format!("line {line}"))
+                    .unwrap_or(&msg)
+                    .to_string();
+                format!("{}{rest}", self.place_of_line(line))
+            }
+            None => format!("{}: {msg}", self.file_name),
+        }
+    }
+
+    /// `file: line N` for a line of `text` that is the file's own line N, or
+    /// `file: --set K=V` for a line an override wrote.
+    fn place_of_line(&self, line: usize) -> String {
+        match self.origins.get(line - 1) {
+            Some(Some(i)) => format!("{}: --set {}", self.file_name, self.overrides[*i]),
+            _ => match self.file_lines.get(line - 1) {
+                Some(&n) => format!("{}: line {n}", self.file_name),
+                None => format!("{}: line {line}", self.file_name),
+            },
+        }
+    }
+
+    /// Where the byte at `offset` of `text` came from: `file: line N` (the user's own line
+    /// number) or `file: --set K=V`.
+    pub fn place(&self, offset: usize) -> String {
+        if self.text.is_empty() {
+            return self.file_name.clone();
+        }
+        self.place_of_line(line_of(&self.text, offset))
     }
 
     /// The scenario with `key=value` overrides (`gaitlab run --set gait.h_ao=0.2`): each value
-    /// is TOML (a bare word that is not TOML is taken as a string: `sim.servo=implicit`) and
-    /// replaces the key's line in its section, or is added to the section (which is added to
-    /// the file if missing). The result is parsed and, by [`crate::resolve`], range-checked
-    /// exactly like a file: a bad value's message names its key. Keys nested in an inline table
-    /// (`servo.kp.knee`) are refused: set the whole table (`servo.kp={ knee = 9000.0 }`).
+    /// is one TOML value (a bare word that is not TOML is taken as a string:
+    /// `sim.servo=implicit`; a value with a line break is refused, so an override sets exactly
+    /// one key) and replaces the key's line (`key = …` in its `[section]`, or a dotted
+    /// `section.key = …` at the top), or is added to the section (which is added to the file
+    /// if missing). The result is parsed and, by [`crate::resolve`], range-checked exactly like
+    /// a file; every message names the user's file and line, or the override that wrote the
+    /// line. Keys nested in an inline table (`servo.kp.knee`) are refused: set the whole table
+    /// (`servo.kp={ knee = 9000.0 }`).
     pub fn with_overrides(&self, sets: &[String]) -> Result<LoadedScenario, HarnessError> {
         if sets.is_empty() {
             return Ok(self.clone());
         }
-        let mut text = self.text.clone();
-        for set in sets {
-            let bad = |why: &str| HarnessError::input(format!("--set {set}: {why}"));
+        let mut lines: Vec<String> = self.text.lines().map(str::to_string).collect();
+        let mut origins = self.origins.clone();
+        let mut file_lines = self.file_lines.clone();
+        origins.resize(lines.len(), None);
+        file_lines.resize(lines.len(), 0);
+        let first = self.overrides.len();
+        for (k, set) in sets.iter().enumerate() {
+            let bad =
+                |why: &str| HarnessError::input(format!("--set {}: {why}", set.escape_debug()));
+            if set.contains(['\n', '\r']) {
+                return Err(bad(
+                    "the value has a line break: an override sets one key to one value (give each key its own --set)",
+                ));
+            }
             let (key, value) = set
                 .split_once('=')
                 .ok_or_else(|| bad("expected KEY=VALUE, e.g. --set gait.h_ao=0.2"))?;
             let (key, value) = (key.trim(), value.trim());
-            let parts: Vec<&str> = key.split('.').collect();
-            if parts.iter().any(|p| p.is_empty()) || parts.len() > 2 {
+            let parts: Vec<&str> = key.split('.').map(str::trim).collect();
+            let word = |p: &&str| {
+                !p.is_empty()
+                    && p.chars()
+                        .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+            };
+            if !parts.iter().all(word) || parts.len() > 2 {
                 return Err(bad(
                     "the key must be a scenario key such as gait.h_ao or name (a key inside an inline table: set the whole table)",
                 ));
             }
-            let value = if toml::from_str::<toml::Table>(&format!("v = {value}")).is_ok() {
+            let one_value = toml::from_str::<toml::Table>(&format!("v = {value}"))
+                .is_ok_and(|t| t.len() == 1 && t.contains_key("v"));
+            let value = if one_value {
                 value.to_string()
             } else {
                 toml::Value::String(value.to_string()).to_string()
             };
-            text = set_key(&text, &parts, &value);
+            let (at, replaced) = set_key(&mut lines, &parts, &value);
+            if replaced {
+                origins[at] = Some(first + k);
+                file_lines[at] = 0;
+            } else {
+                let added = lines.len() - origins.len();
+                for _ in 0..added {
+                    origins.insert(at, Some(first + k));
+                    file_lines.insert(at, 0);
+                }
+            }
         }
-        let name = format!("{} (with --set {})", self.source_name, sets.join(" --set "));
-        let mut out = LoadedScenario::from_str(&text, &name)?;
+        let text = lines.join("\n") + "\n";
+        let overrides: Vec<String> = self.overrides.iter().chain(sets).cloned().collect();
+        let mut out =
+            Self::parse_with(text, self.file_name.clone(), overrides, origins, file_lines)?;
         out.base_dir = self.base_dir.clone();
-        out.overrides = self.overrides.iter().chain(sets).cloned().collect();
+        if out.file.name.is_none() {
+            out.file.name = self.file.name.clone();
+        }
+        out.source_name = format!(
+            "{} (with --set {})",
+            self.file_name,
+            out.overrides.join(" --set ")
+        );
         Ok(out)
     }
 
@@ -431,67 +536,145 @@ impl LoadedScenario {
         self.file.name.as_deref().unwrap_or("default")
     }
 
-    /// 1-based line of a byte offset in the file.
+    /// 1-based line of a byte offset in the file's text (with the overrides applied; see
+    /// [`LoadedScenario::place`] for the user's own line).
     pub fn line_of(&self, offset: usize) -> usize {
         line_of(&self.text, offset)
     }
 }
 
-/// `text` with `parts` (`[key]` at the top or `[section, key]`) set to the TOML `value`.
-fn set_key(text: &str, parts: &[&str], value: &str) -> String {
+/// Sets `parts` (`[key]` at the top or `[section, key]`) to the TOML `value` in `lines`:
+/// replaces the key's line (`key = …` under `[section]`, or `section.key = …` at the top) or
+/// adds one — after the top's dotted `section.` keys if the file writes the section that way,
+/// at the end of `[section]`, or in a new `[section]` at the end. Returns the index of the
+/// line written and whether it replaced one (else the lines from it on were inserted).
+fn set_key(lines: &mut Vec<String>, parts: &[&str], value: &str) -> (usize, bool) {
     let (section, key) = match parts {
         [k] => ("", *k),
         [s, k] => (*s, *k),
         _ => unreachable!("checked by the caller"),
     };
-    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
     // Table headers, arrays of tables (`[[terrain.patch]]`) included: their keys belong to
-    // them, not to the table above.
+    // them, not to the table above. A comment may follow the header.
     let header = |l: &str| {
         let t = l.trim();
-        t.starts_with('[')
-            .then(|| t.trim_matches(|c| c == '[' || c == ']').trim().to_string())
+        if !t.starts_with('[') {
+            return None;
+        }
+        let close = t.find(']')?;
+        Some(t[..close].trim_matches('[').trim().to_string())
     };
+    // Lines inside a multi-line string are text, not keys or headers.
+    let mut in_string = vec![false; lines.len()];
+    let mut open: Option<&str> = None;
+    for (i, l) in lines.iter().enumerate() {
+        in_string[i] = open.is_some();
+        for quote in ["\"\"\"", "'''"] {
+            if open.is_none_or(|q| q == quote) && l.matches(quote).count() % 2 == 1 {
+                open = if open.is_some() { None } else { Some(quote) };
+            }
+        }
+        if in_string[i] && open.is_none() {
+            // The line that closes the string ends it: still text.
+            in_string[i] = true;
+        }
+    }
+    // A line's key with the spaces around its dots removed (`gait . ds` is `gait.ds`).
+    let key_of = |l: &str| {
+        let t = l.trim_start();
+        if t.starts_with('#') {
+            return None;
+        }
+        t.split_once('=').map(|(k, _)| {
+            k.split('.')
+                .map(|p| p.trim().trim_matches('"'))
+                .collect::<Vec<_>>()
+                .join(".")
+        })
+    };
+    let dotted = format!("{section}.{key}");
     let mut current = String::new();
-    let mut section_end = if section.is_empty() {
-        Some(
-            lines
-                .iter()
-                .position(|l| header(l).is_some())
-                .unwrap_or(lines.len()),
-        )
-    } else {
-        None
-    };
+    let mut top_end = None;
+    let mut section_end = None;
+    let mut top_dotted_end = None;
     for i in 0..lines.len() {
+        if in_string[i] {
+            continue;
+        }
         if let Some(h) = header(&lines[i]) {
-            if current == section && section_end.is_none() && !section.is_empty() {
+            if top_end.is_none() {
+                top_end = Some(i);
+            }
+            if current == section && !section.is_empty() && section_end.is_none() {
                 section_end = Some(i);
             }
             current = h;
             continue;
         }
-        let t = lines[i].trim_start();
-        if current == section
-            && !t.starts_with('#')
-            && let Some((k, _)) = t.split_once('=')
-            && k.trim() == key
-        {
-            lines[i] = format!("{key} = {value}");
-            return lines.join("\n") + "\n";
+        let Some(k) = key_of(&lines[i]) else { continue };
+        let hit = if current.is_empty() {
+            (section.is_empty() && k == key) || (!section.is_empty() && k == dotted)
+        } else {
+            current == section && k == key
+        };
+        if hit {
+            let indent = &lines[i][..lines[i].len() - lines[i].trim_start().len()];
+            let written_key = if current.is_empty() && !section.is_empty() {
+                dotted.clone()
+            } else {
+                key.to_string()
+            };
+            lines[i] = format!("{indent}{written_key} = {value}");
+            return (i, true);
+        }
+        if current.is_empty() && !section.is_empty() && k.starts_with(&format!("{section}.")) {
+            top_dotted_end = Some(i + 1);
         }
     }
     if !section.is_empty() && current == section && section_end.is_none() {
         section_end = Some(lines.len());
     }
-    match section_end {
-        Some(at) => lines.insert(at, format!("{key} = {value}")),
-        None => {
-            lines.push(format!("[{section}]"));
-            lines.push(format!("{key} = {value}"));
-        }
+    let top_end = top_end.unwrap_or(lines.len());
+    if section.is_empty() {
+        lines.insert(top_end, format!("{key} = {value}"));
+        return (top_end, false);
     }
-    lines.join("\n") + "\n"
+    if let Some(at) = section_end {
+        lines.insert(at, format!("{key} = {value}"));
+        return (at, false);
+    }
+    if let Some(at) = top_dotted_end {
+        lines.insert(at, format!("{dotted} = {value}"));
+        return (at, false);
+    }
+    let at = lines.len();
+    lines.push(format!("[{section}]"));
+    lines.push(format!("{key} = {value}"));
+    (at, false)
+}
+
+/// A file's text, or an error naming the file (and, for bytes that are not UTF-8, the line
+/// and column of the first one).
+pub(crate) fn read_text(path: &Path, what: &str) -> Result<String, HarnessError> {
+    let bytes = std::fs::read(path).map_err(|e| {
+        let why = if path.is_dir() {
+            "is a folder, not a file".to_string()
+        } else {
+            e.to_string()
+        };
+        HarnessError::input(format!("{}: cannot read {what}: {why}", path.display()))
+    })?;
+    String::from_utf8(bytes).map_err(|e| {
+        let at = e.utf8_error().valid_up_to();
+        let b = e.as_bytes();
+        let line = b[..at].iter().filter(|&&c| c == b'\n').count() + 1;
+        let col = at - b[..at].iter().rposition(|&c| c == b'\n').map_or(0, |p| p + 1) + 1;
+        HarnessError::input(format!(
+            "{}: line {line}, column {col}: byte 0x{:02X} is not UTF-8 text: save the {what} as UTF-8",
+            path.display(),
+            b[at]
+        ))
+    })
 }
 
 fn line_of(text: &str, offset: usize) -> usize {
@@ -506,12 +689,24 @@ fn line_of(text: &str, offset: usize) -> usize {
 pub(crate) fn toml_error(text: &str, e: &toml::de::Error) -> String {
     let msg = plain_types(e.message().trim_end());
     match e.span() {
-        Some(span) => match key_at(text, span.start) {
+        Some(span) => match key_at(text, span.start).or_else(|| header_at(text, span.start)) {
             Some(key) => format!("line {}: {key}: {msg}", line_of(text, span.start)),
             None => format!("line {}: {msg}", line_of(text, span.start)),
         },
         None => msg,
     }
+}
+
+/// The table header (`[gait]`, `[[terrain.patch]]`) on the line of byte `offset`, if it is
+/// one.
+fn header_at(text: &str, offset: usize) -> Option<String> {
+    let offset = offset.min(text.len());
+    let start = text[..offset].rfind('\n').map_or(0, |i| i + 1);
+    let line = text[start..].lines().next()?.trim();
+    line.starts_with('[').then(|| {
+        let end = line.rfind(']').map_or(line.len(), |i| i + 1);
+        format!("table {}", &line[..end])
+    })
 }
 
 /// serde's type names in words a scenario's author uses.

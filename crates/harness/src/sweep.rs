@@ -39,7 +39,7 @@ pub(crate) struct Axis {
     /// Explicit values.
     pub values: Option<Vec<toml::Value>>,
     /// `[start, stop, step]`: start, start + step, … up to stop (included within 1e-9).
-    pub range: Option<[f64; 3]>,
+    pub range: Option<Vec<f64>>,
 }
 
 /// A sweep file.
@@ -163,8 +163,7 @@ impl Sweep {
     /// here, so a bad key or value fails before anything runs.
     pub fn from_file(path: &Path) -> Result<Sweep, HarnessError> {
         let src = path.display().to_string();
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| HarnessError::input(format!("{src}: cannot read sweep file: {e}")))?;
+        let text = crate::scenario::read_text(path, "sweep file")?;
         let dir = path
             .parent()
             .map(Path::to_path_buf)
@@ -175,7 +174,11 @@ impl Sweep {
             .unwrap_or_default();
         Self::parse(&text, src, &stem, &|b: &Path| {
             let p = dir.join(b);
-            let t = std::fs::read_to_string(&p).map_err(|e| format!("cannot read: {e}"))?;
+            let same = |x: &Path| std::fs::canonicalize(x).ok();
+            if same(&p).is_some() && same(&p) == same(path) {
+                return Err("names this sweep file itself: base must name a scenario file".into());
+            }
+            let t = crate::scenario::read_text(&p, "base scenario").map_err(|e| e.to_string())?;
             let d = p
                 .parent()
                 .map(Path::to_path_buf)
@@ -223,9 +226,20 @@ impl Sweep {
                 .map_err(|e| HarnessError::input(format!("{src}: base = {}: {e}", b.display())))?,
             None => (crate::DEFAULT_SCENARIO_TOML.to_string(), PathBuf::from(".")),
         };
-        let mut base: toml::Table = toml::from_str(&base_text).map_err(|e| {
-            HarnessError::input(format!("{src}: base scenario: {}", e.message().trim_end()))
-        })?;
+        // The base is a scenario of its own: parsed and checked as one, so that a bad key or
+        // value in it is named with its file and line.
+        let base_name = match &file.base {
+            Some(b) => format!(
+                "{src}: base = {}",
+                base_dir.join(b.file_name().unwrap_or_default()).display()
+            ),
+            None => format!("{src}: base = <built-in default>"),
+        };
+        let mut base_sc = LoadedScenario::from_str(&base_text, &base_name)?;
+        base_sc.base_dir = base_dir.clone();
+        crate::resolve::resolve(&base_sc)?;
+        let mut base: toml::Table = toml::from_str(&base_text)
+            .map_err(|e| HarnessError::input(format!("{base_name}: {}", e.message().trim_end())))?;
         if let Some(set) = &file.set {
             merge_table(&mut base, set);
         }
@@ -236,6 +250,17 @@ impl Sweep {
         }
         let mut axes: Vec<(String, Vec<toml::Value>)> = Vec::new();
         for (i, a) in file.axis.iter().enumerate() {
+            let word = |p: &str| {
+                !p.is_empty()
+                    && p.chars()
+                        .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+            };
+            if !a.key.split('.').all(word) {
+                return Err(HarnessError::input(format!(
+                    "{src}: axis[{i}]: key = \"{}\" is not a scenario key: give a dotted key such as gait.h_ao (or a table key such as gait with inline-table values)",
+                    a.key
+                )));
+            }
             if let Some(j) = file.axis[..i].iter().position(|b| b.key == a.key) {
                 return Err(HarnessError::input(format!(
                     "{src}: axis[{i}] and axis[{j}] both sweep key = \"{}\": one [[axis]] per key (sweep several keys together with a table key and inline-table values)",
@@ -256,7 +281,9 @@ impl Sweep {
         let name = file.name.as_deref().unwrap_or("sweep");
         let mut cases = Vec::with_capacity(total);
         for index in 0..total {
-            cases.push(grid_case(&src, &base, &base_dir, &axes, name, index)?);
+            cases.push(grid_case(
+                &src, &base, &base_dir, &axes, name, index, file.mcap,
+            )?);
         }
         let plot_joints = file.plot_joints.clone().unwrap_or_else(|| {
             vec![
@@ -292,9 +319,16 @@ impl Sweep {
 /// The values of sweep axis `i`: its `values` list, or its `range = [start, stop, step]`
 /// (at most [`MAX_CASES`] values, each rounded to 12 significant digits).
 fn axis_values(src: &str, i: usize, a: &Axis) -> Result<Vec<toml::Value>, HarnessError> {
-    Ok(match (&a.values, a.range) {
+    Ok(match (&a.values, a.range.as_deref()) {
         (Some(v), None) if !v.is_empty() => v.clone(),
-        (None, Some([start, stop, step])) => {
+        (None, Some(r)) if r.len() != 3 => {
+            return Err(HarnessError::input(format!(
+                "{src}: axis[{i}] ({}): range has {} numbers: give range = [start, stop, step]",
+                a.key,
+                r.len()
+            )));
+        }
+        (None, Some(&[start, stop, step])) => {
             if !(step.is_finite()
                 && step > 0.0
                 && start.is_finite()
@@ -344,6 +378,7 @@ fn grid_case(
     axes: &[(String, Vec<toml::Value>)],
     name: &str,
     index: usize,
+    mcap: bool,
 ) -> Result<Case, HarnessError> {
     let mut rem = index;
     let mut pick = vec![0usize; axes.len()];
@@ -388,7 +423,14 @@ fn grid_case(
     );
     let mut sc = LoadedScenario::from_str(&scenario_text, &case_name)?;
     sc.base_dir = base_dir.to_path_buf();
-    crate::resolve::resolve(&sc)?;
+    let r = crate::resolve::resolve(&sc)?;
+    // The work of the case, refused here before any case runs.
+    let total = r.duration.unwrap_or(r.gait.planned_duration() + r.settle);
+    let opts = RunOptions {
+        mcap: mcap.then(|| PathBuf::from("run.mcap")),
+        ..RunOptions::default()
+    };
+    crate::run::check_work(&sc, &r, total, &opts)?;
     Ok(Case {
         index,
         id,
@@ -399,7 +441,13 @@ fn grid_case(
 
 /// The study's identity ([`Sweep::id`]): SHA-256 over its name, columns, plotted joints,
 /// logs flag and every case's id and scenario text, each length-prefixed.
-fn study_id(name: &str, keys: &[String], plot_joints: &[String], mcap: bool, cases: &[Case]) -> String {
+fn study_id(
+    name: &str,
+    keys: &[String],
+    plot_joints: &[String],
+    mcap: bool,
+    cases: &[Case],
+) -> String {
     let mut text = String::new();
     let mut part = |s: &str| {
         let _ = write!(text, "{}:{s};", s.len());
@@ -646,7 +694,10 @@ fn check_study_folder(sweep: &Sweep, out: &Path) -> Result<(), HarnessError> {
     let mut entries: Vec<PathBuf> = rd.filter_map(|e| e.ok().map(|e| e.path())).collect();
     entries.sort();
     for dir in entries {
-        let name = dir.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+        let name = dir
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
         let Some(case) = sweep.cases.iter().find(|c| c.id == name) else {
             return Err(HarnessError::input(format!(
                 "{}: case {name} is not a case of {} ({} cases): the folder holds another study; write each study into its own folder",
@@ -705,27 +756,41 @@ fn check_case(out: &Path, m: &ManifestIn, id: &str) -> Result<(), HarnessError> 
             short(&m.study_sha256)
         )));
     }
-    let toml_text = std::fs::read(dir.join("case.toml"))
-        .map_err(|e| bad(format!("case.toml: {e}")))?;
+    let toml_text =
+        std::fs::read(dir.join("case.toml")).map_err(|e| bad(format!("case.toml: {e}")))?;
     if crate::run::sha256_hex(&toml_text) != rec.scenario_sha256 {
         return Err(bad(
-            "case.toml is not the scenario the case ran (edited after the run): run the case again".into(),
+            "case.toml is not the scenario the case ran (edited after the run): run the case again"
+                .into(),
         ));
     }
-    if let Ok(text) = std::fs::read_to_string(dir.join("summary.json")) {
-        let sm: Summary = serde_json::from_str(&text)
-            .map_err(|e| bad(format!("summary.json is not a run summary: {e}")))?;
-        if sm.scenario_sha256 != rec.scenario_sha256 {
-            return Err(bad(
-                "summary.json is of another scenario than case.toml: run the case again".into(),
-            ));
-        }
+    if dir.join("error.txt").is_file() {
+        return Ok(());
+    }
+    let text = std::fs::read_to_string(dir.join("summary.json")).map_err(|e| {
+        bad(format!(
+            "summary.json: {e} (the case did not finish: run it again)"
+        ))
+    })?;
+    let sm: Summary = serde_json::from_str(&text)
+        .map_err(|e| bad(format!("summary.json is not a run summary: {e}")))?;
+    if sm.scenario_sha256 != rec.scenario_sha256 {
+        return Err(bad(
+            "summary.json is of another scenario than case.toml: run the case again".into(),
+        ));
     }
     let series = dir.join("series.csv");
-    if let Ok(text) = std::fs::read_to_string(&series) {
+    {
+        let text = std::fs::read_to_string(&series).map_err(|e| {
+            bad(format!(
+                "series.csv: {e} (the case did not finish: run it again)"
+            ))
+        })?;
         let width = 1 + 2 * NUM_JOINTS;
         if !text.ends_with('\n') {
-            return Err(bad("series.csv is truncated (its last row has no end)".into()));
+            return Err(bad(
+                "series.csv is truncated (its last row has no end)".into()
+            ));
         }
         for (n, line) in text.lines().enumerate() {
             let fields: Vec<&str> = line.split(',').collect();
@@ -810,10 +875,11 @@ fn run_case(
             }
             write_atomic(&dir.join("series.csv"), csv.as_bytes())
         }
-        // A case that cannot be planned is a result of the study, not an abort.
-        Err(
-            e @ (HarnessError::Plan { .. } | HarnessError::Input { .. } | HarnessError::Model(_)),
-        ) => write_atomic(&dir.join("error.txt"), format!("{e}\n").as_bytes()),
+        // A case that cannot be planned, or whose plan cannot balance, is a result of the
+        // study, not an abort; a bad input (a limit, a value) stops the study.
+        Err(e @ (HarnessError::Plan { .. } | HarnessError::Infeasible { .. })) => {
+            write_atomic(&dir.join("error.txt"), format!("{e}\n").as_bytes())
+        }
         Err(e) => Err(e),
     }
 }
@@ -931,7 +997,10 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<String, HarnessError> {
         let mut entries: Vec<PathBuf> = rd.filter_map(|e| e.ok().map(|e| e.path())).collect();
         entries.sort();
         for case in entries {
-            let id = case.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+            let id = case
+                .file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_default();
             if !m.cases.iter().any(|row| row.get("id") == Some(&id)) {
                 return Err(HarnessError::input(format!(
                     "{}: case {id} is not a case of the study \"{}\"",
@@ -946,9 +1015,31 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<String, HarnessError> {
             sources.entry(id).or_insert(case);
         }
     }
-    let parent = out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let missing: Vec<String> = m
+        .cases
+        .iter()
+        .filter_map(|row| row.get("id"))
+        .filter(|id| !sources.contains_key(*id))
+        .cloned()
+        .collect();
+    if !missing.is_empty() {
+        return Err(HarnessError::input(format!(
+            "gaitlab sweep merge: {} of {} cases of the study \"{}\" are in none of the shard folders ({}): run every shard, then merge all their folders",
+            missing.len(),
+            m.cases.len(),
+            m.name,
+            missing.join(", ")
+        )));
+    }
+    let parent = out
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
     std::fs::create_dir_all(parent).map_err(|e| HarnessError::io(parent, e))?;
-    let name = out.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "merge".into());
+    let name = out
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "merge".into());
     let temp = parent.join(format!(".{name}.{}.merge.partial", std::process::id()));
     let _ = std::fs::remove_dir_all(&temp);
     let built = (|| {

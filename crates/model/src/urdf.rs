@@ -305,6 +305,12 @@ fn build(robot: urdf_rs::Robot, text: &str, src: &str) -> Result<RobotModel, Mod
                 i.ixx, i.iyy, i.izz, i.ixy, i.ixz, i.iyz
             )));
         }
+        if !missing && let Some((a, b, c)) = triangle_violation(&local) {
+            return Err(err(format!(
+                "<inertia> is not that of a rigid body: its principal moments {a:.6e}, {b:.6e} and {c:.6e} kg·m² break the triangle inequality (each must be at most the sum of the other two), got ixx {} iyy {} izz {} ixy {} ixz {} iyz {}",
+                i.ixx, i.iyy, i.izz, i.ixy, i.ixz, i.iyz
+            )));
+        }
         let rot =
             Rotation3::from_euler_angles(inr.origin.rpy[0], inr.origin.rpy[1], inr.origin.rpy[2]);
         let inertia = rot.matrix() * local * rot.matrix().transpose();
@@ -379,6 +385,17 @@ fn build(robot: urdf_rs::Robot, text: &str, src: &str) -> Result<RobotModel, Mod
         legs,
         soles,
     })
+}
+
+/// The principal moments (ascending) of a positive definite inertia whose largest exceeds the
+/// sum of the other two — no mass distribution has such an inertia (I_c = ∫(x² + y²) dm ≤
+/// ∫(y² + z²) + (x² + z²) dm = I_a + I_b) — or `None` (equality, a flat body, is allowed to a
+/// relative 1e-9).
+fn triangle_violation(m: &Matrix3<f64>) -> Option<(f64, f64, f64)> {
+    let mut e: Vec<f64> = m.symmetric_eigenvalues().iter().copied().collect();
+    e.sort_by(f64::total_cmp);
+    let (a, b, c) = (e[0], e[1], e[2]);
+    (c > (a + b) * (1.0 + 1e-9)).then_some((a, b, c))
 }
 
 fn positive_definite(m: &Matrix3<f64>) -> bool {

@@ -196,6 +196,12 @@ pub struct GaitParams {
 }
 
 impl GaitParams {
+    /// Duration of the plan these parameters give, s: the stand at each end and K step
+    /// periods (`WalkingPattern::duration` of the plan, known before planning).
+    pub fn planned_duration(&self) -> f64 {
+        2.0 * self.stand_time + self.steps as f64 * self.tc
+    }
+
     /// The paper's Fig. 5: level ground, D_s 0.5 m, T_c 0.9 s, T_d 0.18 s, q_b −0.2, q_f 0.2,
     /// L_ao 0.25 m, H_ao 0.16 m, H_hmax/H_hmin 0.83/0.82 m, 10 steps, T_m 0.36 s.
     pub fn paper_fig5() -> Self {
