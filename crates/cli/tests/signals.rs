@@ -157,3 +157,70 @@ fn a_killed_run_leaves_a_temporary_file_that_the_next_run_names() {
     );
     assert_complete_log(&std::fs::read(&mcap).unwrap());
 }
+
+/// A sweep under SIGINT stops cleanly: no new case starts, exit 1 with a message that says how
+/// to resume, the finished cases kept; the same command then resumes and completes the study.
+#[test]
+fn sigint_stops_a_sweep_and_the_same_command_resumes_it() {
+    let dir = fresh_dir("signal-sweep");
+    std::fs::write(
+        dir.join("s.toml"),
+        "name = \"stop\"\n[set.sim]\nduration = 3.0\n[[axis]]\nkey = \"gait.h_ao\"\nrange = [0.16, 0.199, 0.001]\n",
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let sweep = |jobs: &str| {
+        Command::new(env!("CARGO_BIN_EXE_gaitlab"))
+            .args(["sweep", "s.toml", "-o", "out", "--jobs", jobs])
+            .current_dir(&dir)
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap()
+    };
+    let child = sweep("1");
+    // Wait until a few cases are done.
+    let done = |out: &std::path::Path| {
+        std::fs::read_dir(out.join("cases")).map_or(0, |rd| {
+            rd.filter(|e| {
+                e.as_ref()
+                    .is_ok_and(|e| e.path().join("series.csv").exists())
+            })
+            .count()
+        })
+    };
+    for _ in 0..600 {
+        if done(&out) >= 2 {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let status = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let result = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&result.stderr);
+    assert_eq!(result.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("rerun the same command to resume"),
+        "{stderr}"
+    );
+    let kept = done(&out);
+    assert!((2..40).contains(&kept), "{kept} cases done when stopped");
+    assert!(
+        !out.join("summary.csv").exists(),
+        "no tables of a part of the study"
+    );
+    let result = sweep("2").wait_with_output().unwrap();
+    assert_eq!(
+        result.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&result.stderr)
+    );
+    assert_eq!(done(&out), 40);
+    let csv = std::fs::read_to_string(out.join("summary.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 40 * 12);
+}

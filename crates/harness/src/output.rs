@@ -220,7 +220,7 @@ fn check_parent(user: &Path, file: &Path) -> Result<(), HarnessError> {
 }
 
 /// Checks before any work that `path` can take a file: not a folder, in a folder that is one
-/// or can be made (see [`resolve_target`]).
+/// or can be made (links followed, a `/proc` or `/dev/fd` descriptor written in place).
 pub fn check_target(path: &Path) -> Result<(), HarnessError> {
     resolve_target(path).map(|_| ())
 }
@@ -519,17 +519,42 @@ mod tests {
     }
 
     #[test]
-    fn an_unsynced_commit_onto_a_folder_fails_and_leaves_it() {
+    fn an_output_onto_a_folder_is_refused_before_a_byte_is_written() {
         let dir = fresh_dir("onto-folder");
         let target = dir.join("run.mcap");
         std::fs::create_dir_all(target.join("inside")).unwrap();
-        let e = write_pending(&target, b"log")
-            .commit_unsynced()
-            .unwrap_err();
+        let e = PendingFile::create(&target).unwrap_err();
+        assert!(e.to_string().contains("run.mcap: is a folder"), "{e}");
+        assert_eq!(e.exit_code(), 3);
+        assert!(target.join("inside").is_dir());
+        assert_eq!(names(&dir), ["run.mcap"]);
+        // A folder that appears after the check is still not replaced by the commit.
+        std::fs::remove_dir_all(&target).unwrap();
+        let pending = write_pending(&target, b"log");
+        std::fs::create_dir_all(target.join("inside")).unwrap();
+        let e = pending.commit_unsynced().unwrap_err();
         assert!(e.to_string().contains("run.mcap"), "{e}");
         assert!(target.join("inside").is_dir());
-        // The temporary file is removed when the failed commit drops it.
         assert_eq!(names(&dir), ["run.mcap"]);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// A symbolic link keeps its place and the file it points to is replaced; the temporary
+    /// file sits beside that file. A name of 250 bytes still gets a temporary name that fits.
+    #[test]
+    fn a_link_is_kept_and_its_file_replaced_and_long_names_fit() {
+        let dir = fresh_dir("link");
+        std::fs::create_dir_all(dir.join("real")).unwrap();
+        std::fs::write(dir.join("real/log.mcap"), b"old").unwrap();
+        std::os::unix::fs::symlink("real/log.mcap", dir.join("link.mcap")).unwrap();
+        write_atomic(&dir.join("link.mcap"), b"new").unwrap();
+        let meta = std::fs::symlink_metadata(dir.join("link.mcap")).unwrap();
+        assert!(meta.file_type().is_symlink());
+        assert_eq!(std::fs::read(dir.join("real/log.mcap")).unwrap(), b"new");
+        assert_eq!(names(&dir.join("real")), ["log.mcap"]);
+        let long = dir.join(format!("{}.json", "a".repeat(245)));
+        write_atomic(&long, b"{}").unwrap();
+        assert_eq!(std::fs::read(&long).unwrap(), b"{}");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

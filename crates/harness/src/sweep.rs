@@ -938,7 +938,7 @@ fn read_manifest(dir: &Path) -> Result<ManifestIn, HarnessError> {
 
 /// `gaitlab sweep merge`: copies the case folders of several shard outputs into `out` and
 /// writes the tables and plots there. The shards must come from the same sweep file, and
-/// every case is checked ([`check_case`]) before anything is written. The merged folder is
+/// every case is checked (its record, `case.toml`, summary and series) before anything is written. The merged folder is
 /// built beside `out` and moved into place when complete: a merge that fails leaves no
 /// `out` (or the one that was there). `out` must be new, empty, or an earlier merge of the
 /// same study.
