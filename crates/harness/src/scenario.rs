@@ -574,10 +574,6 @@ fn set_key(lines: &mut Vec<String>, parts: &[&str], value: &str) -> (usize, bool
                 open = if open.is_some() { None } else { Some(quote) };
             }
         }
-        if in_string[i] && open.is_none() {
-            // The line that closes the string ends it: still text.
-            in_string[i] = true;
-        }
     }
     // A line's key with the spaces around its dots removed (`gait . ds` is `gait.ds`).
     let key_of = |l: &str| {

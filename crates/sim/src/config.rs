@@ -33,7 +33,7 @@ pub struct FallLimits {
     /// Largest allowed speed at which a sole sphere's contact point moves into the ground
     /// while it is within one radius of it, m/s (divergence). Default 4: a foot dropped from
     /// the trunk's height (0.8 m) meets the ground at this speed; the planned walk lands at
-    /// zero speed and its touchdowns measure below 0.5 m/s.
+    /// zero speed; the default walk's touchdowns measure 0.09–0.13 m/s.
     pub max_touchdown_speed: f64,
 }
 
