@@ -39,7 +39,7 @@ fn every_shipped_scenario_resolves() {
         std::fs::read_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/sweeps")).unwrap()
     {
         let p = entry.unwrap().path();
-        harness::Sweep::from_file(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+        study::Sweep::from_file(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
     }
 }
 
@@ -332,10 +332,10 @@ fn overrides_are_applied_and_checked_like_the_file() {
 #[test]
 fn the_built_in_studies_are_the_shipped_files() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
-    for (name, _) in harness::BUILTIN_STUDIES {
+    for (name, _) in study::BUILTIN_STUDIES {
         let file =
-            harness::Sweep::from_file(&root.join(format!("scenarios/sweeps/{name}.toml"))).unwrap();
-        let built_in = harness::Sweep::builtin(name).unwrap();
+            study::Sweep::from_file(&root.join(format!("scenarios/sweeps/{name}.toml"))).unwrap();
+        let built_in = study::Sweep::builtin(name).unwrap();
         assert_eq!(file.name, built_in.name);
         assert_eq!(file.keys, built_in.keys);
         assert_eq!(file.cases.len(), built_in.cases.len(), "{name}");
@@ -343,7 +343,7 @@ fn the_built_in_studies_are_the_shipped_files() {
             assert_eq!(a.scenario_text, b.scenario_text, "{name} {}", a.id);
         }
     }
-    let e = harness::Sweep::builtin("fig10").unwrap_err().to_string();
+    let e = study::Sweep::builtin("fig10").unwrap_err().to_string();
     assert!(e.contains("fig7_foot_clearance"), "{e}");
 }
 
@@ -452,7 +452,7 @@ fn the_held_hip_studies_hold_what_their_files_say() {
     };
     for name in ["fig7_hip_held", "fig9_hip_held"] {
         let sweep =
-            harness::Sweep::from_file(&root.join(format!("scenarios/sweeps/{name}.toml"))).unwrap();
+            study::Sweep::from_file(&root.join(format!("scenarios/sweeps/{name}.toml"))).unwrap();
         assert_eq!(sweep.cases.len(), 2);
         let plans: Vec<_> = sweep
             .cases
@@ -484,8 +484,7 @@ fn the_flat_toe_off_keeps_a_lower_hip_in_the_auto_height_study() {
     // cannot keep the hip as high as q_b = -0.2. The planner's highest feasible heights must
     // show it, or the study compares nothing.
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
-    let sweep =
-        harness::Sweep::from_file(&root.join("scenarios/sweeps/fig9_hip_auto.toml")).unwrap();
+    let sweep = study::Sweep::from_file(&root.join("scenarios/sweeps/fig9_hip_auto.toml")).unwrap();
     let heights: Vec<(f64, f64)> = sweep
         .cases
         .iter()

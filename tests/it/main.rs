@@ -23,11 +23,11 @@ fn out_dir(name: &str) -> PathBuf {
 
 /// Runs a sweep file into `out` on one thread.
 fn run_sweep_file(file: &Path, out: &Path) {
-    let sweep = harness::Sweep::from_file(file).unwrap();
-    harness::run_sweep(
+    let sweep = study::Sweep::from_file(file).unwrap();
+    study::run_sweep(
         &sweep,
         out,
-        &harness::SweepOptions {
+        &study::SweepOptions {
             jobs: 1,
             shard: None,
             progress: None,

@@ -240,12 +240,12 @@ fn merged_shards_equal_an_unsharded_sweep() {
         "[gait]\nsteps = 3\n[sim]\nsettle = 0.2\n",
         "name = \"t\"\nbase = \"base.toml\"\n[[axis]]\nkey = \"gait.h_ao\"\nvalues = [0.16, 0.20, 0.23]\n",
     );
-    let sweep = harness::Sweep::from_file(&dir.join("s.toml")).unwrap();
+    let sweep = study::Sweep::from_file(&dir.join("s.toml")).unwrap();
     let all = dir.join("all");
-    harness::run_sweep(
+    study::run_sweep(
         &sweep,
         &all,
-        &harness::SweepOptions {
+        &study::SweepOptions {
             jobs: 2,
             shard: None,
             progress: None,
@@ -256,12 +256,12 @@ fn merged_shards_equal_an_unsharded_sweep() {
     let mut shards = Vec::new();
     for i in 0..2 {
         let d = dir.join(format!("shard{i}"));
-        harness::run_sweep(
+        study::run_sweep(
             &sweep,
             &d,
-            &harness::SweepOptions {
+            &study::SweepOptions {
                 jobs: 1,
-                shard: Some(harness::Shard { index: i, count: 2 }),
+                shard: Some(study::Shard { index: i, count: 2 }),
                 progress: None,
                 stop: None,
             },
@@ -270,7 +270,7 @@ fn merged_shards_equal_an_unsharded_sweep() {
         shards.push(d);
     }
     let merged = dir.join("merged");
-    harness::merge(&shards, &merged).unwrap();
+    study::merge(&shards, &merged).unwrap();
     let csv = std::fs::read_to_string(all.join("summary.csv")).unwrap();
     assert_eq!(csv.lines().count(), 1 + 3 * 12, "{csv}");
     // A shard alone has no tables (its folder lacks the other cases), and says so.
@@ -283,12 +283,12 @@ fn merged_shards_equal_an_unsharded_sweep() {
             .map(|i| {
                 let (sweep, shared) = (&sweep, &shared);
                 scope.spawn(move || {
-                    harness::run_sweep(
+                    study::run_sweep(
                         sweep,
                         shared,
-                        &harness::SweepOptions {
+                        &study::SweepOptions {
                             jobs: 1,
-                            shard: Some(harness::Shard { index: i, count: 2 }),
+                            shard: Some(study::Shard { index: i, count: 2 }),
                             progress: None,
                             stop: None,
                         },
@@ -321,7 +321,7 @@ fn merged_shards_equal_an_unsharded_sweep() {
         }
     }
     // Merging an incomplete set of shards is refused, naming the missing cases.
-    let e = harness::merge(&shards[..1], &dir.join("half")).unwrap_err();
+    let e = study::merge(&shards[..1], &dir.join("half")).unwrap_err();
     assert!(e.to_string().contains("c0001"), "{e}");
 }
 
@@ -453,14 +453,14 @@ fn a_sweep_refuses_a_case_folder_it_did_not_write_and_resumes_its_own() {
         "no feasible walking pattern\n",
     )
     .unwrap();
-    let sweep = harness::Sweep::from_file(&dir.join("s.toml")).unwrap();
-    let opts = harness::SweepOptions {
+    let sweep = study::Sweep::from_file(&dir.join("s.toml")).unwrap();
+    let opts = study::SweepOptions {
         jobs: 1,
         shard: None,
         progress: None,
         stop: None,
     };
-    let e = harness::run_sweep(&sweep, &out, &opts).unwrap_err();
+    let e = study::run_sweep(&sweep, &out, &opts).unwrap_err();
     assert!(e.to_string().contains("c0000"), "{e}");
     std::fs::remove_dir_all(&out).unwrap();
     run_sweep_file(&dir.join("s.toml"), &out);
@@ -489,7 +489,7 @@ fn a_sweep_refuses_a_case_folder_it_did_not_write_and_resumes_its_own() {
 #[test]
 fn a_large_study_plots_envelopes_not_every_case() {
     let dir = out_dir("sweep_large");
-    let n = harness::PLOT_CASES + 1;
+    let n = study::PLOT_CASES + 1;
     write_sweep_files(
         &dir,
         "[gait]\nsteps = 3\n[sim]\nsettle = 0.1\n",
@@ -499,12 +499,12 @@ fn a_large_study_plots_envelopes_not_every_case() {
         ),
     );
     let out = dir.join("out");
-    let sweep = harness::Sweep::from_file(&dir.join("s.toml")).unwrap();
+    let sweep = study::Sweep::from_file(&dir.join("s.toml")).unwrap();
     assert_eq!(sweep.cases.len(), n);
-    harness::run_sweep(
+    study::run_sweep(
         &sweep,
         &out,
-        &harness::SweepOptions {
+        &study::SweepOptions {
             jobs: 2,
             shard: None,
             progress: None,

@@ -154,7 +154,7 @@ fn a_studys_figures_are_recomputed_from_its_written_samples() {
     let s: harness::Summary =
         serde_json::from_str(&std::fs::read_to_string(case.join("summary.json")).unwrap()).unwrap();
     let sizing = s.sizing.as_ref().unwrap();
-    let bytes = std::fs::read(case.join(harness::SIZING_SAMPLES)).unwrap();
+    let bytes = std::fs::read(case.join(study::SIZING_SAMPLES)).unwrap();
     let cols = harness::SAMPLE_COLUMNS;
     assert_eq!(bytes.len() % (8 * cols), 0);
     let rows: Vec<Vec<f64>> = bytes

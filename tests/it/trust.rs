@@ -80,7 +80,7 @@ fn every_shipped_scenario_and_study_case_plans_at_a_positive_margin() {
     }
     for entry in std::fs::read_dir(root.join("sweeps")).unwrap() {
         let p = entry.unwrap().path();
-        let sweep = harness::Sweep::from_file(&p).unwrap();
+        let sweep = study::Sweep::from_file(&p).unwrap();
         for case in &sweep.cases {
             let mut sc = LoadedScenario::from_str(&case.scenario_text, &case.id).unwrap();
             sc.base_dir = sweep.base_dir.clone();
@@ -211,8 +211,8 @@ fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
     p
 }
 
-fn sweep_opts() -> harness::SweepOptions<'static> {
-    harness::SweepOptions {
+fn sweep_opts() -> study::SweepOptions<'static> {
+    study::SweepOptions {
         jobs: 1,
         shard: None,
         progress: None,
@@ -235,28 +235,28 @@ fn study(h_ao: &[f64]) -> String {
 fn a_study_folder_knows_its_study() {
     let dir = out_dir("study");
     write(&dir, "base.toml", BASE);
-    let a = harness::Sweep::from_file(&write(&dir, "a.toml", &study(&[0.16, 0.2]))).unwrap();
-    let b = harness::Sweep::from_file(&write(&dir, "b.toml", &study(&[0.16, 0.21]))).unwrap();
+    let a = study::Sweep::from_file(&write(&dir, "a.toml", &study(&[0.16, 0.2]))).unwrap();
+    let b = study::Sweep::from_file(&write(&dir, "b.toml", &study(&[0.16, 0.21]))).unwrap();
     assert_ne!(a.id, b.id);
     let shared = dir.join("shared");
-    let shard = |i| harness::SweepOptions {
-        shard: Some(harness::Shard { index: i, count: 2 }),
+    let shard = |i| study::SweepOptions {
+        shard: Some(study::Shard { index: i, count: 2 }),
         ..sweep_opts()
     };
-    harness::run_sweep(&a, &shared, &shard(0)).unwrap();
-    let e = harness::run_sweep(&b, &shared, &shard(1)).unwrap_err();
+    study::run_sweep(&a, &shared, &shard(0)).unwrap();
+    let e = study::run_sweep(&b, &shared, &shard(1)).unwrap_err();
     assert_eq!(e.exit_code(), 2);
     assert!(e.to_string().contains("another study"), "{e}");
     assert!(!shared.join("cases/c0001").exists(), "nothing of B written");
 
     // A whole study, then damaged three ways.
     let whole = dir.join("whole");
-    harness::run_sweep(&a, &whole, &sweep_opts()).unwrap();
-    harness::finalize(&whole).unwrap();
+    study::run_sweep(&a, &whole, &sweep_opts()).unwrap();
+    study::finalize(&whole).unwrap();
     let toml = whole.join("cases/c0000/case.toml");
     let original = std::fs::read_to_string(&toml).unwrap();
     std::fs::write(&toml, original.replace("0.16", "0.2")).unwrap();
-    let e = harness::finalize(&whole).unwrap_err();
+    let e = study::finalize(&whole).unwrap_err();
     assert!(
         e.to_string().contains("c0000") && e.to_string().contains("edited"),
         "{e}"
@@ -265,13 +265,13 @@ fn a_study_folder_knows_its_study() {
     let series = whole.join("cases/c0001/series.csv");
     let text = std::fs::read_to_string(&series).unwrap();
     std::fs::write(&series, &text[..text.len() - 7]).unwrap();
-    let e = harness::finalize(&whole).unwrap_err();
+    let e = study::finalize(&whole).unwrap_err();
     assert!(
         e.to_string().contains("c0001") && e.to_string().contains("truncated"),
         "{e}"
     );
     let merged = dir.join("merged");
-    let e = harness::merge(std::slice::from_ref(&whole), &merged).unwrap_err();
+    let e = study::merge(std::slice::from_ref(&whole), &merged).unwrap_err();
     assert!(e.to_string().contains("c0001"), "{e}");
     assert!(!merged.exists(), "a failed merge leaves nothing");
     assert!(
@@ -280,17 +280,17 @@ fn a_study_folder_knows_its_study() {
         names(&dir)
     );
     std::fs::write(&series, &text).unwrap();
-    harness::merge(std::slice::from_ref(&whole), &merged).unwrap();
+    study::merge(std::slice::from_ref(&whole), &merged).unwrap();
     assert!(merged.join("summary.csv").is_file());
 
     let dup = "name = \"d\"\nbase = \"base.toml\"\n[[axis]]\nkey = \"gait.h_ao\"\nvalues = [0.16]\n[[axis]]\nkey = \"gait.h_ao\"\nvalues = [0.2]\n";
-    let e = harness::Sweep::from_file(&write(&dir, "dup.toml", dup)).unwrap_err();
+    let e = study::Sweep::from_file(&write(&dir, "dup.toml", dup)).unwrap_err();
     assert!(e.to_string().contains("gait.h_ao"), "{e}");
     for range in ["[0.16, 0.2, 1e-300]", "[0, 1e300, 1]"] {
         let text = format!(
             "name = \"r\"\nbase = \"base.toml\"\n[[axis]]\nkey = \"gait.h_ao\"\nrange = {range}\n"
         );
-        let e = harness::Sweep::from_file(&write(&dir, "r.toml", &text)).unwrap_err();
+        let e = study::Sweep::from_file(&write(&dir, "r.toml", &text)).unwrap_err();
         assert!(
             e.to_string().contains("values, allowed 1 to"),
             "{range}: {e}"

@@ -158,12 +158,13 @@ enum BenchOnly {
 }
 
 impl BenchOnly {
-    fn part(self) -> harness::BenchPart {
+    /// The harness's part, for the plan and the walk; the studies and the optimizer are timed
+    /// by the study crate.
+    fn part(self) -> Option<harness::BenchPart> {
         match self {
-            BenchOnly::Plan => harness::BenchPart::Plan,
-            BenchOnly::Walk => harness::BenchPart::Walk,
-            BenchOnly::Studies => harness::BenchPart::Studies,
-            BenchOnly::Optimize => unreachable!("timed by the study crate"),
+            BenchOnly::Plan => Some(harness::BenchPart::Plan),
+            BenchOnly::Walk => Some(harness::BenchPart::Walk),
+            BenchOnly::Studies | BenchOnly::Optimize => None,
         }
     }
 }
@@ -288,7 +289,7 @@ fn run(cli: Cli) -> Result<ExitCode, HarnessError> {
         }
         Command::Sweep(args) => {
             if let Some(SweepCommand::Merge { dirs, output }) = args.command {
-                outln!("{}", harness::merge(&dirs, &output)?);
+                outln!("{}", study::merge(&dirs, &output)?);
                 return Ok(ExitCode::SUCCESS);
             }
             let Some(file) = args.file else {
@@ -296,25 +297,21 @@ fn run(cli: Cli) -> Result<ExitCode, HarnessError> {
                     "gaitlab sweep: name a sweep file, e.g. scenarios/sweeps/fig7_foot_clearance.toml",
                 ));
             };
-            let sweep = harness::Sweep::from_file(&file)?;
-            let shard = args
-                .shard
-                .as_deref()
-                .map(harness::Shard::parse)
-                .transpose()?;
+            let sweep = study::Sweep::from_file(&file)?;
+            let shard = args.shard.as_deref().map(study::Shard::parse).transpose()?;
             let jobs = jobs_arg(args.jobs)?;
             harness::check_folder(&args.output)?;
             // Ctrl-C / SIGTERM: no new case starts, the running ones stop; exit 1, resumable.
             let _ = ctrlc::set_handler(|| STOP.store(true, Ordering::Relaxed));
             let tty = std::io::stderr().is_terminal();
             let bar = |done: usize, total: usize| eprint!("\r{done}/{total} cases");
-            let opts = harness::SweepOptions {
+            let opts = study::SweepOptions {
                 jobs,
                 shard,
                 progress: if tty { Some(&bar) } else { None },
                 stop: Some(&STOP),
             };
-            let report = harness::run_sweep(&sweep, &args.output, &opts)?;
+            let report = study::run_sweep(&sweep, &args.output, &opts)?;
             if tty {
                 eprintln!();
             }
@@ -371,26 +368,28 @@ fn run(cli: Cli) -> Result<ExitCode, HarnessError> {
                 }
             };
             let optimize = only.iter().any(|o| matches!(o, BenchOnly::Optimize));
+            let time_studies =
+                only.is_empty() || only.iter().any(|o| matches!(o, BenchOnly::Studies));
             let parts: Vec<harness::BenchPart> = if only.is_empty() {
                 harness::BenchPart::ALL.to_vec()
             } else {
-                only.iter()
-                    .filter(|o| !matches!(o, BenchOnly::Optimize))
-                    .map(|o| o.part())
-                    .collect()
+                only.iter().filter_map(|o| o.part()).collect()
             };
-            if !parts.is_empty() || !optimize {
-                out!(
-                    "{}",
-                    harness::bench(studies.as_deref(), &scratch, jobs, repeats, &parts)?
-                );
+            // The study files are read first: a missing or bad one fails before any timing.
+            let sweeps = if time_studies {
+                Some(study::load_studies(studies.as_deref())?)
+            } else {
+                None
+            };
+            let mut table = String::from(harness::BENCH_TABLE_HEADER);
+            table += &harness::bench(&scratch, repeats, &parts)?;
+            if let Some(sweeps) = sweeps {
+                table += &study::bench_studies(sweeps, &scratch, jobs, repeats)?;
             }
             if optimize {
-                if parts.is_empty() {
-                    out!("| what | median of runs | figure |\n|---|---|---|\n");
-                }
-                out!("{}", study::optimize::bench_optimize(&scratch)?);
+                table += &study::optimize::bench_optimize(&scratch)?;
             }
+            out!("{table}");
             Ok(ExitCode::SUCCESS)
         }
         Command::Scenario { print_default } => {

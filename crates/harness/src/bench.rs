@@ -1,5 +1,6 @@
-//! `gaitlab bench`: wall-clock timings of the planner, the walking simulation and the paper's
-//! three actuator studies on this machine. Timings go here, never into tests.
+//! `gaitlab bench`: wall-clock timings of the planner and the walking simulation on this
+//! machine (the studies' and the optimizer's timings are `study::bench`). Timings go here,
+//! never into tests.
 
 use std::fmt::Write as _;
 use std::path::Path;
@@ -9,7 +10,6 @@ use crate::error::HarnessError;
 use crate::resolve::resolve;
 use crate::run::{RunOptions, plan, simulate};
 use crate::scenario::LoadedScenario;
-use crate::sweep::{BUILTIN_STUDIES, Sweep, SweepOptions, run_sweep};
 
 /// Time this thread has spent on a CPU, s (`/proc/thread-self/schedstat`, Linux; `None`
 /// elsewhere). Unlike the wall clock it leaves out the time the thread waited for a CPU, so
@@ -21,7 +21,8 @@ fn thread_cpu_s() -> Option<f64> {
     Some(ns * 1e-9)
 }
 
-fn median(mut v: Vec<f64>) -> f64 {
+/// The median of `v` (the upper one of an even count); `v` must not be empty.
+pub fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
     v[v.len() / 2]
 }
@@ -33,38 +34,24 @@ pub enum BenchPart {
     Plan,
     /// The default walk simulated without and with the MCAP log.
     Walk,
-    /// The paper's three actuator studies.
-    Studies,
 }
 
 impl BenchPart {
     /// Every part, in the order they are timed.
-    pub const ALL: [BenchPart; 3] = [BenchPart::Plan, BenchPart::Walk, BenchPart::Studies];
+    pub const ALL: [BenchPart; 2] = [BenchPart::Plan, BenchPart::Walk];
 }
 
-/// Runs the timings of `parts` and returns a Markdown table.
-///
-/// `studies_dir` holds the three study files (`fig7_foot_clearance.toml`, …); without it the
-/// studies embedded in the binary are run. `scratch` receives their outputs.
-pub fn bench(
-    studies_dir: Option<&Path>,
-    scratch: &Path,
-    jobs: usize,
-    repeats: usize,
-    parts: &[BenchPart],
-) -> Result<String, HarnessError> {
+/// The header of `gaitlab bench`'s Markdown table; [`bench`] and the studies' timings write
+/// its rows.
+pub const BENCH_TABLE_HEADER: &str = "| what | median of runs | figure |\n|---|---|---|\n";
+
+/// Runs the timings of `parts` and returns their rows of the Markdown table
+/// ([`BENCH_TABLE_HEADER`]). `scratch` receives the timed log.
+pub fn bench(scratch: &Path, repeats: usize, parts: &[BenchPart]) -> Result<String, HarnessError> {
     let repeats = repeats.max(1);
-    // The studies are read first: a missing or bad file fails before any timing runs.
-    let sweeps = BUILTIN_STUDIES
-        .iter()
-        .map(|(name, _)| match studies_dir {
-            Some(dir) => Sweep::from_file(&dir.join(format!("{name}.toml"))),
-            None => Sweep::builtin(name),
-        })
-        .collect::<Result<Vec<_>, _>>()?;
     let sc = LoadedScenario::builtin_default();
     let r = resolve(&sc)?;
-    let mut out = String::from("| what | median of runs | figure |\n|---|---|---|\n");
+    let mut out = String::new();
 
     let mut plan_times = Vec::new();
     let mut pattern = None;
@@ -90,9 +77,6 @@ pub fn bench(
     }
     if let (Some(pattern), true) = (&pattern, parts.contains(&BenchPart::Walk)) {
         walk(&mut out, &sc, &r, pattern, scratch, repeats)?;
-    }
-    if parts.contains(&BenchPart::Studies) {
-        studies(&mut out, sweeps, scratch, jobs, repeats)?;
     }
     Ok(out)
 }
@@ -166,45 +150,5 @@ fn walk(
         );
     }
 
-    Ok(())
-}
-
-/// The three studies, each `repeats` times.
-fn studies(
-    out: &mut String,
-    sweeps: Vec<Sweep>,
-    scratch: &Path,
-    jobs: usize,
-    repeats: usize,
-) -> Result<(), HarnessError> {
-    let mut total = 0.0;
-    for ((name, _), sweep) in BUILTIN_STUDIES.iter().zip(sweeps) {
-        let mut ts = Vec::new();
-        for _ in 0..repeats {
-            let t0 = Instant::now();
-            run_sweep(
-                &sweep,
-                &scratch.join(name),
-                &SweepOptions {
-                    stop: None,
-                    jobs,
-                    shard: None,
-                    progress: None,
-                },
-            )?;
-            ts.push(t0.elapsed().as_secs_f64());
-        }
-        let t = median(ts);
-        total += t;
-        let _ = writeln!(
-            out,
-            "| study {name} ({} cases, {jobs} threads) | {repeats} | {t:.2} s wall |",
-            sweep.cases.len()
-        );
-    }
-    let _ = writeln!(
-        out,
-        "| the three studies together | {repeats} | {total:.2} s wall |"
-    );
     Ok(())
 }

@@ -84,7 +84,7 @@ impl HarnessError {
 
 /// A number for a message: plain where it reads well (0.0005, 81.2), in scientific notation
 /// where it does not (1.000e9, 1.000e-300).
-pub(crate) fn num_text(v: f64) -> String {
+pub fn num_text(v: f64) -> String {
     let a = v.abs();
     if v != 0.0 && a.is_finite() && !(1e-4..1e6).contains(&a) {
         format!("{v:.3e}")

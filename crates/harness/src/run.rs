@@ -345,7 +345,7 @@ const STATS_BYTES_PER_STEP: f64 = 96.0;
 /// The work a run asks for, estimated before it starts, against `[limits]`: refused with the
 /// estimate and the key to raise. Computed in floating point, so no value of `sim.dt` or of
 /// the duration overflows it.
-pub(crate) fn check_work(
+pub fn check_work(
     sc: &LoadedScenario,
     r: &Resolved,
     total: f64,

@@ -711,7 +711,7 @@ fn set_key(lines: &mut Vec<String>, parts: &[&str], value: &str) -> (usize, bool
 
 /// A file's text, or an error naming the file (and, for bytes that are not UTF-8, the line
 /// and column of the first one).
-pub(crate) fn read_text(path: &Path, what: &str) -> Result<String, HarnessError> {
+pub fn read_text(path: &Path, what: &str) -> Result<String, HarnessError> {
     let bytes = std::fs::read(path).map_err(|e| {
         let why = if path.is_dir() {
             "is a folder, not a file".to_string()
@@ -742,7 +742,7 @@ fn line_of(text: &str, offset: usize) -> usize {
 }
 
 /// A TOML parse or type error as `line N: key: message`.
-pub(crate) fn toml_error(text: &str, e: &toml::de::Error) -> String {
+pub fn toml_error(text: &str, e: &toml::de::Error) -> String {
     let msg = plain_types(e.message().trim_end());
     match e.span() {
         Some(span) => match key_at(text, span.start).or_else(|| header_at(text, span.start)) {

@@ -19,12 +19,12 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use model::{JOINT_NAMES, NUM_JOINTS};
 use serde::Deserialize;
 
-use crate::error::HarnessError;
-use crate::output::write_atomic;
-use crate::plot::{BarChart, Chart, Series};
-use crate::run::{RunOptions, run};
-use crate::scenario::LoadedScenario;
-use crate::summary::Summary;
+use harness::HarnessError;
+use harness::LoadedScenario;
+use harness::Summary;
+use harness::plot::{BarChart, Chart, Series};
+use harness::write_atomic;
+use harness::{RunOptions, run};
 
 /// Most cases a sweep may have.
 pub const MAX_CASES: usize = 10_000;
@@ -163,7 +163,7 @@ impl Sweep {
     /// here, so a bad key or value fails before anything runs.
     pub fn from_file(path: &Path) -> Result<Sweep, HarnessError> {
         let src = path.display().to_string();
-        let text = crate::scenario::read_text(path, "sweep file")?;
+        let text = harness::read_text(path, "sweep file")?;
         let dir = path
             .parent()
             .map(Path::to_path_buf)
@@ -178,7 +178,7 @@ impl Sweep {
             if same(&p).is_some() && same(&p) == same(path) {
                 return Err("names this sweep file itself: base must name a scenario file".into());
             }
-            let t = crate::scenario::read_text(&p, "base scenario").map_err(|e| e.to_string())?;
+            let t = harness::read_text(&p, "base scenario").map_err(|e| e.to_string())?;
             let d = p
                 .parent()
                 .map(Path::to_path_buf)
@@ -203,7 +203,10 @@ impl Sweep {
         let src = format!("<built-in study: scenarios/sweeps/{name}.toml>");
         Self::parse(text, src, name, &|b: &Path| {
             if b == Path::new("../level_ground.toml") {
-                Ok((crate::DEFAULT_SCENARIO_TOML.to_string(), PathBuf::from(".")))
+                Ok((
+                    harness::DEFAULT_SCENARIO_TOML.to_string(),
+                    PathBuf::from("."),
+                ))
             } else {
                 Err("a built-in study can only build on ../level_ground.toml".into())
             }
@@ -219,12 +222,15 @@ impl Sweep {
         load_base: &BaseLoader<'_>,
     ) -> Result<Sweep, HarnessError> {
         let file: SweepFile = toml::from_str(text).map_err(|e| {
-            HarnessError::input(format!("{src}: {}", crate::scenario::toml_error(text, &e)))
+            HarnessError::input(format!("{src}: {}", harness::toml_error(text, &e)))
         })?;
         let (base_text, base_dir) = match &file.base {
             Some(b) => load_base(b)
                 .map_err(|e| HarnessError::input(format!("{src}: base = {}: {e}", b.display())))?,
-            None => (crate::DEFAULT_SCENARIO_TOML.to_string(), PathBuf::from(".")),
+            None => (
+                harness::DEFAULT_SCENARIO_TOML.to_string(),
+                PathBuf::from("."),
+            ),
         };
         // The base is a scenario of its own: parsed and checked as one, so that a bad key or
         // value in it is named with its file and line.
@@ -237,7 +243,7 @@ impl Sweep {
         };
         let mut base_sc = LoadedScenario::from_str(&base_text, &base_name)?;
         base_sc.base_dir = base_dir.clone();
-        crate::resolve::resolve(&base_sc)?;
+        harness::resolve(&base_sc)?;
         let mut base: toml::Table = toml::from_str(&base_text)
             .map_err(|e| HarnessError::input(format!("{base_name}: {}", e.message().trim_end())))?;
         if let Some(set) = &file.set {
@@ -346,7 +352,7 @@ fn axis_values(src: &str, i: usize, a: &Axis) -> Result<Vec<toml::Value>, Harnes
                 return Err(HarnessError::input(format!(
                     "{src}: axis[{i}] ({}): range = [{start}, {stop}, {step}] has {} values, allowed 1 to {MAX_CASES}",
                     a.key,
-                    crate::error::num_text(count)
+                    harness::num_text(count)
                 )));
             }
             let n = count as usize;
@@ -423,14 +429,14 @@ fn grid_case(
     );
     let mut sc = LoadedScenario::from_str(&scenario_text, &case_name)?;
     sc.base_dir = base_dir.to_path_buf();
-    let r = crate::resolve::resolve(&sc)?;
+    let r = harness::resolve(&sc)?;
     // The work of the case, refused here before any case runs.
     let total = r.duration.unwrap_or(r.gait.planned_duration() + r.settle);
     let opts = RunOptions {
         mcap: mcap.then(|| PathBuf::from("run.mcap")),
         ..RunOptions::default()
     };
-    crate::run::check_work(&sc, &r, total, &opts)?;
+    harness::check_work(&sc, &r, total, &opts)?;
     Ok(Case {
         index,
         id,
@@ -461,7 +467,7 @@ fn study_id(
         part(&c.id);
         part(&c.scenario_text);
     }
-    crate::run::sha256_hex(text.as_bytes())
+    harness::sha256_hex(text.as_bytes())
 }
 
 /// A swept value as table text: strings without their TOML quotes.
@@ -544,7 +550,7 @@ pub fn run_sweep(
     out: &Path,
     opts: &SweepOptions<'_>,
 ) -> Result<String, HarnessError> {
-    crate::output::check_folder(out)?;
+    harness::check_folder(out)?;
     check_study_folder(sweep, out)?;
     let mine: Vec<&Case> = sweep
         .cases
@@ -657,7 +663,7 @@ fn case_record(sweep: &Sweep, case: &Case) -> String {
         id: case.id.clone(),
         index: case.index,
         values: case.values.clone(),
-        scenario_sha256: crate::run::sha256_hex(case.scenario_text.as_bytes()),
+        scenario_sha256: harness::sha256_hex(case.scenario_text.as_bytes()),
     };
     let mut text = serde_json::to_string_pretty(&r).unwrap_or_default();
     text.push('\n');
@@ -758,7 +764,7 @@ fn check_case(out: &Path, m: &ManifestIn, id: &str) -> Result<(), HarnessError> 
     }
     let toml_text =
         std::fs::read(dir.join("case.toml")).map_err(|e| bad(format!("case.toml: {e}")))?;
-    if crate::run::sha256_hex(&toml_text) != rec.scenario_sha256 {
+    if harness::sha256_hex(&toml_text) != rec.scenario_sha256 {
         return Err(bad(
             "case.toml is not the scenario the case ran (edited after the run): run the case again"
                 .into(),
@@ -822,7 +828,7 @@ fn missing_cases(out: &Path, m: &ManifestIn) -> Vec<String> {
         .collect()
 }
 
-/// A case's sizing samples file ([`crate::SizingSamples::to_bytes`]): every simulator step's
+/// A case's sizing samples file ([`harness::SizingSamples::to_bytes`]): every simulator step's
 /// time, part of the run, joint torques and speeds, from which its `summary.json` sizing
 /// figures are recomputed.
 pub const SIZING_SAMPLES: &str = "sizing_samples.f64";
@@ -963,7 +969,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<String, HarnessError> {
     let first = dirs.first().ok_or_else(|| {
         HarnessError::input("gaitlab sweep merge: name at least one shard folder")
     })?;
-    crate::output::check_folder(out)?;
+    harness::check_folder(out)?;
     let manifest_text = std::fs::read(first.join("sweep.json"))
         .map_err(|e| HarnessError::input(format!("{}: {e}", first.join("sweep.json").display())))?;
     let abs = |p: &Path| std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf());
@@ -1289,7 +1295,7 @@ fn sizing_report(
     cases: &[&CaseData],
     label: &dyn Fn(&CaseData) -> String,
 ) -> (String, String) {
-    type Pick = fn(&crate::summary::JointSummary) -> f64;
+    type Pick = fn(&harness::JointSummary) -> f64;
     let figures: [(&str, &str, Pick); 7] = [
         ("peak_torque_nm", "peak torque N m", |j| j.peak_torque_nm),
         (
@@ -1733,8 +1739,7 @@ fn per_case_plots(
             "peak_torque.svg",
             "Peak joint torque, every simulator step",
             "N m",
-            (|j: &crate::summary::JointSummary| j.peak_torque_nm)
-                as fn(&crate::summary::JointSummary) -> f64,
+            (|j: &harness::JointSummary| j.peak_torque_nm) as fn(&harness::JointSummary) -> f64,
         ),
         (
             "peak_torque_window.svg",

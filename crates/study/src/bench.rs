@@ -1,0 +1,66 @@
+//! `gaitlab bench`'s study rows: wall-clock timings of the paper's three actuator studies
+//! (the optimizer's row is [`crate::optimize::bench_optimize`]). Timings go here, never into
+//! tests.
+
+use std::fmt::Write as _;
+use std::path::Path;
+use std::time::Instant;
+
+use harness::{HarnessError, median};
+
+use crate::sweep::{BUILTIN_STUDIES, Sweep, SweepOptions, run_sweep};
+
+/// The three studies `gaitlab bench` times: read from `studies_dir`
+/// (`fig7_foot_clearance.toml`, …) or, without it, the ones embedded in the binary. Read
+/// before any timing runs, so a missing or bad file fails first.
+pub fn load_studies(studies_dir: Option<&Path>) -> Result<Vec<Sweep>, HarnessError> {
+    BUILTIN_STUDIES
+        .iter()
+        .map(|(name, _)| match studies_dir {
+            Some(dir) => Sweep::from_file(&dir.join(format!("{name}.toml"))),
+            None => Sweep::builtin(name),
+        })
+        .collect()
+}
+
+/// Times each of `sweeps` (from [`load_studies`]) `repeats` times into `scratch` and returns
+/// the rows of `gaitlab bench`'s table ([`harness::BENCH_TABLE_HEADER`]).
+pub fn bench_studies(
+    sweeps: Vec<Sweep>,
+    scratch: &Path,
+    jobs: usize,
+    repeats: usize,
+) -> Result<String, HarnessError> {
+    let repeats = repeats.max(1);
+    let mut out = String::new();
+    let mut total = 0.0;
+    for ((name, _), sweep) in BUILTIN_STUDIES.iter().zip(sweeps) {
+        let mut ts = Vec::new();
+        for _ in 0..repeats {
+            let t0 = Instant::now();
+            run_sweep(
+                &sweep,
+                &scratch.join(name),
+                &SweepOptions {
+                    stop: None,
+                    jobs,
+                    shard: None,
+                    progress: None,
+                },
+            )?;
+            ts.push(t0.elapsed().as_secs_f64());
+        }
+        let t = median(ts);
+        total += t;
+        let _ = writeln!(
+            out,
+            "| study {name} ({} cases, {jobs} threads) | {repeats} | {t:.2} s wall |",
+            sweep.cases.len()
+        );
+    }
+    let _ = writeln!(
+        out,
+        "| the three studies together | {repeats} | {total:.2} s wall |"
+    );
+    Ok(out)
+}
