@@ -1,5 +1,6 @@
 //! Cross-crate integration tests: scenario files, bad input, runs, logs, determinism, sweeps.
 
+mod claims;
 mod input;
 mod newton;
 mod optimize;

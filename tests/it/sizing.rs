@@ -190,6 +190,11 @@ fn a_studys_figures_are_recomputed_from_its_written_samples() {
             .filter(|&k| steady[k])
             .map(|k| (tau[k] * qd[k]).max(0.0) * dt)
             .sum();
+        let p: Vec<f64> = (0..tau.len()).map(|k| tau[k] * qd[k]).collect();
+        let p_steady_w = (0..p.len())
+            .filter(|&k| steady[k])
+            .map(|k| mean(&p, k))
+            .fold(0.0f64, f64::max);
         let d = &sizing.joints[*name].demand;
         let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * (1.0 + a.abs().max(b.abs()));
         assert!(
@@ -201,6 +206,11 @@ fn a_studys_figures_are_recomputed_from_its_written_samples() {
             close(rms, d.rms_torque.steady_nm),
             "{name}: {rms} vs {}",
             d.rms_torque.steady_nm
+        );
+        assert!(
+            close(p_steady_w, d.power.motoring_peak_window_steady_w.value),
+            "{name}: {p_steady_w} vs {:?}",
+            d.power.motoring_peak_window_steady_w
         );
         assert!(
             close(work, d.power.positive_work_steady_j),

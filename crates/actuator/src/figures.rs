@@ -97,6 +97,9 @@ pub struct Power {
     pub motoring_peak_window_w: At,
     /// Largest windowed mean of −p.
     pub regenerating_peak_window_w: At,
+    /// Largest windowed mean of p at a step of the steady part (the peak of the periodic
+    /// gait, as the windowed torque and speed peaks `…_window_steady` of the run summary).
+    pub motoring_peak_window_steady_w: At,
     /// ∫ max(p, 0) dt over the steady part, J.
     pub positive_work_steady_j: f64,
     /// ∫ max(−p, 0) dt over the steady part, J.
@@ -240,6 +243,7 @@ pub fn demand(s: &Series<'_>, window: f64, band: f64) -> Demand {
         pow.regenerating_peak_window_w.max_with(-p_w[k], t);
         if s.part[k] == Part::Steady {
             steady += 1;
+            pow.motoring_peak_window_steady_w.max_with(p_w[k], t);
             pow.positive_work_steady_j += p[k].max(0.0) * s.dt;
             pow.negative_work_steady_j += (-p[k]).max(0.0) * s.dt;
         }

@@ -94,6 +94,19 @@ enum Command {
         #[arg(short, long, default_value = "optimize-out")]
         output: PathBuf,
     },
+    /// Check a paper's claims (`scenarios/claims/*.toml`) on one fixed metric set: every
+    /// study run under every variant into DIR/runs (resumable), the table of verdicts and
+    /// their numbers in DIR/claims.md, .csv and .json.
+    Claims {
+        /// Claims file (`scenarios/claims/huang2001.toml`).
+        file: PathBuf,
+        /// Output folder.
+        #[arg(short, long, default_value = "claims-out")]
+        output: PathBuf,
+        /// Worker threads (default: all cores).
+        #[arg(short, long, allow_hyphen_values = true)]
+        jobs: Option<i64>,
+    },
     /// Time the planner, the default walk and the paper's three studies on this machine.
     Bench {
         /// Folder of the three study sweep files (default: the studies built into the binary,
@@ -350,6 +363,27 @@ fn run(cli: Cli) -> Result<ExitCode, HarnessError> {
             } else {
                 ExitCode::SUCCESS
             })
+        }
+        Command::Claims { file, output, jobs } => {
+            let claims = study::Claims::from_file(&file)?;
+            let jobs = jobs_arg(jobs)?;
+            harness::check_folder(&output)?;
+            // Ctrl-C / SIGTERM: no new case starts, the running ones stop; exit 1, resumable.
+            let _ = ctrlc::set_handler(|| STOP.store(true, Ordering::Relaxed));
+            let line = |s: &str| eprintln!("{s}");
+            let opts = study::ClaimsOptions {
+                jobs,
+                progress: Some(&line),
+                stop: Some(&STOP),
+            };
+            let report = study::run_claims(&claims, &output, &opts)?;
+            out!("{}", study::claims::markdown(&claims, &report));
+            outln!(
+                "Wrote {}/claims.md, claims.csv, claims.json; the runs are in {}/runs.",
+                output.display(),
+                output.display()
+            );
+            Ok(ExitCode::SUCCESS)
         }
         Command::Bench {
             studies,

@@ -139,6 +139,10 @@ fn merge_table(base: &mut toml::Table, over: &toml::Table) {
     }
 }
 
+/// The keys to set in a case, from its scenario and resolved settings: dotted key and value.
+pub type CaseSets<'a> =
+    dyn Fn(&LoadedScenario, &harness::Resolved) -> Vec<(String, toml::Value)> + 'a;
+
 /// Reads the base scenario a sweep names: its text and folder, or why not.
 type BaseLoader<'a> = dyn Fn(&Path) -> Result<(String, PathBuf), String> + 'a;
 
@@ -211,6 +215,70 @@ impl Sweep {
                 Err("a built-in study can only build on ../level_ground.toml".into())
             }
         })
+    }
+
+    /// One scenario file as a study of one case (`c0000`, no axis), so that a comparison can
+    /// run a shipped scenario as it runs a sweep. The case runs the file as written.
+    pub fn single(path: &Path) -> Result<Sweep, HarnessError> {
+        let sc = LoadedScenario::from_file(path)?;
+        let r = harness::resolve(&sc)?;
+        let total = r.duration.unwrap_or(r.gait.planned_duration() + r.settle);
+        harness::check_work(&sc, &r, total, &RunOptions::default())?;
+        let name = path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let scenario_text = harness::read_text(path, "scenario file")?;
+        let cases = vec![Case {
+            index: 0,
+            id: "c0000".into(),
+            values: Vec::new(),
+            scenario_text,
+        }];
+        let plot_joints: Vec<String> = ["l_hip_pitch", "l_knee", "l_ankle_pitch"]
+            .map(String::from)
+            .to_vec();
+        let id = study_id(&name, &[], &plot_joints, false, &cases);
+        Ok(Sweep {
+            name,
+            source_name: path.display().to_string(),
+            base_dir: sc.base_dir.clone(),
+            mcap: false,
+            plot_joints,
+            keys: Vec::new(),
+            cases,
+            id,
+        })
+    }
+
+    /// The same study with keys set in every case on top of its own (`sets(case)`: dotted key
+    /// and value per key; they win over the file's `[set]` and the axis values), each case
+    /// checked again like a scenario file; `what` names the change in messages. The study's
+    /// identity changes with the texts.
+    pub fn with_case_sets(&self, what: &str, sets: &CaseSets<'_>) -> Result<Sweep, HarnessError> {
+        let mut out = self.clone();
+        for c in &mut out.cases {
+            let case_name = format!("{} case {} ({what})", self.source_name, c.id);
+            let mut sc = LoadedScenario::from_str(&c.scenario_text, &case_name)?;
+            sc.base_dir = self.base_dir.clone();
+            let r = harness::resolve(&sc)?;
+            let mut t: toml::Table = toml::from_str(&c.scenario_text).map_err(|e| {
+                HarnessError::input(format!("{case_name}: {}", e.message().trim_end()))
+            })?;
+            for (key, v) in sets(&sc, &r) {
+                set_dotted(&mut t, &key, v)
+                    .map_err(|e| HarnessError::input(format!("{case_name}: {key}: {e}")))?;
+            }
+            c.scenario_text = toml::to_string(&t)
+                .map_err(|e| HarnessError::input(format!("{case_name}: {e}")))?;
+            let mut sc = LoadedScenario::from_str(&c.scenario_text, &case_name)?;
+            sc.base_dir = self.base_dir.clone();
+            let r = harness::resolve(&sc)?;
+            let total = r.duration.unwrap_or(r.gait.planned_duration() + r.settle);
+            harness::check_work(&sc, &r, total, &RunOptions::default())?;
+        }
+        out.id = study_id(&out.name, &out.keys, &out.plot_joints, out.mcap, &out.cases);
+        Ok(out)
     }
 
     /// Parses sweep text; `load_base` reads the file named by `base` (relative to the sweep
