@@ -28,6 +28,9 @@ evaluations = {evaluations}
 population = 4
 seed = 7
 sigma = 0.2
+[confirm]
+set = ["gait.steps=4"]
+engines = ["tree", "rapier"]
 "#
     );
     let path = dir.join("p.toml");
@@ -41,7 +44,8 @@ fn the_search_keeps_its_constraints_and_resumes_identically() {
     let p = problem(&dir, 12);
     let a = study::optimize(&p, &dir.join("out"), &Default::default()).unwrap();
     assert!(a.evaluations.len() >= 12, "{}", a.evaluations.len());
-    assert_eq!(a.simulated, a.evaluations.len());
+    // Every evaluation and the four confirmations (two engines, reference and optimum).
+    assert_eq!(a.simulated, a.evaluations.len() + 4);
     let best = a.best.as_ref().expect("a feasible pattern");
     assert!(best.feasible && best.outcome == "walked");
     assert!(best.margin_planned.unwrap() >= 0.02);
@@ -54,6 +58,43 @@ fn the_search_keeps_its_constraints_and_resumes_identically() {
             v.max
         );
     }
+    // The confirmations: the reference and the optimum walked again per engine, each the same
+    // figure as a plain run of that scenario.
+    assert_eq!(a.confirmations.len(), 2);
+    for (c, engine) in a.confirmations.iter().zip(["tree", "rapier"]) {
+        assert_eq!(c.engine, engine);
+        for (e, x) in [(&c.reference, &a.reference.x), (&c.best, &best.x)] {
+            let mut sets: Vec<String> = vec![
+                "gait.steps=3".into(),
+                "sim.settle=0.2".into(),
+                "gait.steps=4".into(),
+                format!("sim.engine={engine:?}"),
+            ];
+            for (v, val) in p.file.variable.iter().zip(x) {
+                sets.push(format!("{}={val:?}", v.key));
+            }
+            let sc = harness::LoadedScenario::builtin_default()
+                .with_overrides(&sets)
+                .unwrap();
+            let o = harness::run(&sc, &harness::RunOptions::default()).unwrap();
+            let knee = ["l_knee", "r_knee"]
+                .map(|j| {
+                    o.summary.sizing.as_ref().unwrap().joints[j]
+                        .demand
+                        .peak_torque_window_nm
+                        .value
+                })
+                .into_iter()
+                .fold(f64::NAN, f64::max);
+            assert_eq!(e.objective, Some(knee), "{engine}");
+            assert_eq!(o.summary.sim_engine, engine);
+        }
+    }
+    let report = std::fs::read_to_string(dir.join("out/report.md")).unwrap();
+    assert!(
+        report.contains("| engine | reference: objective |"),
+        "{report}"
+    );
     let before = std::fs::read(dir.join("out/evaluations.csv")).unwrap();
     let b = study::optimize(&p, &dir.join("out"), &Default::default()).unwrap();
     assert_eq!(b.simulated, 0, "a rerun reads every evaluation back");
@@ -97,4 +138,12 @@ fn a_bad_problem_names_the_field() {
     );
     let e = study::Problem::from_file(&path).unwrap_err().to_string();
     assert!(e.contains("objective.joint"), "{e}");
+    write(
+        "name = \"b\"\n[objective]\nfigure = \"peak_torque_window\"\njoint = \"knee\"\n[search]\nevaluations = 10\n[[variable]]\nkey = \"gait.h_ao\"\nmin = 0.12\nmax = 0.2\n[confirm]\nengines = [\"mujoco\"]\n",
+    );
+    let e = study::Problem::from_file(&path).unwrap_err().to_string();
+    assert!(
+        e.contains("[confirm] on engine \"mujoco\"") && e.contains("sim.engine"),
+        "{e}"
+    );
 }

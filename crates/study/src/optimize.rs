@@ -98,6 +98,20 @@ fn default_sigma() -> f64 {
     0.25
 }
 
+/// `[confirm]`: the reference and the optimum simulated again after the search, under each
+/// engine with these overrides (the search's own walks are short and coarse to be cheap; the
+/// claim is made on the full walk at a converged step, on both engines).
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Confirm {
+    /// `KEY=VALUE` overrides on top of the problem's `set` (e.g. `gait.steps=10`,
+    /// `sim.dt=0.000125`).
+    #[serde(default)]
+    pub set: Vec<String>,
+    /// The engines (`sim.engine` values) to confirm on.
+    pub engines: Vec<String>,
+}
+
 /// A problem file as written.
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
@@ -122,6 +136,9 @@ pub struct ProblemFile {
     pub constraints: Constraints,
     /// How to search.
     pub search: Search,
+    /// What to simulate again once the search is done.
+    #[serde(default)]
+    pub confirm: Option<Confirm>,
 }
 
 /// A problem ready to run.
@@ -135,6 +152,28 @@ pub struct Problem {
     pub source_name: String,
     /// The base scenario's own value of each variable.
     pub start: Vec<f64>,
+}
+
+/// The base of a confirmation: `base` with `[confirm]`'s overrides on `engine`.
+fn confirm_base(
+    base: &LoadedScenario,
+    c: &Confirm,
+    engine: &str,
+) -> Result<LoadedScenario, HarnessError> {
+    let mut sets = c.set.clone();
+    sets.push(format!("sim.engine={engine:?}"));
+    base.with_overrides(&sets)
+}
+
+/// One engine's confirmation of the reference and the optimum.
+#[derive(Debug, Clone)]
+pub struct Confirmation {
+    /// The engine.
+    pub engine: String,
+    /// The reference under the confirmation's settings.
+    pub reference: Evaluation,
+    /// The optimum under them.
+    pub best: Evaluation,
 }
 
 /// The outcome of one candidate.
@@ -231,8 +270,21 @@ impl Problem {
         if !(s.sigma > 0.0 && s.sigma <= 1.0) {
             return Err(bad(src, "search.sigma: allowed (0, 1]"));
         }
-        // The base with the problem's overrides must itself be a valid scenario.
+        // The base with the problem's overrides must itself be a valid scenario, and so must
+        // each confirmation of it.
         harness::resolve(&base)?;
+        if let Some(c) = &file.confirm {
+            if c.engines.is_empty() {
+                return Err(bad(
+                    src,
+                    "confirm.engines: name at least one engine (\"tree\", \"rapier\")",
+                ));
+            }
+            for e in &c.engines {
+                harness::resolve(&confirm_base(&base, c, e)?)
+                    .map_err(|err| bad(src, format!("[confirm] on engine {e:?}: {err}")))?;
+            }
+        }
         let base_toml: toml::Table = toml::from_str(&base.text).map_err(|e| bad(src, e))?;
         let mut start = Vec::new();
         for (i, v) in file.variable.iter().enumerate() {
@@ -443,6 +495,9 @@ pub struct Outcome {
     pub simulated: usize,
     /// Whether it was stopped from outside before the end.
     pub interrupted: bool,
+    /// `[confirm]`'s runs, one per engine (empty without it, or interrupted, or with no
+    /// feasible optimum).
+    pub confirmations: Vec<Confirmation>,
 }
 
 /// Options of [`optimize`].
@@ -571,12 +626,53 @@ pub fn optimize(
         .filter(|e| e.feasible)
         .min_by(|a, b| a.score.total_cmp(&b.score))
         .cloned();
+    // The confirmations, kept in the same store (their scenario texts differ from the
+    // search's), so that a rerun reads them back too.
+    let mut confirmations = Vec::new();
+    if let (Some(c), Some(b), false) = (&p.file.confirm, &best, interrupted) {
+        let runs: Vec<(String, usize)> = c
+            .engines
+            .iter()
+            .flat_map(|e| [(e.clone(), 0), (e.clone(), 1)])
+            .collect();
+        let problems = c
+            .engines
+            .iter()
+            .map(|e| {
+                Ok(Problem {
+                    base: confirm_base(&p.base, c, e)?,
+                    ..p.clone()
+                })
+            })
+            .collect::<Result<Vec<Problem>, HarnessError>>()?;
+        use rayon::prelude::*;
+        let done: Vec<Evaluation> = runs
+            .par_iter()
+            .enumerate()
+            .map(|(k, (_, which))| {
+                let x = if *which == 0 { &p.start } else { &b.x };
+                store.get_or_eval(&problems[k / 2], x, opts.stop)
+            })
+            .collect();
+        if !opts.stop.is_some_and(|s| s.load(Ordering::Relaxed)) {
+            for (k, e) in c.engines.iter().enumerate() {
+                confirmations.push(Confirmation {
+                    engine: e.clone(),
+                    reference: done[2 * k].clone(),
+                    best: done[2 * k + 1].clone(),
+                });
+            }
+        } else {
+            interrupted = true;
+        }
+    }
     let outcome = Outcome {
         evaluations,
         reference,
         best,
         simulated: store.simulated.load(Ordering::Relaxed),
         interrupted,
+        confirmations,
     };
     write_outputs(p, out, &outcome)?;
     Ok(outcome)
@@ -615,9 +711,19 @@ pub fn bench_optimize(scratch: &Path) -> Result<String, HarnessError> {
         ),
         _ => "no feasible pattern".into(),
     };
+    let confirmed = o
+        .confirmations
+        .iter()
+        .map(|c| match (c.reference.objective, c.best.objective) {
+            (Some(r), Some(b)) => format!("{} {:+.1} %", c.engine, 100.0 * (b - r) / r),
+            _ => format!("{} –", c.engine),
+        })
+        .collect::<Vec<_>>()
+        .join(", ");
     Ok(format!(
-        "| optimize: knee_peak, {} evaluations ({walks} simulated walks), {} threads | {secs:.1} s | {change} |\n",
+        "| optimize: knee_peak, {} evaluations ({walks} simulated walks) and {} confirmations, {} threads | {secs:.1} s | {change}; confirmed: {confirmed} |\n",
         o.evaluations.len(),
+        2 * o.confirmations.len(),
         rayon::current_num_threads()
     ))
 }
@@ -814,6 +920,41 @@ pub fn report(p: &Problem, o: &Outcome) -> String {
         1000.0,
     );
     let _ = writeln!(s, "\nOutcomes: {}.\n", outcome_counts(&o.evaluations));
+    if let (Some(c), false) = (&p.file.confirm, o.confirmations.is_empty()) {
+        let _ = writeln!(
+            s,
+            "Confirmed: the reference and the optimum simulated again with {}.\n",
+            if c.set.is_empty() {
+                "the search's settings".to_string()
+            } else {
+                format!("`{}`", c.set.join("`, `"))
+            }
+        );
+        let _ = writeln!(
+            s,
+            "| engine | reference: objective | optimum: objective | change | optimum: outcome, measured margin |"
+        );
+        let _ = writeln!(s, "|---|---|---|---|---|");
+        for k in &o.confirmations {
+            let (r, b) = (k.reference.objective, k.best.objective);
+            let change = match (r, b) {
+                (Some(r), Some(b)) if r != 0.0 => format!("{:+.1} %", 100.0 * (b - r) / r),
+                _ => "–".into(),
+            };
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} | {change} | {}, {} |",
+                k.engine,
+                r.map_or("–".into(), |v| format!("{v:.2}")),
+                b.map_or("–".into(), |v| format!("{v:.2}")),
+                k.best.outcome,
+                k.best
+                    .margin_measured
+                    .map_or("–".into(), |m| format!("{:.1} mm", 1e3 * m))
+            );
+        }
+        let _ = writeln!(s);
+    }
     s
 }
 
