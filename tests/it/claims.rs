@@ -55,7 +55,8 @@ than = ["s:c0000"]
 id = "margin"
 figure = "Fig. 5"
 paper = "a positive margin"
-kind = "positive"
+kind = "above"
+threshold = 0.0
 quantities = ["min_margin_planned_m"]
 case = "s:c0000"
 [[claim]]
@@ -194,7 +195,7 @@ fn a_bad_claim_names_the_file_and_the_claim() {
         ),
         (
             CLAIMS.replace("kind = \"more\"", "kind = \"larger\""),
-            "claim[1] (knee): kind = \"larger\": one of more, count_more, similar, positive, not_compared",
+            "claim[1] (knee): kind = \"larger\": one of more, count_more, similar, above, below, not_compared",
         ),
         (
             CLAIMS.replace("at_least = 6", "at_least = 13"),

@@ -166,7 +166,7 @@ fn same_inputs_same_bytes() {
 /// libm may change the last bits and so the digest; the determinism test above still holds.)
 const GOLDEN_MCAP_SHA256: &str = "61b3722d706f007b65e9896ba021da81ae1bd9b247c41eeb6fc6131bb065ce0d";
 const GOLDEN_SUMMARY_SHA256: &str =
-    "43ca000054eeb2e7ca35c0252c756a055317a3079c6508e9461959df4bbb4e13";
+    "cebb4998a2a01c5189c5df9659319dd5afe6014d5487830569351cd93a1d67f8";
 
 #[test]
 fn golden_digest_of_a_short_default_walk() {

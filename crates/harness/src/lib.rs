@@ -21,7 +21,8 @@ pub use control::{
 pub use error::{HarnessError, num_text};
 pub use model_report::model_summary;
 pub use observe::{
-    AIRBORNE_TIME, SAMPLE_COLUMNS, STORM_TIME, SeriesRow, SizingSamples, Touchdown, TouchdownMeter,
+    AIRBORNE_TIME, Liftoff, SAMPLE_COLUMNS, STORM_TIME, SeriesRow, SizingSamples, Touchdown,
+    TouchdownMeter,
 };
 pub use output::{OutputWriter, PendingFile, check_folder, check_target, write_atomic};
 pub use plan_output::{csv_header, pattern_csv, pattern_plots, plan_to_files};

@@ -650,6 +650,7 @@ fn summarize(
         .to_string(),
         peak_window_s: r.peak_window_s,
         touchdowns: m.observers.touchdowns.touchdowns().to_vec(),
+        liftoffs: m.observers.touchdowns.liftoffs().to_vec(),
         overrides: sc.overrides.clone(),
         sizing: Some(m.observers.sizing.finish(
             r.peak_window_s,

@@ -168,6 +168,10 @@ pub struct Summary {
     /// speed at which it met the ground (the plan lands at zero speed).
     #[serde(default)]
     pub touchdowns: Vec<crate::Touchdown>,
+    /// Every lift-off of a foot followed by at least [`crate::AIRBORNE_TIME`] in the air: the
+    /// end of the sole that left last and the foot's angle then.
+    #[serde(default)]
+    pub liftoffs: Vec<crate::Liftoff>,
     /// The `--set KEY=VALUE` overrides the run was given (`scenario_sha256` is of the text
     /// with them applied).
     #[serde(default)]

@@ -74,15 +74,21 @@ enum Scalar {
     WorkPerStep,
     HipHeight,
     KneeBend,
+    FootAngleError,
+    NotHeelFirst,
+    NotToeLast,
 }
 
-const SCALARS: [(&str, Scalar); 6] = [
+const SCALARS: [(&str, Scalar); 9] = [
     ("min_margin_planned_m", Scalar::MarginPlanned),
     ("min_margin_measured_m", Scalar::MarginMeasured),
     ("zmp_rms_error_m", Scalar::ZmpRms),
     ("positive_work_per_step_j", Scalar::WorkPerStep),
     ("plan_hip_height_max_m", Scalar::HipHeight),
     ("plan_knee_bend_max_rad", Scalar::KneeBend),
+    ("foot_angle_error_max_rad", Scalar::FootAngleError),
+    ("touchdowns_not_heel_first", Scalar::NotHeelFirst),
+    ("liftoffs_not_toe_last", Scalar::NotToeLast),
 ];
 
 impl Quantity {
@@ -104,7 +110,8 @@ impl Quantity {
             Quantity::Speed => "rad/s",
             Quantity::Power => "W",
             Quantity::Scalar(Scalar::WorkPerStep) => "J",
-            Quantity::Scalar(Scalar::KneeBend) => "rad",
+            Quantity::Scalar(Scalar::KneeBend | Scalar::FootAngleError) => "rad",
+            Quantity::Scalar(Scalar::NotHeelFirst | Scalar::NotToeLast) => "",
             Quantity::Scalar(_) => "mm",
         }
     }
@@ -112,7 +119,13 @@ impl Quantity {
     /// The value as shown (lengths in mm).
     fn shown(self, v: f64) -> f64 {
         match self {
-            Quantity::Scalar(Scalar::WorkPerStep | Scalar::KneeBend) => v,
+            Quantity::Scalar(
+                Scalar::WorkPerStep
+                | Scalar::KneeBend
+                | Scalar::FootAngleError
+                | Scalar::NotHeelFirst
+                | Scalar::NotToeLast,
+            ) => v,
             Quantity::Scalar(_) => 1e3 * v,
             _ => v,
         }
@@ -165,6 +178,7 @@ struct ClaimFile {
     than: Option<Vec<String>>,
     at_least: Option<usize>,
     abs_tol: Option<f64>,
+    threshold: Option<f64>,
     why: Option<String>,
     note: Option<String>,
 }
@@ -190,8 +204,10 @@ enum Kind {
     CountMore(usize),
     /// Every figure of `case` within the "similar" tolerance of `than[0]`.
     Similar,
-    /// Every scalar named is above `abs_tol` (default 0) in `case`.
-    Positive,
+    /// Every scalar named is above the threshold in `case`.
+    Above(f64),
+    /// Every scalar named is at most the threshold in `case`.
+    Below(f64),
     /// Not compared, with the reason.
     NotCompared(String),
 }
@@ -436,7 +452,19 @@ fn check_claim(
                 .ok_or_else(|| bad(src, format!("{at}: kind = \"count_more\" needs at_least")))?,
         ),
         "similar" => Kind::Similar,
-        "positive" => Kind::Positive,
+        "above" | "below" => {
+            let t = c
+                .threshold
+                .ok_or_else(|| bad(src, format!("{at}: kind = \"{}\" needs threshold", c.kind)))?;
+            if !t.is_finite() {
+                return Err(bad(src, format!("{at}: threshold = {t}: a finite number")));
+            }
+            if c.kind == "above" {
+                Kind::Above(t)
+            } else {
+                Kind::Below(t)
+            }
+        }
         "not_compared" => Kind::NotCompared(
             c.why
                 .clone()
@@ -446,7 +474,7 @@ fn check_claim(
             return Err(bad(
                 src,
                 format!(
-                    "{at}: kind = \"{k}\": one of more, count_more, similar, positive, not_compared"
+                    "{at}: kind = \"{k}\": one of more, count_more, similar, above, below, not_compared"
                 ),
             ));
         }
@@ -480,12 +508,12 @@ fn check_claim(
             ),
         ));
     }
-    if matches!(kind, Kind::Positive)
+    if matches!(kind, Kind::Above(_) | Kind::Below(_))
         && quantities.iter().any(|q| !matches!(q, Quantity::Scalar(_)))
     {
         return Err(bad(
             src,
-            format!("{at}: kind = \"positive\" takes scalar quantities"),
+            format!("{at}: kind = \"{}\" takes scalar quantities", c.kind),
         ));
     }
     if let Some(t) = c.abs_tol
@@ -627,6 +655,25 @@ fn figure(
                 Scalar::WorkPerStep => s.sizing.as_ref().map(|z| z.positive_work_per_step_j),
                 Scalar::HipHeight => Some(plan.hip_height_max_m),
                 Scalar::KneeBend => Some(plan.knee_bend_max_rad),
+                Scalar::FootAngleError => s
+                    .touchdowns
+                    .iter()
+                    .map(|t| (t.foot_angle_rad - t.planned_foot_angle_rad).abs())
+                    .chain(
+                        s.liftoffs
+                            .iter()
+                            .map(|l| (l.foot_angle_rad - l.planned_foot_angle_rad).abs()),
+                    )
+                    .reduce(f64::max),
+                Scalar::NotHeelFirst => Some(
+                    s.touchdowns
+                        .iter()
+                        .filter(|t| t.first_point != "heel")
+                        .count() as f64,
+                ),
+                Scalar::NotToeLast => {
+                    Some(s.liftoffs.iter().filter(|l| l.last_point != "toe").count() as f64)
+                }
             }
         }
     }
@@ -716,10 +763,10 @@ fn evaluate(
                 continue;
             };
             let others: Vec<&CaseRef> = match c.kind {
-                Kind::Positive => Vec::new(),
+                Kind::Above(_) | Kind::Below(_) => Vec::new(),
                 _ => c.than.iter().collect(),
             };
-            if matches!(c.kind, Kind::Positive) {
+            if matches!(c.kind, Kind::Above(_) | Kind::Below(_)) {
                 pairs.push((j.unwrap_or(scalar_name(q)).to_string(), a, 0.0, q));
             }
             for o in others {
@@ -761,14 +808,26 @@ fn evaluate(
         let (sa, sb) = (q.shown(*a), q.shown(*b));
         let digits = match q {
             Quantity::Speed => 2,
-            Quantity::Scalar(Scalar::KneeBend) => 3,
+            Quantity::Scalar(Scalar::KneeBend | Scalar::FootAngleError) => 3,
+            Quantity::Scalar(Scalar::NotHeelFirst | Scalar::NotToeLast) => 0,
             _ => 1,
         };
+        let unit = match q.unit() {
+            "" => String::new(),
+            u => format!(" {u}"),
+        };
         match c.kind {
-            Kind::Positive => format!("{what} {sa:.digits$} {}", q.unit()),
+            Kind::Above(t) | Kind::Below(t) => format!(
+                "{what} {sa:.digits$}{unit} ({} {:.digits$})",
+                if matches!(c.kind, Kind::Above(_)) {
+                    "above"
+                } else {
+                    "at most"
+                },
+                q.shown(t)
+            ),
             _ => format!(
-                "{what} {sa:.digits$} vs {sb:.digits$} {} ({:+.1} %)",
-                q.unit(),
+                "{what} {sa:.digits$} vs {sb:.digits$}{unit} ({:+.1} %)",
                 100.0 * rel(*a, *b)
             ),
         }
@@ -776,10 +835,15 @@ fn evaluate(
     let text = pairs.iter().map(detail).collect::<Vec<_>>().join("; ");
     let signs: Vec<i32> = pairs.iter().map(|p| sign(p.1, p.2)).collect();
     let verdict = match c.kind {
-        Kind::Positive => {
-            // Above the threshold (abs_tol, or 0) everywhere, or not.
-            let t = c.abs_tol.unwrap_or(0.0);
-            if pairs.iter().all(|p| p.1 > t) {
+        Kind::Above(t) | Kind::Below(t) => {
+            let ok = |v: f64| {
+                if matches!(c.kind, Kind::Above(_)) {
+                    v > t
+                } else {
+                    v <= t
+                }
+            };
+            if pairs.iter().all(|p| ok(p.1)) {
                 Verdict::Agrees
             } else {
                 Verdict::Disagrees
@@ -1306,18 +1370,17 @@ mod tests {
     }
 
     #[test]
-    fn positive_is_above_the_threshold_and_a_fall_decides_nothing() {
-        let mut c = claim(
-            Kind::Positive,
+    fn above_and_below_are_against_the_threshold_and_a_fall_decides_nothing() {
+        let c = claim(
+            Kind::Above(0.010),
             Quantity::Scalar(Scalar::MarginPlanned),
             &[],
             0,
         );
-        c.abs_tol = Some(0.010);
         let f = |v: f64| move |_: &CaseRef, _: Quantity, _: &str| Some(v);
         let (v, d) = evaluate(&c, &f(0.012), &STOOD, 0.04, 0.1);
         assert_eq!(v, Verdict::Agrees);
-        assert_eq!(d, "min_margin_planned_m 12.0 mm");
+        assert_eq!(d, "min_margin_planned_m 12.0 mm (above 10.0)");
         assert_eq!(
             evaluate(&c, &f(0.008), &STOOD, 0.04, 0.1).0,
             Verdict::Disagrees
@@ -1330,6 +1393,17 @@ mod tests {
         let (v, d) = evaluate(&c, &f(0.012), &fell, 0.04, 0.1);
         assert_eq!(v, Verdict::Fell("s:a at 3.25 s".into()));
         assert_eq!(d, "fell: s:a at 3.25 s");
+        let b = claim(
+            Kind::Below(0.0),
+            Quantity::Scalar(Scalar::NotHeelFirst),
+            &[],
+            0,
+        );
+        assert_eq!(evaluate(&b, &f(0.0), &STOOD, 0.04, 0.1).0, Verdict::Agrees);
+        assert_eq!(
+            evaluate(&b, &f(1.0), &STOOD, 0.04, 0.1).0,
+            Verdict::Disagrees
+        );
         // A metric without a figure for the quantity.
         let none = |_: &CaseRef, _: Quantity, _: &str| None;
         assert_eq!(

@@ -38,7 +38,7 @@ pub(crate) use series::SeriesKeeper;
 pub use series::SeriesRow;
 pub use sizing::{SAMPLE_COLUMNS, SizingSamples};
 pub(crate) use sizing::{SIZING_BYTES_PER_STEP, SizingMeter};
-pub use touchdown::{AIRBORNE_TIME, Touchdown, TouchdownMeter};
+pub use touchdown::{AIRBORNE_TIME, Liftoff, Touchdown, TouchdownMeter};
 pub(crate) use zmp::ZmpMeter;
 
 /// What one simulator step hands to the observers.
