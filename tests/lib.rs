@@ -135,3 +135,22 @@ pub fn read_steps(bytes: &[u8], epoch_ns: u64) -> Vec<LoggedStep> {
     }
     out
 }
+
+/// The `/events` messages of a gaitlab log (`rcl_interfaces/msg/Log`): (log time ns, name,
+/// text), in log order.
+pub fn read_events(bytes: &[u8]) -> Vec<(u64, String, String)> {
+    let mut out = Vec::new();
+    for m in mcap::MessageStream::new(bytes).unwrap() {
+        let m = m.unwrap();
+        if m.channel.topic != "/events" {
+            continue;
+        }
+        let mut c = Cdr::new(&m.data);
+        c.take(8, 4); // stamp
+        c.take(1, 1); // level
+        let name = c.string();
+        let msg = c.string();
+        out.push((m.log_time, name, msg));
+    }
+    out
+}

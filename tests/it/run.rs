@@ -667,3 +667,34 @@ fn the_tree_engine_walks_the_default_walk_as_rapier_does() {
         }
     }
 }
+
+/// The support-phase events of every shipped scenario's log number their steps as the plan does:
+/// double support 0, single 0, double 1, single 1, …, single K−1, then the final double support
+/// of step K−1 (at 8.100 s the default walk once logged "step 7: double support" for step 8's).
+#[test]
+fn every_scenarios_phase_events_number_their_steps_in_order() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    for name in ["level_ground", "rough_terrain", "stairs_up", "obstacle"] {
+        let dir = out_dir(&format!("phases_{name}"));
+        let sc = LoadedScenario::from_file(&root.join(format!("scenarios/{name}.toml"))).unwrap();
+        let o = harness::run(&sc, &logged(&dir)).unwrap();
+        let k = o.summary.steps_planned;
+        let bytes = std::fs::read(dir.join("run.mcap")).unwrap();
+        let got: Vec<String> = gaitlab_tests::read_events(&bytes)
+            .into_iter()
+            .filter(|(_, n, _)| n == "gaitlab.phase")
+            .map(|(_, _, m)| m)
+            .collect();
+        let mut want = vec!["step 0: double support".to_string()];
+        for s in 0..k {
+            if s > 0 {
+                want.push(format!("step {s}: double support"));
+            }
+            // Step s swings the right foot when s is even (the left foot supports).
+            let foot = if s % 2 == 0 { "left" } else { "right" };
+            want.push(format!("step {s}: single support on the {foot} foot"));
+        }
+        want.push(format!("step {}: double support", k - 1));
+        assert_eq!(got, want, "{name}");
+    }
+}

@@ -243,7 +243,13 @@ impl Timeline {
     /// Step index at time `t` (0 before the first step, K−1 after the last).
     pub(crate) fn step_at(&self, t: f64) -> usize {
         let g = &self.gait;
-        let k = ((t - g.stand_time) / g.tc).floor();
+        let mut k = ((t - g.stand_time) / g.tc).floor();
+        // Step k + 1 starts at t_{k+1} = stand_time + (k + 1) T_c, the instant the foot plan
+        // starts it; the division can round that instant below its integer ((8.1 − 0.9) / 0.9 =
+        // 7.999…), which numbered the support change at t_9 = 8.1 s as step 7.
+        if g.stand_time + (k + 1.0) * g.tc <= t {
+            k += 1.0;
+        }
         if k < 0.0 {
             0
         } else {
