@@ -502,3 +502,27 @@ fn the_flat_toe_off_keeps_a_lower_hip_in_the_auto_height_study() {
     assert!(heights[0].0 + 0.005 < heights[1].0, "{heights:?}");
     assert!(heights[1].0 < 0.9 && heights[0].0 > 0.83, "{heights:?}");
 }
+
+/// A range axis through zero gives 0 exactly (its rounding to 12 significant digits once
+/// scaled 0 by an infinite factor: NaN, refused as out of range; and would keep 5.55e-17).
+#[test]
+fn a_range_axis_through_zero_gives_zero() {
+    let dir = crate::out_dir("range_zero");
+    let path = dir.join("s.toml");
+    std::fs::write(
+        &path,
+        "name = \"z\"\n[[axis]]\nkey = \"gait.q_f\"\nrange = [-0.1, 0.1, 0.05]\n",
+    )
+    .unwrap();
+    let sweep = study::Sweep::from_file(&path).unwrap();
+    let values: Vec<&str> = sweep.cases.iter().map(|c| c.values[0].1.as_str()).collect();
+    assert_eq!(values, ["-0.1", "-0.05", "0.0", "0.05", "0.1"]);
+    std::fs::write(
+        &path,
+        "name = \"z\"\n[[axis]]\nkey = \"gait.q_f\"\nrange = [-0.3, 0.3, 0.1]\n",
+    )
+    .unwrap();
+    let sweep = study::Sweep::from_file(&path).unwrap();
+    let values: Vec<&str> = sweep.cases.iter().map(|c| c.values[0].1.as_str()).collect();
+    assert_eq!(values, ["-0.3", "-0.2", "-0.1", "0.0", "0.1", "0.2", "0.3"]);
+}

@@ -41,7 +41,7 @@ impl BenchPart {
     pub const ALL: [BenchPart; 2] = [BenchPart::Plan, BenchPart::Walk];
 }
 
-/// The header of `gaitlab bench`'s Markdown table; [`bench`] and the studies' timings write
+/// The header of `gaitlab bench`'s Markdown table; [`bench()`] and the studies' timings write
 /// its rows.
 pub const BENCH_TABLE_HEADER: &str = "| what | median of runs | figure |\n|---|---|---|\n";
 

@@ -427,11 +427,7 @@ fn axis_values(src: &str, i: usize, a: &Axis) -> Result<Vec<toml::Value>, Harnes
             // Rounded to 12 significant digits: 0.145, not 0.14500000000000002, in the
             // case labels and scenario text.
             (0..n)
-                .map(|k| {
-                    let v = start + k as f64 * step;
-                    let scale = 10f64.powi(11 - v.abs().max(1e-300).log10().floor() as i32);
-                    toml::Value::Float((v * scale).round() / scale)
-                })
+                .map(|k| toml::Value::Float(round_12(start + k as f64 * step, start, stop)))
                 .collect()
         }
         _ => {
@@ -441,6 +437,17 @@ fn axis_values(src: &str, i: usize, a: &Axis) -> Result<Vec<toml::Value>, Harnes
             )));
         }
     })
+}
+
+/// A range value `v` rounded to 12 significant digits of the range's magnitude (the larger of
+/// |start| and |stop|), so that a value near zero of a range through zero is 0, not 5.55e-17.
+fn round_12(v: f64, start: f64, stop: f64) -> f64 {
+    let mag = start.abs().max(stop.abs());
+    if mag == 0.0 || !v.is_finite() {
+        return v;
+    }
+    let scale = 10f64.powi(11 - mag.log10().floor() as i32);
+    (v * scale).round() / scale
 }
 
 /// Case `index` of the grid (the last axis varies fastest): the base scenario with the
