@@ -539,7 +539,7 @@ impl<'a> RunObservers<'a> {
             zmp: ZmpMeter::default(),
             fall_watch: FallWatch::default(),
             phases: PhaseEvents::default(),
-            series: SeriesKeeper::new(opts.series_hz, clock.tick_dt),
+            series: SeriesKeeper::new(opts.series_hz, clock.tick_dt, clock.dt),
             progress: Progress::new(opts.progress, clock.tick_dt, clock.total),
             log,
         }

@@ -1,0 +1,19 @@
+"""Type stubs of gaitlab's Rust extension (python/src/lib.rs)."""
+
+from typing import List, Optional, Tuple
+
+__version__: str
+
+class GaitlabError(Exception): ...
+
+def plan(kind: str, value: str, sets: List[str], rate: float) -> Tuple[List[str], bytes, str]: ...
+def run(
+    kind: str,
+    value: str,
+    sets: List[str],
+    duration: Optional[float] = None,
+    log: Optional[str] = None,
+) -> Tuple[List[str], bytes, str]: ...
+def sweep(file: str, out: str, jobs: int) -> str: ...
+def joint_names() -> List[str]: ...
+def default_scenario() -> str: ...
