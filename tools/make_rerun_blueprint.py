@@ -4,7 +4,8 @@ usage: target/mcap-venv/bin/python tools/make_rerun_blueprint.py [OUT.rbl] [--co
        (the venv that tools/mcap_check_venv.sh creates has the pinned rerun-sdk 0.41.0)
 
 A blueprint applies to recordings whose application id is APPLICATION_ID, so convert a log
-with `rerun mcap convert run.mcap --application-id gaitlab -o run.rrd` and open
+with `rerun mcap convert run.mcap --application-id gaitlab --timeline-type duration -o run.rrd`
+(time then reads as seconds from the start, not as a 1970 date) and open
 `rerun run.rrd assets/layouts/gaitlab.rbl`. Entity paths are the MCAP topic names; Rerun 0.41
 turns sensor_msgs/JointState into per-joint scalar series (/joint_states/{position,velocity,
 effort}) and plots the fields of the other ROS 2 messages (PointStamped, WrenchStamped,
@@ -20,19 +21,36 @@ APPLICATION_ID = "gaitlab"
 
 # The two points of /viz/zmp come in a fixed order (measured, planned; docs/logging.md): the
 # 3-D view styles them by index so they can be told apart.
-ZMP_COLORS = [(255, 90, 54), (54, 162, 255)]  # measured orange, planned blue (as in Foxglove)
-ZMP_RADII = [0.025, 0.015]                    # m: the measured point drawn larger
+ZMP_COLORS = [(255, 0, 212), (0, 229, 255)]  # measured magenta, planned cyan (as in Foxglove)
+ZMP_RADII = [0.03, 0.02]                      # m: the measured point drawn larger
+
+# One colour per joint, in the 12 joints' order, the same as the Foxglove layout's
+# (assets/layouts/make_foxglove_layout.py): a hue per kind, the left leg saturated, the right light.
+JOINT_COLORS = [
+    "#7b3fb5", "#d0641a", "#1f5fbf", "#c8102e", "#1a8c3a", "#b08d00",
+    "#b48be0", "#f3a86b", "#6fa3ef", "#f07c8c", "#73cf8c", "#e6c84d",
+]
+
+
+def rgb(hex_color):
+    return tuple(int(hex_color[i:i + 2], 16) for i in (1, 3, 5))
+
+
+def joint_lines():
+    """The 12 per-joint series of a JointState plot in the shared joint colours."""
+    return rr.SeriesLines.from_fields(colors=[rgb(c) for c in JOINT_COLORS])
 
 WRENCH = "geometry_msgs.msg.WrenchStamped:message"
 POINT = "geometry_msgs.msg.PointStamped:message"
 MARGIN = "gaitlab_msgs.msg.Margin:message"
 
 
-def field_lines(component, series):
+def field_lines(component, series, color=None):
     """One SeriesLines visualizer per (field selector, legend name) of a reflected ROS 2
-    message component: the plot shows exactly these fields, named."""
+    message component: the plot shows exactly these fields, named (in `color`, if given)."""
+    extra = {} if color is None else {"colors": [color]}
     return [
-        rr.SeriesLines(names=name).visualizer(mappings=[
+        rr.SeriesLines(names=name, **extra).visualizer(mappings=[
             VisualizerComponentMapping(target="Scalars:scalars", source_kind="SourceComponent",
                                        source_component=component, selector=selector),
         ])
@@ -47,7 +65,7 @@ def wrench(side):
 
 def blueprint(collapse_panels: bool = False, at_end: bool = False) -> rrb.Blueprint:
     robot = rrb.Spatial3DView(
-        name="Robot (URDF + /tf; ZMP measured orange, planned blue)",
+        name="Robot (URDF + /tf; ZMP measured magenta, planned cyan)",
         origin="/",
         contents=[
             "+ /**",
@@ -73,28 +91,39 @@ def blueprint(collapse_panels: bool = False, at_end: bool = False) -> rrb.Bluepr
         rrb.TimeSeriesView(name="Right foot wrench (N, N·m)", origin="/contact/r_foot",
                            overrides={"/contact/r_foot": wrench("right")}),
     )
+    joints = {e: joint_lines() for e in (
+        "/joint_states/effort", "/joint_states/position", "/joint_states/velocity",
+        "/joint_states/planned/position")}
     plots = rrb.Vertical(
         rrb.Tabs(
-            rrb.TimeSeriesView(name="Joint torque (N·m)", origin="/joint_states/effort"),
-            rrb.TimeSeriesView(name="Joint angle (rad)", origin="/joint_states/position"),
-            rrb.TimeSeriesView(name="Planned joint angle (rad)", origin="/joint_states/planned/position"),
+            rrb.TimeSeriesView(name="Joint torque (N·m)", origin="/joint_states/effort",
+                               overrides=joints),
+            rrb.TimeSeriesView(name="Joint angle (rad)", origin="/joint_states/position",
+                               overrides=joints),
+            rrb.TimeSeriesView(name="Planned joint angle (rad)",
+                               origin="/joint_states/planned/position", overrides=joints),
         ),
-        rrb.TimeSeriesView(name="Joint speed (rad/s)", origin="/joint_states/velocity"),
-        rrb.TimeSeriesView(
-            name="ZMP measured vs planned, CoM (m)", origin="/",
-            contents=["+ /zmp/**", "+ /com"],
-            overrides={
-                "/zmp/measured": field_lines(POINT, [(".point.x", "ZMP x measured"),
-                                                     (".point.y", "ZMP y measured")]),
-                "/zmp/planned": field_lines(POINT, [(".point.x", "ZMP x planned"),
-                                                    (".point.y", "ZMP y planned")]),
-                "/com": field_lines(POINT, [(".point.x", "CoM x"), (".point.y", "CoM y")]),
-            },
-        ),
+        rrb.TimeSeriesView(name="Joint speed (rad/s)", origin="/joint_states/velocity",
+                           overrides=joints),
+        # x (along the walk) and y (±0.13 m) apart, so that each gets its own scale.
+        rrb.Tabs(*[
+            rrb.TimeSeriesView(
+                name=f"ZMP and CoM, {a} (m)", origin="/",
+                contents=["+ /zmp/**", "+ /com"],
+                overrides={
+                    "/zmp/measured": field_lines(POINT, [(f".point.{a}", "ZMP measured")],
+                                                 ZMP_COLORS[0]),
+                    "/zmp/planned": field_lines(POINT, [(f".point.{a}", "ZMP planned")],
+                                                ZMP_COLORS[1]),
+                    "/com": field_lines(POINT, [(f".point.{a}", "CoM")], (150, 150, 150)),
+                },
+            )
+            for a in "xy"
+        ]),
         rrb.TimeSeriesView(
             name="Stability margin (m)", origin="/margin",
-            overrides={f"/margin/{k}": field_lines(MARGIN, [(".margin", k)])
-                       for k in ("measured", "planned")},
+            overrides={f"/margin/{k}": field_lines(MARGIN, [(".margin", k)], c)
+                       for k, c in (("measured", ZMP_COLORS[0]), ("planned", ZMP_COLORS[1]))},
         ),
         contact,
     )

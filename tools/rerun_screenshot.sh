@@ -48,7 +48,7 @@ cleanup() {
 }
 trap cleanup EXIT
 
-"$rerun" mcap convert "$log" --application-id gaitlab -o "$tmp/log.rrd" >"$tmp/convert.txt" 2>&1 ||
+"$rerun" mcap convert "$log" --application-id gaitlab --timeline-type duration -o "$tmp/log.rrd" >"$tmp/convert.txt" 2>&1 ||
     { cat "$tmp/convert.txt" >&2; exit 1; }
 "$py" "$root/tools/make_rerun_blueprint.py" "$tmp/view.rbl" --collapsed "${at_end[@]}" >/dev/null
 

@@ -6,8 +6,9 @@ usage: python assets/layouts/make_foxglove_layout.py      (needs `pip install fo
 
 The layout uses only the topics of a gaitlab MCAP (docs/logging.md): a 3-D panel showing the
 URDF from /robot_description posed by /tf, the ZMP points (/viz/zmp) and the support polygons;
-plots of joint torque and speed, ZMP measured vs planned (x and y) with the CoM, the stability
-margins and the vertical contact forces; the /events log.
+plots of joint torque and speed (one colour per joint, as in the Rerun blueprint), ZMP measured
+vs planned with the CoM (x and y apart), the stability margins and the vertical contact forces;
+the /events log.
 """
 import copy
 from pathlib import Path
@@ -20,6 +21,17 @@ JOINTS = [
 ]
 # Joints worth a default plot (the sagittal ones); the others are one click away in the panel.
 PLOTTED = ["l_hip_pitch", "l_knee", "l_ankle_pitch", "r_hip_pitch", "r_knee", "r_ankle_pitch"]
+# One colour per joint, the same in every plot and in the Rerun blueprint
+# (tools/make_rerun_blueprint.py): a hue per joint kind, the left leg saturated, the right light.
+JOINT_COLORS = {
+    "l_hip_yaw": "#7b3fb5", "l_hip_roll": "#d0641a", "l_hip_pitch": "#1f5fbf",
+    "l_knee": "#c8102e", "l_ankle_pitch": "#1a8c3a", "l_ankle_roll": "#b08d00",
+    "r_hip_yaw": "#b48be0", "r_hip_roll": "#f3a86b", "r_hip_pitch": "#6fa3ef",
+    "r_knee": "#f07c8c", "r_ankle_pitch": "#73cf8c", "r_ankle_roll": "#e6c84d",
+}
+# The ZMPs and support polygons in bright colours unlike the robot's: measured magenta,
+# planned cyan (the same in the Rerun blueprint).
+MEASURED, PLANNED = "#ff00d4", "#00e5ff"
 
 
 def series(value, label, **kw):
@@ -37,8 +49,8 @@ def plot(title, paths, y_label):
 
 
 def joint_plot(title, field, y_label):
-    return plot(title, [series(f"/joint_states.{field}[{JOINTS.index(j)}]", j) for j in PLOTTED],
-                y_label)
+    return plot(title, [series(f"/joint_states.{field}[{JOINTS.index(j)}]", j,
+                               color=JOINT_COLORS[j]) for j in PLOTTED], y_label)
 
 
 def three_d():
@@ -60,30 +72,34 @@ def three_d():
                                                          display_mode="visual"),
             },
             topics={
+                # intensity 0 (measured) → magenta, 1 (planned) → cyan.
                 "/viz/zmp": fl.BaseRendererPointCloudTopicSettings(
-                    visible=True, point_size=12, color_mode="colormap", color_field="intensity",
-                    color_map="turbo", min_value=0, max_value=1),
+                    visible=True, point_size=16, color_mode="gradient", color_field="intensity",
+                    gradient=[MEASURED, PLANNED], min_value=0, max_value=1),
                 "/support_polygon/measured": fl.BaseRendererRosPolygonTopicSettings(
-                    visible=True, color="#ff5a36", line_width=0.01),
+                    visible=True, color=MEASURED, line_width=0.01),
                 "/support_polygon/planned": fl.BaseRendererRosPolygonTopicSettings(
-                    visible=True, color="#36a2ff", line_width=0.01),
+                    visible=True, color=PLANNED, line_width=0.01),
             },
         ),
     )
 
 
 def layout():
-    zmp = plot("ZMP measured vs planned, and CoM (m)", [
-        series("/zmp/measured.point.x", "x measured"),
-        series("/zmp/planned.point.x", "x planned", line_style="dashed"),
-        series("/zmp/measured.point.y", "y measured"),
-        series("/zmp/planned.point.y", "y planned", line_style="dashed"),
-        series("/com.point.x", "CoM x", line_style="dotted"),
-        series("/com.point.y", "CoM y", line_style="dotted"),
+    # x (along the walk, 0 to 4.6 m) and y (±0.13 m) apart, so that each gets its own scale.
+    zmp_x = plot("ZMP and CoM, x (m)", [
+        series("/zmp/measured.point.x", "ZMP measured", color=MEASURED),
+        series("/zmp/planned.point.x", "ZMP planned", color=PLANNED, line_style="dashed"),
+        series("/com.point.x", "CoM", color="#888888", line_style="dotted"),
+    ], "m")
+    zmp_y = plot("ZMP and CoM, y (m)", [
+        series("/zmp/measured.point.y", "ZMP measured", color=MEASURED),
+        series("/zmp/planned.point.y", "ZMP planned", color=PLANNED, line_style="dashed"),
+        series("/com.point.y", "CoM", color="#888888", line_style="dotted"),
     ], "m")
     margins = plot("Stability margin (m)", [
-        series("/margin/measured.margin", "measured"),
-        series("/margin/planned.margin", "planned", line_style="dashed"),
+        series("/margin/measured.margin", "measured", color=MEASURED),
+        series("/margin/planned.margin", "planned", color=PLANNED, line_style="dashed"),
     ], "m")
     contact = plot("Contact force z (N)", [
         series("/contact/l_foot.wrench.force.z", "left foot"),
@@ -98,7 +114,8 @@ def layout():
     right = fl.SplitContainer(direction="column", items=[
         fl.SplitItem(content=joint_plot("Joint torque (N·m)", "effort", "N·m")),
         fl.SplitItem(content=joint_plot("Joint speed (rad/s)", "velocity", "rad/s")),
-        fl.SplitItem(content=zmp),
+        fl.SplitItem(content=zmp_x),
+        fl.SplitItem(content=zmp_y),
         fl.SplitItem(content=margins),
         fl.SplitItem(content=contact),
     ])
