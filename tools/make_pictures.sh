@@ -24,6 +24,20 @@ small = im.resize((im.width // 2, im.height // 2), Image.LANCZOS)
 # 256 colours keep the dark UI, the plots and the text readable at a third of the bytes.
 small.quantize(colors=256, method=Image.Quantize.MEDIANCUT).save(sys.argv[2], optimize=True)
 PY
+# The stairs and the rough terrain in the middle of their walks: the ground, the planned
+# footholds and trunk path, the CoM, the contact forces and the ZMPs.
+for s in stairs_up:6 rough_terrain:5; do
+  name="${s%%:*}"; t="${s##*:}"
+  "$bin" run "scenarios/$name.toml" --duration "$t" -o "$work/$name.mcap" --summary "$work/$name.json" >/dev/null
+  bash tools/rerun_screenshot.sh "$work/$name.mcap" "$work/${name}_2x.png" --at-end
+  "$root/target/mcap-venv/bin/python" - "$work/${name}_2x.png" "docs/images/rerun_$name.png" <<'PY'
+import sys
+from PIL import Image
+im = Image.open(sys.argv[1]).convert("RGB")
+small = im.resize((im.width // 2, im.height // 2), Image.LANCZOS)
+small.quantize(colors=256, method=Image.Quantize.MEDIANCUT).save(sys.argv[2], optimize=True)
+PY
+done
 "$bin" sweep scenarios/sweeps/fig7_foot_clearance.toml -o "$work/fig7" >/dev/null
 cp "$work/fig7/peak_torque_window.svg" docs/images/fig7_peak_torque_window.svg
 "$bin" plan -o "$work/plan.csv" --plot "$work/plan" >/dev/null

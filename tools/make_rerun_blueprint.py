@@ -32,6 +32,17 @@ JOINT_COLORS = [
 ]
 
 
+# The static scene and the per-tick CoM and contact forces, as in the Foxglove layout:
+# entity -> (colour, radius m).
+SCENE = {
+    "/viz/terrain": ("#8a7f6a", 0.006),
+    "/viz/footholds": ("#ffffff", 0.006),
+    "/viz/trunk_path": ("#ffd23f", 0.008),
+    "/viz/com": ("#ff8c00", 0.03),
+    "/viz/contact_forces": ("#39ff14", 0.01),
+}
+
+
 def rgb(hex_color):
     return tuple(int(hex_color[i:i + 2], 16) for i in (1, 3, 5))
 
@@ -65,7 +76,7 @@ def wrench(side):
 
 def blueprint(collapse_panels: bool = False, at_end: bool = False) -> rrb.Blueprint:
     robot = rrb.Spatial3DView(
-        name="Robot (URDF + /tf; ZMP measured magenta, planned cyan)",
+        name="Robot: ZMP measured magenta, planned cyan; CoM orange, trunk path gold, forces green",
         origin="/",
         contents=[
             "+ /**",
@@ -76,6 +87,8 @@ def blueprint(collapse_panels: bool = False, at_end: bool = False) -> rrb.Bluepr
         ],
         overrides={
             "/viz/zmp": rr.Points3D.from_fields(colors=ZMP_COLORS, radii=ZMP_RADII),
+            **{e: rr.Points3D.from_fields(colors=[rgb(c)], radii=[r])
+               for e, (c, r) in SCENE.items()},
         },
         # From the side, a little ahead and above: the whole 1.2 m robot and its first steps.
         eye_controls=rrb.EyeControls3D(

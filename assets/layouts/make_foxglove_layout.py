@@ -5,7 +5,8 @@ Lichtblick and older Foxglove versions import).
 usage: python assets/layouts/make_foxglove_layout.py      (needs `pip install foxglove-sdk==0.30.3`)
 
 The layout uses only the topics of a gaitlab MCAP (docs/logging.md): a 3-D panel showing the
-URDF from /robot_description posed by /tf, the ZMP points (/viz/zmp) and the support polygons;
+URDF from /robot_description posed by /tf, the ZMP points (/viz/zmp), the support polygons,
+the ground, the planned footholds and trunk path, the CoM and the contact-force arrows;
 plots of joint torque and speed (one colour per joint, as in the Rerun blueprint), ZMP measured
 vs planned with the CoM (x and y apart), the stability margins and the vertical contact forces;
 the /events log.
@@ -32,6 +33,15 @@ JOINT_COLORS = {
 # The ZMPs and support polygons in bright colours unlike the robot's: measured magenta,
 # planned cyan (the same in the Rerun blueprint).
 MEASURED, PLANNED = "#ff00d4", "#00e5ff"
+# The static scene and the per-tick CoM and contact forces (point clouds, so that both viewers
+# draw them; the same colours in the Rerun blueprint): topic -> (colour, point size px).
+SCENE = {
+    "/viz/terrain": ("#8a7f6a", 3),
+    "/viz/footholds": ("#ffffff", 4),
+    "/viz/trunk_path": ("#ffd23f", 4),
+    "/viz/com": ("#ff8c00", 14),
+    "/viz/contact_forces": ("#39ff14", 6),
+}
 
 
 def series(value, label, **kw):
@@ -80,6 +90,9 @@ def three_d():
                     visible=True, color=MEASURED, line_width=0.01),
                 "/support_polygon/planned": fl.BaseRendererRosPolygonTopicSettings(
                     visible=True, color=PLANNED, line_width=0.01),
+                **{t: fl.BaseRendererPointCloudTopicSettings(
+                    visible=True, point_size=size, color_mode="flat", flat_color=color)
+                   for t, (color, size) in SCENE.items()},
             },
         ),
     )

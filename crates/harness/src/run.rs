@@ -698,6 +698,7 @@ pub fn simulate(
                 &r.sim.armature,
                 st,
                 &s0,
+                &crate::observe::scene(model, pattern, &r.terrain),
                 &mut warnings,
             )?;
             Some(log)

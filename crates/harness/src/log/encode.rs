@@ -241,6 +241,32 @@ pub(crate) fn zmp_cloud(
     c.bool(measured.is_some());
 }
 
+/// `sensor_msgs/msg/PointCloud2` of `points` in `world`: fields x, y, z (f32), one row.
+pub(crate) fn point_cloud(c: &mut CdrWriter, stamp: Stamp, points: &[[f32; 3]]) {
+    const STEP: u32 = 12;
+    c.begin();
+    c.header(stamp, WORLD_FRAME);
+    c.u32(1); // height
+    c.u32(points.len() as u32);
+    c.seq_len(3);
+    for (i, name) in ["x", "y", "z"].into_iter().enumerate() {
+        c.string(name);
+        c.u32(4 * i as u32); // offset
+        c.u8(POINT_FIELD_FLOAT32);
+        c.u32(1); // count
+    }
+    c.bool(false); // is_bigendian
+    c.u32(STEP);
+    c.u32(STEP * points.len() as u32); // row_step
+    c.u32(STEP * points.len() as u32); // data length
+    for p in points {
+        for x in p {
+            c.blob_f32(*x);
+        }
+    }
+    c.bool(true); // is_dense: every point valid
+}
+
 /// `geometry_msgs/msg/PolygonStamped` in `world`, every vertex at height `z`.
 pub(crate) fn polygon_stamped(c: &mut CdrWriter, stamp: Stamp, vertices: &[[f64; 2]], z: f64) {
     c.begin();

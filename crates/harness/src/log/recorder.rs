@@ -59,6 +59,11 @@ pub(crate) struct Core<W: Write + Seek> {
     link_mass: Vec<(f64, Vector3<f64>)>,
     /// Frame name of each foot `[left, right]`.
     foot_frame: [String; 2],
+    /// Link index and l_an (ankle height above the sole, m) of each foot, for the centre of
+    /// pressure of `/viz/contact_forces`.
+    foot_link: [(usize, f64); 2],
+    /// Points of `/viz/contact_forces`, reused.
+    force_points: Vec<[f32; 3]>,
     /// URDF effort limit of each actuated joint, N·m.
     effort_limit: [f64; NUM_JOINTS],
     epoch_offset_ns: u64,
@@ -140,6 +145,30 @@ impl<W: Write + Seek + Send + 'static> Recorder<W> {
         let (ns, _) = stamp(self.epoch_offset_ns, t, 0)?;
         let time = self.epoch_offset_ns + ns;
         self.sink.attachment(time, name, media_type, data)
+    }
+
+    /// Writes a static scene at sim time 0 on one of the scene topics ([`Topic::VizTerrain`],
+    /// [`Topic::VizFootholds`], [`Topic::VizTrunkPath`]): a point cloud in `world`, m. Write it
+    /// before the first tick after the start.
+    pub fn scene(&mut self, topic: Topic, points: &[[f64; 3]]) -> Result<(), LogError> {
+        if !matches!(
+            topic,
+            Topic::VizTerrain | Topic::VizFootholds | Topic::VizTrunkPath
+        ) {
+            return Err(LogError::Writer(format!(
+                "{topic} is not a scene topic (/viz/terrain, /viz/footholds, /viz/trunk_path)"
+            )));
+        }
+        if let Some(p) = points.iter().find(|p| !p.iter().all(|x| x.is_finite())) {
+            return Err(LogError::Writer(format!(
+                "{topic}: a point is not finite: {p:?}"
+            )));
+        }
+        let pts = points
+            .iter()
+            .map(|p| p.map(|x| x as f32))
+            .collect::<Vec<_>>();
+        self.sink.scene(topic, pts)
     }
 
     /// Writes a metadata record: named string pairs (for example the gaitlab version and the
@@ -289,6 +318,8 @@ impl<W: Write + Seek> Core<W> {
             joint_state_layout: encode::Layout::joint_state(),
             link_mass,
             foot_frame,
+            foot_link: Side::BOTH.map(|s| (model.feet[s.index()], model.soles[s.index()].l_an)),
+            force_points: Vec::new(),
             effort_limit,
             epoch_offset_ns: opts.epoch_offset_ns,
             tf_period_ns,
@@ -348,6 +379,7 @@ impl<W: Write + Seek> Core<W> {
         let com = center_of_mass(&self.link_mass, tick.world_from_link);
         encode::point_stamped(&mut self.cdr, stamp, WORLD_FRAME, &com);
         self.write(Topic::Com, ns)?;
+        let viz_com = [com.x as f32, com.y as f32, com.z as f32];
 
         for side in Side::BOTH {
             let (force, torque) = &tick.foot_wrench_in_foot[side.index()];
@@ -391,8 +423,30 @@ impl<W: Write + Seek> Core<W> {
                 tick.zmp_planned.z,
             );
             self.write(Topic::SupportPolygonPlanned, ns)?;
+            encode::point_cloud(&mut self.cdr, stamp, &[viz_com]);
+            self.write(Topic::VizCom, ns)?;
+            let mut pts = std::mem::take(&mut self.force_points);
+            pts.clear();
+            for (side, &(link, l_an)) in self.foot_link.iter().enumerate() {
+                force_arrow(
+                    &tick.world_from_link[link],
+                    l_an,
+                    &tick.foot_wrench_in_foot[side],
+                    &mut pts,
+                );
+            }
+            encode::point_cloud(&mut self.cdr, stamp, &pts);
+            self.force_points = pts;
+            self.write(Topic::VizContactForces, ns)?;
         }
         Ok(())
+    }
+
+    /// Writes a static point cloud on `topic` at sim time 0 ([`Recorder::scene`]).
+    pub(crate) fn scene(&mut self, topic: Topic, points: &[[f32; 3]]) -> Result<(), LogError> {
+        let stamp = Stamp::from_ns(self.epoch_offset_ns).expect("checked in new");
+        encode::point_cloud(&mut self.cdr, stamp, points);
+        self.write(topic, 0)
     }
 
     /// Encodes and writes one event ([`Recorder::event`]).
@@ -482,6 +536,36 @@ impl<W: Write + Seek> Core<W> {
         self.sequence[i] = self.sequence[i].wrapping_add(1);
         self.out.write_to_known_channel(&header, self.cdr.bytes())?;
         Ok(())
+    }
+}
+
+/// Newtons per metre of a `/viz/contact_forces` arrow (the weight, 797 N, is 0.53 m).
+const FORCE_SCALE_N_PER_M: f64 = 1500.0;
+/// Points per arrow.
+const ARROW_POINTS: usize = 24;
+
+/// The points of a foot's contact-force arrow: from the centre of pressure on the sole's plane
+/// (l_an below the ankle, along the foot's z) along the force, 1 m per
+/// [`FORCE_SCALE_N_PER_M`]. None for a foot that carries under 10 N along its sole normal.
+fn force_arrow(
+    world_from_foot: &Isometry3<f64>,
+    l_an: f64,
+    (force, torque): &(Vector3<f64>, Vector3<f64>),
+    out: &mut Vec<[f32; 3]>,
+) {
+    // In the foot frame the sole is the plane z = -l_an; the wrench is about the origin.
+    // The point c on it where the force alone gives the torque: τ = c × f.
+    if force.z < 10.0 {
+        return;
+    }
+    let h = -l_an;
+    let cx = (h * force.x - torque.y) / force.z;
+    let cy = (torque.x + h * force.y) / force.z;
+    let c = world_from_foot * Point3::new(cx, cy, h);
+    let f = world_from_foot.rotation * force;
+    for k in 0..=ARROW_POINTS {
+        let p = c.coords + f * (k as f64 / ARROW_POINTS as f64 / FORCE_SCALE_N_PER_M);
+        out.push([p.x as f32, p.y as f32, p.z as f32]);
     }
 }
 

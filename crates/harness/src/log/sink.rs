@@ -26,6 +26,7 @@ use mcap::records::Metadata;
 use super::error::LogError;
 use super::recorder::Core;
 use super::tick::{LogEvent, LogTick};
+use super::topic::Topic;
 
 /// Ticks per batch: 32 ms of the default log, some 88 kB once encoded (32.4 MB over 11 800
 /// ticks, docs/performance.md round four); a copied tick is about 1.6 kB (712 bytes of fixed
@@ -152,6 +153,8 @@ enum Work {
         data: Vec<u8>,
     },
     Metadata(Metadata),
+    /// A static point cloud at sim time 0 ([`Core::scene`]).
+    Scene(Topic, Vec<[f32; 3]>),
 }
 
 /// The recorder's end of the writer thread.
@@ -187,6 +190,7 @@ impl<W: Write + Seek + Send + 'static> Sink<W> {
                             data,
                         } => core.attach(time, name, media_type, data)?,
                         Work::Metadata(m) => core.metadata(&m)?,
+                        Work::Scene(topic, points) => core.scene(topic, &points)?,
                     }
                 }
                 Ok(core)
@@ -233,6 +237,12 @@ impl<W: Write + Seek + Send + 'static> Sink<W> {
             media_type: media_type.to_string(),
             data: data.to_vec(),
         })
+    }
+
+    /// Queues a static point cloud on `topic` at sim time 0, after the items before it.
+    pub(crate) fn scene(&mut self, topic: Topic, points: Vec<[f32; 3]>) -> Result<(), LogError> {
+        self.flush()?;
+        self.send(Work::Scene(topic, points))
     }
 
     /// Queues a metadata record after the ticks and events before it.

@@ -42,11 +42,27 @@ pub enum Topic {
     MarginPlanned,
     /// `/events`, `rcl_interfaces/msg/Log`: phase changes, saturations, falls, notes.
     Events,
+    /// `/viz/terrain`, `sensor_msgs/msg/PointCloud2` in `world` (x y z, f32): the ground under
+    /// the walk as a grid of points on its surface (2.5 cm apart), once at sim time 0.
+    VizTerrain,
+    /// `/viz/footholds`, `sensor_msgs/msg/PointCloud2` in `world`: the planned sole outline
+    /// of every foothold (points 1 cm apart on each), once at sim time 0.
+    VizFootholds,
+    /// `/viz/trunk_path`, `sensor_msgs/msg/PointCloud2` in `world`: the planned path of the
+    /// trunk's mass centre (the paper's hip, eqs. 7–14) at 50 Hz, once at sim time 0.
+    VizTrunkPath,
+    /// `/viz/com`, `sensor_msgs/msg/PointCloud2` in `world`: the whole-body centre of mass
+    /// (as `/com`), one point. At the viz rate.
+    VizCom,
+    /// `/viz/contact_forces`, `sensor_msgs/msg/PointCloud2` in `world`: each foot's contact
+    /// force as an arrow of points from its centre of pressure, 1 m per 1500 N (none for a
+    /// foot carrying under 10 N). At the viz rate.
+    VizContactForces,
 }
 
 impl Topic {
     /// Number of channels.
-    pub const COUNT: usize = 15;
+    pub const COUNT: usize = 20;
 
     /// Every channel, in channel-id order.
     pub const ALL: [Topic; Topic::COUNT] = [
@@ -65,6 +81,11 @@ impl Topic {
         Topic::MarginMeasured,
         Topic::MarginPlanned,
         Topic::Events,
+        Topic::VizTerrain,
+        Topic::VizFootholds,
+        Topic::VizTrunkPath,
+        Topic::VizCom,
+        Topic::VizContactForces,
     ];
 
     /// The topic name, e.g. `/joint_states`.
@@ -85,6 +106,11 @@ impl Topic {
             Topic::MarginMeasured => "/margin/measured",
             Topic::MarginPlanned => "/margin/planned",
             Topic::Events => "/events",
+            Topic::VizTerrain => "/viz/terrain",
+            Topic::VizFootholds => "/viz/footholds",
+            Topic::VizTrunkPath => "/viz/trunk_path",
+            Topic::VizCom => "/viz/com",
+            Topic::VizContactForces => "/viz/contact_forces",
         }
     }
 
@@ -110,7 +136,12 @@ impl Topic {
             Topic::JointStates | Topic::JointStatesPlanned => &schemas::JOINT_STATE,
             Topic::ZmpMeasured | Topic::ZmpPlanned | Topic::Com => &schemas::POINT_STAMPED,
             Topic::ContactLeft | Topic::ContactRight => &schemas::WRENCH_STAMPED,
-            Topic::VizZmp => &schemas::POINT_CLOUD2,
+            Topic::VizZmp
+            | Topic::VizTerrain
+            | Topic::VizFootholds
+            | Topic::VizTrunkPath
+            | Topic::VizCom
+            | Topic::VizContactForces => &schemas::POINT_CLOUD2,
             Topic::SupportPolygonMeasured | Topic::SupportPolygonPlanned => {
                 &schemas::POLYGON_STAMPED
             }

@@ -34,6 +34,7 @@ impl LogWriter {
         armature: &[f64; model::NUM_JOINTS],
         state: &SimState,
         reference: &PatternSample,
+        scene: &[(crate::log::Topic, Vec<[f64; 3]>)],
         warnings: &mut Vec<String>,
     ) -> Result<LogWriter, HarnessError> {
         for left in leftovers(path) {
@@ -54,6 +55,10 @@ impl LogWriter {
         let armature = &armature_metadata(armature);
         if !armature.is_empty() {
             rec.metadata("gaitlab.armature", armature)
+                .map_err(|e| HarnessError::io(path, e))?;
+        }
+        for (topic, points) in scene {
+            rec.scene(*topic, points)
                 .map_err(|e| HarnessError::io(path, e))?;
         }
         let mut log = LogWriter {
@@ -197,6 +202,7 @@ mod tests {
             &[0.0; model::NUM_JOINTS],
             &st,
             &reference,
+            &[],
             &mut warnings,
         )
         .unwrap();

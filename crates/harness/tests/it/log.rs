@@ -193,6 +193,9 @@ fn write_log<W: Write + Seek + Send + 'static>(
     .unwrap();
     let facts = BTreeMap::from([("scenario".to_string(), "synthetic".to_string())]);
     rec.metadata("gaitlab", &facts).unwrap();
+    for (topic, points) in scene() {
+        rec.scene(topic, &points).unwrap();
+    }
     let evs = events();
     for k in 0..TICKS {
         let s = Sample::new(model, k);
@@ -204,6 +207,21 @@ fn write_log<W: Write + Seek + Send + 'static>(
     rec.event(FALL_TICK as f64 / RATE_HZ, &fall()).unwrap();
     assert_eq!(rec.ticks(), TICKS as u64);
     rec.finish().unwrap()
+}
+
+/// The static scene the synthetic log carries: a few points per scene topic.
+fn scene() -> [(Topic, Vec<[f64; 3]>); 3] {
+    [
+        (
+            Topic::VizTerrain,
+            vec![[0.0, -0.2, 0.0], [0.025, -0.2, 0.0], [0.05, -0.2, 0.16]],
+        ),
+        (Topic::VizFootholds, vec![[0.1, 0.1, 0.0], [0.2, 0.1, 0.0]]),
+        (
+            Topic::VizTrunkPath,
+            vec![[0.0, 0.0, 0.83], [0.02, 0.01, 0.825]],
+        ),
+    ]
 }
 
 fn synthetic(opts: RecorderOptions) -> Vec<u8> {
@@ -345,7 +363,12 @@ fn summary_has_every_channel_with_the_expected_message_counts() {
             let n = match t {
                 Topic::RobotDescription => 1,
                 Topic::ZmpMeasured | Topic::MarginMeasured => measured,
-                Topic::VizZmp | Topic::SupportPolygonMeasured | Topic::SupportPolygonPlanned => viz,
+                Topic::VizZmp
+                | Topic::SupportPolygonMeasured
+                | Topic::SupportPolygonPlanned
+                | Topic::VizCom
+                | Topic::VizContactForces => viz,
+                Topic::VizTerrain | Topic::VizFootholds | Topic::VizTrunkPath => 1,
                 Topic::Events => events().len() + 1,
                 _ => TICKS,
             };
@@ -506,6 +529,79 @@ fn one_message_of_each_channel_decodes_to_the_logged_values() {
     let want = model.center_of_mass(&s.poses);
     assert!((com - want).norm() < 1e-12, "/com {com} vs model {want}");
     c.done();
+    decoded += 1;
+
+    // The scene (once, at the start) and /viz/com: x y z point clouds.
+    let cloud = |c: &mut Cdr, stamp_want: u64| -> Vec<[f32; 3]> {
+        assert_eq!(c.header(), (stamp_want, "world".to_string()));
+        assert_eq!(c.u32(), 1, "height");
+        let width = c.u32() as usize;
+        let fields: Vec<(String, u32, u8, u32)> = (0..c.u32())
+            .map(|_| (c.string(), c.u32(), c.u8(), c.u32()))
+            .collect();
+        let want: Vec<(String, u32, u8, u32)> = ["x", "y", "z"]
+            .iter()
+            .enumerate()
+            .map(|(i, n)| (n.to_string(), 4 * i as u32, 7, 1))
+            .collect();
+        assert_eq!(fields, want);
+        assert!(!c.boolean(), "little-endian");
+        assert_eq!((c.u32(), c.u32()), (12, 12 * width as u32));
+        let n = c.u32() as usize;
+        assert_eq!(n, 12 * width);
+        let data = c.take(n, 1);
+        let f = |i: usize| f32::from_le_bytes(data[4 * i..4 * i + 4].try_into().unwrap());
+        let pts = (0..width)
+            .map(|k| [f(3 * k), f(3 * k + 1), f(3 * k + 2)])
+            .collect();
+        assert!(c.boolean(), "is_dense");
+        c.done();
+        pts
+    };
+    let start = epoch_ns(0);
+    for (topic, points) in scene() {
+        let got = cloud(&mut Cdr::new(at(&all, topic, 0)), start);
+        let want: Vec<[f32; 3]> = points.iter().map(|p| p.map(|x| x as f32)).collect();
+        assert_eq!(got, want, "{topic}");
+        assert_eq!(all[topic.name()].len(), 1, "{topic}: once");
+        decoded += 1;
+    }
+    let got = cloud(&mut Cdr::new(at(&all, Topic::VizCom, PROBE)), stamp);
+    assert_eq!(got, vec![[com.x as f32, com.y as f32, com.z as f32]]);
+    decoded += 1;
+
+    // /viz/contact_forces: per foot, 25 points from the centre of pressure along the force
+    // (1 m per 1500 N). The centre of pressure c lies on the sole's plane (l_an below the
+    // ankle) and the force applied there gives the logged torque about the ankle, in the
+    // sole plane's two axes: (c × f)_x,y = τ_x,y in the foot frame.
+    let got = cloud(
+        &mut Cdr::new(at(&all, Topic::VizContactForces, PROBE)),
+        stamp,
+    );
+    assert_eq!(got.len(), 2 * 25);
+    for side in Side::BOTH {
+        let k = side.index();
+        let pose = s.poses[model.feet[k]];
+        let (f, tau) = s.wrench[k];
+        let pts = &got[25 * k..25 * (k + 1)];
+        let p = |i: usize| Vector3::new(pts[i][0] as f64, pts[i][1] as f64, pts[i][2] as f64);
+        let c_foot = pose.inverse() * nalgebra::Point3::from(p(0));
+        assert!(
+            (c_foot.z + model.soles[k].l_an).abs() < 1e-5,
+            "{side}: on the sole plane"
+        );
+        let m = c_foot.coords.cross(&f);
+        assert!(
+            (m.x - tau.x).abs() < 1e-3 && (m.y - tau.y).abs() < 1e-3,
+            "{side}: {m} vs {tau}"
+        );
+        let tip = p(24) - p(0);
+        let fw = pose.rotation * f;
+        assert!(
+            (tip - fw / 1500.0).norm() < 1e-5,
+            "{side}: arrow {tip} vs force {fw}"
+        );
+    }
     decoded += 1;
 
     // contact wrenches, in the foot frames
@@ -836,7 +932,8 @@ fn bad_input_is_refused_with_its_numbers() {
     rec.tick(&Sample::new(&model, 11).tick()).unwrap();
     let bytes = rec.finish().unwrap().into_inner();
     let all = by_topic(&bytes);
-    assert_eq!(all.len(), Topic::COUNT, "every channel has a message");
+    // Every channel but the scene's three, which this log was not given.
+    assert_eq!(all.len(), Topic::COUNT - 3, "every channel has a message");
     assert_eq!(all[Topic::Tf.name()].len(), 2, "the ticks at 10 and 11 ms");
     let events: Vec<u64> = all[Topic::Events.name()].iter().map(|m| m.0).collect();
     assert_eq!(events, vec![DEFAULT_EPOCH_OFFSET_NS + 5_000_000]);
