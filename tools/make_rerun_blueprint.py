@@ -22,7 +22,7 @@ APPLICATION_ID = "gaitlab"
 # The two points of /viz/zmp come in a fixed order (measured, planned; docs/logging.md): the
 # 3-D view styles them by index so they can be told apart.
 ZMP_COLORS = [(255, 0, 212), (0, 229, 255)]  # measured magenta, planned cyan (as in Foxglove)
-ZMP_RADII = [0.03, 0.02]                      # m: the measured point drawn larger
+ZMP_RADII = [0.04, 0.03]                      # m: the measured point drawn larger
 
 # One colour per joint, in the 12 joints' order, the same as the Foxglove layout's
 # (assets/layouts/make_foxglove_layout.py): a hue per kind, the left leg saturated, the right light.
@@ -39,6 +39,7 @@ SCENE = {
     "/viz/footholds": ("#ffffff", 0.006),
     "/viz/trunk_path": ("#ffd23f", 0.008),
     "/viz/com": ("#ff8c00", 0.03),
+    "/viz/com_path": ("#ff8c00", 0.005),
     "/viz/contact_forces": ("#39ff14", 0.01),
 }
 
@@ -76,7 +77,7 @@ def wrench(side):
 
 def blueprint(collapse_panels: bool = False, at_end: bool = False) -> rrb.Blueprint:
     robot = rrb.Spatial3DView(
-        name="Robot: ZMP measured magenta, planned cyan; CoM orange, trunk path gold, forces green",
+        name="Robot: ZMP measured magenta, planned cyan; CoM and its path orange, trunk path gold, forces green",
         origin="/",
         contents=[
             "+ /**",

@@ -40,6 +40,7 @@ SCENE = {
     "/viz/footholds": ("#ffffff", 4),
     "/viz/trunk_path": ("#ffd23f", 4),
     "/viz/com": ("#ff8c00", 14),
+    "/viz/com_path": ("#ff8c00", 3),
     "/viz/contact_forces": ("#39ff14", 6),
 }
 
@@ -84,7 +85,7 @@ def three_d():
             topics={
                 # intensity 0 (measured) → magenta, 1 (planned) → cyan.
                 "/viz/zmp": fl.BaseRendererPointCloudTopicSettings(
-                    visible=True, point_size=16, color_mode="gradient", color_field="intensity",
+                    visible=True, point_size=20, color_mode="gradient", color_field="intensity",
                     gradient=[MEASURED, PLANNED], min_value=0, max_value=1),
                 "/support_polygon/measured": fl.BaseRendererRosPolygonTopicSettings(
                     visible=True, color=MEASURED, line_width=0.01),

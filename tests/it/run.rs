@@ -164,7 +164,7 @@ fn same_inputs_same_bytes() {
 /// physics, planner, controller or log-format change), paste the printed values here and say
 /// why in the commit. (Floating point through the C library's sin / cos: a new toolchain or
 /// libm may change the last bits and so the digest; the determinism test above still holds.)
-const GOLDEN_MCAP_SHA256: &str = "9683f539e4a12eb4080dc3ae797ffa06a6a5ab59a0e93810615d80edb5de4169";
+const GOLDEN_MCAP_SHA256: &str = "b6c95b59c408407287641a446fd6eca5bd979fd81aec45e29c6cc486eadcbff9";
 const GOLDEN_SUMMARY_SHA256: &str =
     "cebb4998a2a01c5189c5df9659319dd5afe6014d5487830569351cd93a1d67f8";
 

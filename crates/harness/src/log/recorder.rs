@@ -148,15 +148,15 @@ impl<W: Write + Seek + Send + 'static> Recorder<W> {
     }
 
     /// Writes a static scene at sim time 0 on one of the scene topics ([`Topic::VizTerrain`],
-    /// [`Topic::VizFootholds`], [`Topic::VizTrunkPath`]): a point cloud in `world`, m. Write it
-    /// before the first tick after the start.
+    /// [`Topic::VizFootholds`], [`Topic::VizTrunkPath`], [`Topic::VizComPath`]): a point cloud
+    /// in `world`, m. Write it before the first tick after the start.
     pub fn scene(&mut self, topic: Topic, points: &[[f64; 3]]) -> Result<(), LogError> {
         if !matches!(
             topic,
-            Topic::VizTerrain | Topic::VizFootholds | Topic::VizTrunkPath
+            Topic::VizTerrain | Topic::VizFootholds | Topic::VizTrunkPath | Topic::VizComPath
         ) {
             return Err(LogError::Writer(format!(
-                "{topic} is not a scene topic (/viz/terrain, /viz/footholds, /viz/trunk_path)"
+                "{topic} is not a scene topic (/viz/terrain, /viz/footholds, /viz/trunk_path, /viz/com_path)"
             )));
         }
         if let Some(p) = points.iter().find(|p| !p.iter().all(|x| x.is_finite())) {

@@ -58,11 +58,15 @@ pub enum Topic {
     /// force as an arrow of points from its centre of pressure, 1 m per 1500 N (none for a
     /// foot carrying under 10 N). At the viz rate.
     VizContactForces,
+    /// `/viz/com_path`, `sensor_msgs/msg/PointCloud2` in `world`: the planned path of the
+    /// whole-body centre of mass (the plan's joint angles and trunk pose through the model's
+    /// forward kinematics) at 50 Hz, once at sim time 0.
+    VizComPath,
 }
 
 impl Topic {
     /// Number of channels.
-    pub const COUNT: usize = 20;
+    pub const COUNT: usize = 21;
 
     /// Every channel, in channel-id order.
     pub const ALL: [Topic; Topic::COUNT] = [
@@ -86,6 +90,7 @@ impl Topic {
         Topic::VizTrunkPath,
         Topic::VizCom,
         Topic::VizContactForces,
+        Topic::VizComPath,
     ];
 
     /// The topic name, e.g. `/joint_states`.
@@ -111,6 +116,7 @@ impl Topic {
             Topic::VizTrunkPath => "/viz/trunk_path",
             Topic::VizCom => "/viz/com",
             Topic::VizContactForces => "/viz/contact_forces",
+            Topic::VizComPath => "/viz/com_path",
         }
     }
 
@@ -141,7 +147,8 @@ impl Topic {
             | Topic::VizFootholds
             | Topic::VizTrunkPath
             | Topic::VizCom
-            | Topic::VizContactForces => &schemas::POINT_CLOUD2,
+            | Topic::VizContactForces
+            | Topic::VizComPath => &schemas::POINT_CLOUD2,
             Topic::SupportPolygonMeasured | Topic::SupportPolygonPlanned => {
                 &schemas::POLYGON_STAMPED
             }

@@ -1,7 +1,8 @@
 //! The log's static 3-D scene, drawn once at sim time 0 as point clouds that both Foxglove's
 //! 3-D panel and Rerun's 3-D view draw (`sensor_msgs/msg/PointCloud2`; Rerun 0.41 draws no
 //! marker or scene-update message from an MCAP, docs/logging.md): the ground under the walk,
-//! the planned footholds and the planned path of the trunk's mass centre.
+//! the planned footholds and the planned paths of the trunk's and the whole body's mass
+//! centres.
 
 use model::{RobotModel, Side, Terrain};
 use nalgebra::Point3;
@@ -20,8 +21,8 @@ const PLAN_RATE: f64 = 100.0;
 /// Rate of the trunk path's points, Hz.
 const PATH_RATE: f64 = 50.0;
 
-/// The scene of a run: (topic, points in `world`, m) for `/viz/terrain`, `/viz/footholds`
-/// and `/viz/trunk_path`.
+/// The scene of a run: (topic, points in `world`, m) for `/viz/terrain`, `/viz/footholds`,
+/// `/viz/trunk_path` and `/viz/com_path`.
 pub(crate) fn scene(
     model: &RobotModel,
     pattern: &WalkingPattern,
@@ -75,13 +76,16 @@ pub(crate) fn scene(
             }
         }
     }
-    let path = pattern
-        .iter(PATH_RATE)
-        .map(|s| [s.hip.x, s.hip.y, s.hip.z])
-        .collect();
+    let (mut path, mut com_path) = (Vec::new(), Vec::new());
+    for s in pattern.iter(PATH_RATE) {
+        path.push([s.hip.x, s.hip.y, s.hip.z]);
+        let c = model.center_of_mass(&model.forward_kinematics(&s.world_from_trunk, &s.q));
+        com_path.push([c.x, c.y, c.z]);
+    }
     vec![
         (Topic::VizTerrain, ground),
         (Topic::VizFootholds, outlines),
         (Topic::VizTrunkPath, path),
+        (Topic::VizComPath, com_path),
     ]
 }

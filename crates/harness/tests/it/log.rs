@@ -210,7 +210,7 @@ fn write_log<W: Write + Seek + Send + 'static>(
 }
 
 /// The static scene the synthetic log carries: a few points per scene topic.
-fn scene() -> [(Topic, Vec<[f64; 3]>); 3] {
+fn scene() -> [(Topic, Vec<[f64; 3]>); 4] {
     [
         (
             Topic::VizTerrain,
@@ -221,6 +221,7 @@ fn scene() -> [(Topic, Vec<[f64; 3]>); 3] {
             Topic::VizTrunkPath,
             vec![[0.0, 0.0, 0.83], [0.02, 0.01, 0.825]],
         ),
+        (Topic::VizComPath, vec![[0.01, 0.0, 0.75]]),
     ]
 }
 
@@ -368,7 +369,10 @@ fn summary_has_every_channel_with_the_expected_message_counts() {
                 | Topic::SupportPolygonPlanned
                 | Topic::VizCom
                 | Topic::VizContactForces => viz,
-                Topic::VizTerrain | Topic::VizFootholds | Topic::VizTrunkPath => 1,
+                Topic::VizTerrain
+                | Topic::VizFootholds
+                | Topic::VizTrunkPath
+                | Topic::VizComPath => 1,
                 Topic::Events => events().len() + 1,
                 _ => TICKS,
             };
@@ -932,8 +936,8 @@ fn bad_input_is_refused_with_its_numbers() {
     rec.tick(&Sample::new(&model, 11).tick()).unwrap();
     let bytes = rec.finish().unwrap().into_inner();
     let all = by_topic(&bytes);
-    // Every channel but the scene's three, which this log was not given.
-    assert_eq!(all.len(), Topic::COUNT - 3, "every channel has a message");
+    // Every channel but the scene's four, which this log was not given.
+    assert_eq!(all.len(), Topic::COUNT - 4, "every channel has a message");
     assert_eq!(all[Topic::Tf.name()].len(), 2, "the ticks at 10 and 11 ms");
     let events: Vec<u64> = all[Topic::Events.name()].iter().map(|m| m.0).collect();
     assert_eq!(events, vec![DEFAULT_EPOCH_OFFSET_NS + 5_000_000]);
