@@ -91,7 +91,8 @@ def _sets(s: Overrides) -> list:
 class _Table:
     """Columns of f64 at a fixed rate: ``columns`` (names), ``data`` (rows × columns)."""
 
-    def __init__(self, columns: Sequence[str], data: bytes):
+    def __init__(self, columns: Sequence[str], data: bytes, summary: Dict[str, Any]):
+        self._summary = summary
         self.columns: Tuple[str, ...] = tuple(columns)
         self.data: np.ndarray = np.frombuffer(data, dtype="<f8").reshape(-1, len(self.columns))
         self._index = {c: i for i, c in enumerate(self.columns)}
@@ -111,6 +112,31 @@ class _Table:
         """Time, s."""
         return self.column("t")
 
+    @property
+    def q(self) -> np.ndarray:
+        """Joint angles, n × 12, rad (planned for a Plan, measured for a Run)."""
+        return self._joints("q_")
+
+    @property
+    def qd(self) -> np.ndarray:
+        """Joint speeds, n × 12, rad/s."""
+        return self._joints("qd_")
+
+    @property
+    def zmp(self) -> np.ndarray:
+        """ZMP (x, y), n × 2, m."""
+        return np.column_stack([self.column("zmp_x"), self.column("zmp_y")])
+
+    @property
+    def margin(self) -> np.ndarray:
+        """Stability margin, m."""
+        return self.column("margin")
+
+    @property
+    def summary(self) -> Dict[str, Any]:
+        """The plan's figures (Plan) or ``summary.json`` (Run), as a dict."""
+        return self._summary
+
     def frame(self):
         """The table as a pandas DataFrame (needs pandas), indexed by time."""
         import pandas as pd
@@ -126,29 +152,9 @@ class Plan(_Table):
     ``support``: 0 double, 1 left, 2 right; ``summary``: the plan's figures (margin, hip
     heights and the searched hip parameters)."""
 
-    def __init__(self, columns, data, summary: Dict[str, Any]):
-        super().__init__(columns, data)
-        self.summary: Dict[str, Any] = summary
-
-    @property
-    def q(self) -> np.ndarray:
-        return self._joints("q_")
-
-    @property
-    def qd(self) -> np.ndarray:
-        return self._joints("qd_")
-
     @property
     def hip(self) -> np.ndarray:
         return np.column_stack([self.column(c) for c in ("hip_x", "hip_y", "hip_z")])
-
-    @property
-    def zmp(self) -> np.ndarray:
-        return np.column_stack([self.column("zmp_x"), self.column("zmp_y")])
-
-    @property
-    def margin(self) -> np.ndarray:
-        return self.column("margin")
 
     @property
     def support(self) -> np.ndarray:
@@ -165,37 +171,17 @@ class Run(_Table):
     world axes); ``summary``: ``summary.json`` as a dict (outcome, margins, every joint's
     figures, ``sizing``, touchdowns and lift-offs)."""
 
-    def __init__(self, columns, data, summary: Dict[str, Any]):
-        super().__init__(columns, data)
-        self.summary: Dict[str, Any] = summary
-
-    @property
-    def q(self) -> np.ndarray:
-        return self._joints("q_")
-
     @property
     def q_planned(self) -> np.ndarray:
         return self._joints("q_planned_")
-
-    @property
-    def qd(self) -> np.ndarray:
-        return self._joints("qd_")
 
     @property
     def tau(self) -> np.ndarray:
         return self._joints("tau_")
 
     @property
-    def zmp(self) -> np.ndarray:
-        return np.column_stack([self.column("zmp_x"), self.column("zmp_y")])
-
-    @property
     def zmp_planned(self) -> np.ndarray:
         return np.column_stack([self.column("zmp_planned_x"), self.column("zmp_planned_y")])
-
-    @property
-    def margin(self) -> np.ndarray:
-        return self.column("margin")
 
     @property
     def margin_planned(self) -> np.ndarray:

@@ -69,9 +69,9 @@ pub struct TouchdownMeter {
     /// the previous step.
     prev: [Option<FootMotion>; 2],
     /// Per foot: the lift-off the previous step would be, if the foot still touched then.
-    last_contact: [Option<Liftoff>; 2],
+    last_contact: [Option<LastContact>; 2],
     /// Per foot: a lift-off waiting for its airborne time.
-    pending: [Option<Liftoff>; 2],
+    pending: [Option<LastContact>; 2],
     touchdowns: Vec<Touchdown>,
     liftoffs: Vec<Liftoff>,
 }
@@ -87,20 +87,21 @@ fn foot_angle(world_from_foot: &nalgebra::Isometry3<f64>) -> f64 {
 /// middle of that foot's sole points.
 fn sole_end(st: &SimState, side: Side, foot: usize, point: &Vector3<f64>) -> &'static str {
     let inv = st.world_from_link[foot].inverse();
-    let xs: Vec<f64> = st
+    let (lo, hi) = st
         .contacts
         .iter()
         .filter(|c| c.side == side)
         .map(|c| (inv * nalgebra::Point3::from(c.position)).x)
-        .collect();
-    let (lo, hi) = xs
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
             (a.min(x), b.max(x))
         });
     let x = (inv * nalgebra::Point3::from(*point)).x;
     if x < 0.5 * (lo + hi) { "heel" } else { "toe" }
 }
+
+/// What a lift-off records, kept every step without allocating: (t, last sole end, θ_a,
+/// planned θ_a).
+type LastContact = (f64, &'static str, f64, f64);
 
 impl TouchdownMeter {
     /// A meter for `model`'s two feet.
@@ -157,9 +158,15 @@ impl TouchdownMeter {
                 (Some(_), None) => {}
                 (None, Some(since)) => {
                     if st.t - since >= AIRBORNE_TIME - 1e-12
-                        && let Some(l) = self.pending[k].take()
+                        && let Some((t_s, end, angle, planned)) = self.pending[k].take()
                     {
-                        self.liftoffs.push(l);
+                        self.liftoffs.push(Liftoff {
+                            t_s,
+                            foot: side.to_string(),
+                            last_point: end.into(),
+                            foot_angle_rad: angle,
+                            planned_foot_angle_rad: planned,
+                        });
                     }
                 }
                 (None, None) => {
@@ -168,13 +175,8 @@ impl TouchdownMeter {
                 }
             }
             // The point that would touch last if the foot left now: the deepest of this step.
-            self.last_contact[k] = first.map(|c| Liftoff {
-                t_s: st.t,
-                foot: side.to_string(),
-                last_point: sole_end(st, side, f, &c.position).into(),
-                foot_angle_rad: angle,
-                planned_foot_angle_rad: planned,
-            });
+            self.last_contact[k] =
+                first.map(|c| (st.t, sole_end(st, side, f, &c.position), angle, planned));
             let com = st.world_from_link[f] * nalgebra::Point3::from(self.com_local[k]);
             self.prev[k] = Some((
                 com.coords,
