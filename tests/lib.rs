@@ -154,3 +154,33 @@ pub fn read_events(bytes: &[u8]) -> Vec<(u64, String, String)> {
     }
     out
 }
+
+/// One `sensor_msgs/msg/JointState` message of a gaitlab log: log time ns, then position,
+/// velocity and effort in the logged joint order.
+pub type LoggedJointState = (u64, [f64; 12], [f64; 12], [f64; 12]);
+
+/// The messages of the JointState channel `topic` (`/joint_states`, `/joint_states/planned`).
+pub fn read_joint_states(bytes: &[u8], topic: &str) -> Vec<LoggedJointState> {
+    let mut out = Vec::new();
+    for m in mcap::MessageStream::new(bytes).unwrap() {
+        let m = m.unwrap();
+        if m.channel.topic != topic {
+            continue;
+        }
+        let mut c = Cdr::new(&m.data);
+        c.header();
+        let names = c.u32();
+        for _ in 0..names {
+            c.string();
+        }
+        let mut arrays = [[0.0; 12]; 3];
+        for a in &mut arrays {
+            assert_eq!(c.u32(), 12, "{topic}: arrays of 12");
+            for x in a.iter_mut() {
+                *x = c.f64();
+            }
+        }
+        out.push((m.log_time, arrays[0], arrays[1], arrays[2]));
+    }
+    out
+}

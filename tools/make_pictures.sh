@@ -26,7 +26,7 @@ small.quantize(colors=256, method=Image.Quantize.MEDIANCUT).save(sys.argv[2], op
 PY
 # The stairs and the rough terrain in the middle of their walks: the ground, the planned
 # footholds and trunk path, the CoM, the contact forces and the ZMPs.
-for s in stairs_up:6 rough_terrain:5; do
+for s in stairs_up:6 rough_terrain:6; do
   name="${s%%:*}"; t="${s##*:}"
   "$bin" run "scenarios/$name.toml" --duration "$t" -o "$work/$name.mcap" --summary "$work/$name.json" >/dev/null
   bash tools/rerun_screenshot.sh "$work/$name.mcap" "$work/${name}_2x.png" --at-end

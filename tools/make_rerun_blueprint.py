@@ -90,6 +90,9 @@ def blueprint(collapse_panels: bool = False, at_end: bool = False) -> rrb.Bluepr
             "/viz/zmp": rr.Points3D.from_fields(colors=ZMP_COLORS, radii=ZMP_RADII),
             **{e: rr.Points3D.from_fields(colors=[rgb(c)], radii=[r])
                for e, (c, r) in SCENE.items()},
+            # The feet as edges only: the ZMPs and the forces under them stay in full colour.
+            **{f"/huang2001_biped/visual_geometries/{foot}/visual_0":
+               rr.Boxes3D.from_fields(fill_mode="majorwireframe") for foot in ("l_foot", "r_foot")},
         },
         # From the side, a little ahead and above: the whole 1.2 m robot and its first steps.
         eye_controls=rrb.EyeControls3D(
@@ -107,7 +110,7 @@ def blueprint(collapse_panels: bool = False, at_end: bool = False) -> rrb.Bluepr
     )
     joints = {e: joint_lines() for e in (
         "/joint_states/effort", "/joint_states/position", "/joint_states/velocity",
-        "/joint_states/planned/position")}
+        "/joint_states/planned/position", "/joint_states/planned/effort")}
     plots = rrb.Vertical(
         rrb.Tabs(
             rrb.TimeSeriesView(name="Joint torque (N·m)", origin="/joint_states/effort",
@@ -116,6 +119,8 @@ def blueprint(collapse_panels: bool = False, at_end: bool = False) -> rrb.Bluepr
                                overrides=joints),
             rrb.TimeSeriesView(name="Planned joint angle (rad)",
                                origin="/joint_states/planned/position", overrides=joints),
+            rrb.TimeSeriesView(name="Feed-forward torque (N·m)",
+                               origin="/joint_states/planned/effort", overrides=joints),
         ),
         rrb.TimeSeriesView(name="Joint speed (rad/s)", origin="/joint_states/velocity",
                            overrides=joints),

@@ -1,11 +1,12 @@
 #!/usr/bin/env bash
 # Screenshot of a gaitlab log in a real Rerun viewer, headless (Xvfb + software Vulkan).
 #
-# usage: bash tools/rerun_screenshot.sh LOG.mcap OUT.png [--at-end] [--size WxH]
+# usage: bash tools/rerun_screenshot.sh LOG.mcap OUT.png [--at-end] [--size WxH] [--plain]
 #
 # Converts the log with the gaitlab application id, opens it with the shipped blueprint (side
-# panels folded away; --at-end: at the end of the recording instead of its start) and writes
-# what the window shows. Fails (exit 1) if the viewer writes no picture or reports "No
+# panels folded away; --at-end: at the end of the recording instead of its start; --plain: no
+# blueprint, the viewer's own layout, as `rerun LOG.mcap` opens it) and writes what the window
+# shows. Fails (exit 1) if the viewer writes no picture or reports "No
 # transform path" (a 3-D view without its robot). Needs Debian's `xvfb` and
 # `mesa-vulkan-drivers` (apt-get install xvfb mesa-vulkan-drivers); the viewer comes from the
 # pinned venv target/mcap-venv (created on first use). About 10–20 s on 2 cores.
@@ -18,11 +19,13 @@ log="$1"
 out="$2"
 shift 2
 at_end=()
+plain=0
 size=1600x1000
 while [ "$#" -gt 0 ]; do
     case "$1" in
         --at-end) at_end=(--at-end) ;;
         --size) size="$2"; shift ;;
+        --plain) plain=1 ;;
         *) echo "rerun_screenshot: unknown option $1" >&2; exit 2 ;;
     esac
     shift
@@ -64,9 +67,12 @@ mkdir -p "$tmp/xdg"
 out_abs="$(cd "$(dirname "$out")" && pwd)/$(basename "$out")"
 rm -f "$out_abs"
 # Without --window-size the window asks for 40000 x 40000 px and wgpu fails.
+views=(log.rrd view.rbl)
+[ "$plain" = 1 ] && views=(log.rrd)
 (cd "$tmp" && XDG_RUNTIME_DIR="$tmp/xdg" DISPLAY=":$display" timeout 180 \
-    "$rerun" log.rrd view.rbl --window-size "$size" --screenshot-to "$out_abs") \
+    "$rerun" "${views[@]}" --window-size "$size" --screenshot-to "$out_abs") \
     >"$tmp/viewer.txt" 2>&1 || { cat "$tmp/viewer.txt" >&2; exit 1; }
+[ -n "${RERUN_SCREENSHOT_LOG:-}" ] && cp "$tmp/viewer.txt" "$RERUN_SCREENSHOT_LOG"
 if grep -q "No transform path" "$tmp/viewer.txt"; then
     grep "No transform path" "$tmp/viewer.txt" >&2
     echo "rerun_screenshot: the viewer could not place the robot" >&2

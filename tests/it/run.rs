@@ -164,7 +164,7 @@ fn same_inputs_same_bytes() {
 /// physics, planner, controller or log-format change), paste the printed values here and say
 /// why in the commit. (Floating point through the C library's sin / cos: a new toolchain or
 /// libm may change the last bits and so the digest; the determinism test above still holds.)
-const GOLDEN_MCAP_SHA256: &str = "b6c95b59c408407287641a446fd6eca5bd979fd81aec45e29c6cc486eadcbff9";
+const GOLDEN_MCAP_SHA256: &str = "cdcad6672081846aa4cd24aaf64ecfc69008dcfae410cc708b0a41a4295906e8";
 const GOLDEN_SUMMARY_SHA256: &str =
     "cebb4998a2a01c5189c5df9659319dd5afe6014d5487830569351cd93a1d67f8";
 
@@ -697,4 +697,48 @@ fn every_scenarios_phase_events_number_their_steps_in_order() {
         want.push(format!("step {}: double support", k - 1));
         assert_eq!(got, want, "{name}");
     }
+}
+
+/// `/joint_states/planned` carries the controller's feed-forward torque as its effort: while
+/// the robot stands in the first 0.2 s (the plan barely moves), the quasi-static torque of the
+/// planned posture is what the servos apply to hold it, joint by joint; an open-loop run sends
+/// none, and its planned effort is NaN.
+#[test]
+fn the_planned_effort_is_the_feed_forward_torque() {
+    let dir = out_dir("planned_effort");
+    run("", &dir, Some(0.2), None);
+    let bytes = std::fs::read(dir.join("run.mcap")).unwrap();
+    let planned = gaitlab_tests::read_joint_states(&bytes, "/joint_states/planned");
+    let measured = gaitlab_tests::read_joint_states(&bytes, "/joint_states");
+    assert_eq!(planned.len(), measured.len());
+    assert!(
+        planned[0].3.iter().all(|x| x.is_nan()),
+        "no command at t = 0"
+    );
+    let mut worst = (0.0f64, 0.0f64);
+    for (p, m) in planned.iter().zip(&measured).skip(50) {
+        assert_eq!(p.0, m.0);
+        for i in 0..12 {
+            assert!(p.3[i].is_finite());
+            worst.0 = worst.0.max((p.3[i] - m.3[i]).abs());
+            worst.1 = worst.1.max(m.3[i].abs());
+        }
+    }
+    eprintln!(
+        "standing: max |feed-forward − applied| {:.2} N m of max |applied| {:.2} N m",
+        worst.0, worst.1
+    );
+    assert!(worst.1 > 20.0 && worst.0 < 0.1 * worst.1, "{worst:?}");
+
+    let open = out_dir("planned_effort_open_loop");
+    run(
+        "[control]\nstabilizer = false\nfeedforward = false\n",
+        &open,
+        Some(0.05),
+        None,
+    );
+    let bytes = std::fs::read(open.join("run.mcap")).unwrap();
+    let planned = gaitlab_tests::read_joint_states(&bytes, "/joint_states/planned");
+    assert!(planned.len() > 10);
+    assert!(planned.iter().all(|p| p.3.iter().all(|x| x.is_nan())));
 }

@@ -365,7 +365,7 @@ impl<W: Write + Seek> Core<W> {
             stamp,
             tick.q_planned,
             tick.qd_planned,
-            None,
+            tick.tau_planned,
         );
         self.write(Topic::JointStatesPlanned, ns)?;
 
@@ -703,6 +703,7 @@ mod tests {
                 tau: &tau,
                 q_planned: &q_planned,
                 qd_planned: &qd_planned,
+                tau_planned: (k % 5 != 0).then_some(&tau),
                 zmp_measured: (k % 7 != 0).then_some(z_measured),
                 zmp_planned: z_planned,
                 foot_wrench_in_foot: [

@@ -22,6 +22,9 @@ pub struct LogTick<'a> {
     pub q_planned: &'a [f64; NUM_JOINTS],
     /// Planned joint speeds, rad/s.
     pub qd_planned: &'a [f64; NUM_JOINTS],
+    /// Feed-forward joint torques the controller sent with the planned targets, N·m (`None`:
+    /// it sent none, e.g. open loop; logged as NaN).
+    pub tau_planned: Option<&'a [f64; NUM_JOINTS]>,
     /// ZMP measured from the contact forces, world frame, m; `None` while no foot touches.
     pub zmp_measured: Option<Vector3<f64>>,
     /// ZMP of the plan, world frame, m.

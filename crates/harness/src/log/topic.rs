@@ -14,7 +14,8 @@ pub enum Topic {
     /// applied torque (N·m) of the 12 joints.
     JointStates,
     /// `/joint_states/planned`, `sensor_msgs/msg/JointState`: planned angle and speed; `effort`
-    /// is NaN (the plan has no torques; 12 entries like the other arrays, see `encode.rs`).
+    /// is the feed-forward torque the controller sends with them, NaN when it sends none (open
+    /// loop; 12 entries like the other arrays, see `encode.rs`).
     JointStatesPlanned,
     /// `/zmp/measured`, `geometry_msgs/msg/PointStamped` in `world`, m; absent while no foot
     /// touches the ground.

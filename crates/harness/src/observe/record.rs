@@ -4,7 +4,7 @@
 
 use std::path::Path;
 
-use model::{RobotModel, Side};
+use model::{NUM_JOINTS, RobotModel, Side};
 use planner::PatternSample;
 use sim::SimState;
 
@@ -67,7 +67,7 @@ impl LogWriter {
             path: path.display().to_string(),
             every_step,
         };
-        log.record(model, state, reference)?;
+        log.record(model, state, reference, None)?;
         Ok(log)
     }
 
@@ -87,11 +87,14 @@ impl LogWriter {
     }
 
     /// Hands one simulator state and the planned reference it tracks to the recorder.
+    /// Logs the state `st` beside the planned sample `reference` and the feed-forward torques
+    /// `tau_ff` the controller sent with it (`None`: none, or no command yet at t = 0).
     fn record(
         &mut self,
         model: &RobotModel,
         st: &SimState,
         reference: &PatternSample,
+        tau_ff: Option<&[f64; NUM_JOINTS]>,
     ) -> Result<(), HarnessError> {
         // The simulator gives foot wrenches in world axes; the log wants each foot's frame.
         let foot_wrench_in_foot = Side::BOTH.map(|side| {
@@ -111,6 +114,7 @@ impl LogWriter {
                 tau: &st.tau,
                 q_planned: &reference.q,
                 qd_planned: &reference.qd,
+                tau_planned: tau_ff,
                 zmp_measured: st.zmp,
                 zmp_planned: reference.zmp,
                 foot_wrench_in_foot,
@@ -171,14 +175,24 @@ impl Observer for LogWriter {
         // Every simulator step but the tick's last (that one is written with the tick).
         if self.every_step && !step.last_of_tick {
             self.write_events(events)?;
-            self.record(step.model, step.state, step.reference)?;
+            self.record(
+                step.model,
+                step.state,
+                step.reference,
+                step.command.tau_ff.as_ref(),
+            )?;
         }
         Ok(())
     }
 
     fn on_tick(&mut self, step: &Step<'_>, events: &mut Events) -> Result<(), HarnessError> {
         self.write_events(events)?;
-        self.record(step.model, step.state, step.reference)
+        self.record(
+            step.model,
+            step.state,
+            step.reference,
+            step.command.tau_ff.as_ref(),
+        )
     }
 }
 

@@ -125,6 +125,7 @@ impl Sample {
             tau: &self.tau,
             q_planned: &self.q_planned,
             qd_planned: &self.qd_planned,
+            tau_planned: None,
             zmp_measured: self.zmp_measured,
             zmp_planned: self.zmp_planned,
             foot_wrench_in_foot: self.wrench,
