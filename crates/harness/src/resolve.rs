@@ -1129,11 +1129,7 @@ fn resolve_sim(c: &Checker<'_>, model: &RobotModel) -> Result<sim::SimConfig, Ha
     )?;
     // Unset: the simulator's own default (`sim::Engine::default`), not the first word.
     if f.sim.engine.is_some() {
-        cfg.engine = c.word(
-            "sim.engine",
-            &f.sim.engine,
-            &[("tree", sim::Engine::Tree), ("rapier", sim::Engine::Rapier)],
-        )?;
+        cfg.engine = c.word("sim.engine", &f.sim.engine, &sim::Engine::NAMED)?;
     }
     let k = &f.contact;
     let d = cfg.contact;

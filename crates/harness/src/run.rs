@@ -623,11 +623,7 @@ fn summarize(
         scenario: r.name.clone(),
         scenario_sha256: sha256_hex(sc.text.as_bytes()),
         urdf_sha256: sha256_hex(model.urdf.as_bytes()),
-        sim_engine: match r.sim.engine {
-            sim::Engine::Tree => "tree",
-            sim::Engine::Rapier => "rapier",
-        }
-        .to_string(),
+        sim_engine: r.sim.engine.name().to_string(),
         fell: m.fall_time.is_some(),
         outcome: m.outcome.to_string(),
         allow_negative_margin: r.allow_negative_margin,

@@ -76,6 +76,20 @@ pub enum Engine {
     Tree,
 }
 
+impl Engine {
+    /// Every engine with its name (the scenario's word and the summary's `sim_engine`).
+    pub const NAMED: [(&'static str, Engine); 2] =
+        [("tree", Engine::Tree), ("rapier", Engine::Rapier)];
+
+    /// The engine's name in [`Engine::NAMED`].
+    pub fn name(self) -> &'static str {
+        Engine::NAMED
+            .iter()
+            .find(|(_, e)| *e == self)
+            .map_or("?", |(n, _)| n)
+    }
+}
+
 /// What the URDF effort limit does to the servo's torque.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum EffortLimit {

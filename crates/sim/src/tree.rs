@@ -34,7 +34,13 @@
 
 use nalgebra::{DMatrix, Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
 
+use crate::config::Engine;
+use crate::dynamics::Dynamics;
+use crate::error::SimError;
 use crate::mechanism::{JointSpec, Mechanism};
+
+/// Why the tree refuses a state ([`Dynamics::begin_step`], and at construction).
+const NOT_POSITIVE_DEFINITE: &str = "the joint-space mass matrix is not positive definite";
 
 /// How a body hangs from its parent, as the tree steps it.
 #[derive(Debug, Clone, Copy)]
@@ -134,6 +140,8 @@ pub(crate) struct Tree {
     /// Body Jacobians of the contact bodies, 6 × n (rows: mass-centre velocity, angular
     /// velocity); the columns outside `cols[b]` stay zero.
     jac: Vec<DMatrix<f64>>,
+    /// Scratch of [`Dynamics::inverse_inertia`] (6 · contact bodies · n).
+    wb_scratch: Vec<f64>,
     /// M̃ and then its factor U (M̃ = U·Uᵀ), stored by columns: `m[j·n + i]` = entry (i, j)
     /// for i an ancestor of j or i = j (M̃'s upper triangle and U's pattern); other entries
     /// are never read.
@@ -250,6 +258,10 @@ impl Tree {
             tw: vec![[0.0; 6]; n],
             contact_body: mech.bodies.iter().map(|b| !b.spheres.is_empty()).collect(),
             jac: vec![DMatrix::zeros(6, n); nb],
+            wb_scratch: vec![
+                0.0;
+                6 * mech.bodies.iter().filter(|b| !b.spheres.is_empty()).count() * n
+            ],
             m: vec![0.0; n * n],
             factored: false,
             alpha: vec![z3; nb],
@@ -262,9 +274,22 @@ impl Tree {
         t
     }
 
-    /// Generalised velocity dimension.
-    pub(crate) fn ndofs(&self) -> usize {
-        self.n
+    /// The tree of `mech` for a world stepping at `dt` ([`Tree::new`]), refused at once if its
+    /// mass matrix is not positive definite at the start.
+    pub(crate) fn for_world(
+        mech: &Mechanism,
+        dt: f64,
+        world_from_root: &Isometry3<f64>,
+        q0: &[f64],
+    ) -> Result<Tree, SimError> {
+        let mut t = Tree::new(mech, world_from_root, q0);
+        if !t.prepare(dt) {
+            return Err(SimError::Mechanism {
+                body: 0,
+                message: NOT_POSITIVE_DEFINITE.into(),
+            });
+        }
+        Ok(t)
     }
 
     /// Angle of revolute joint `k`, rad.
@@ -724,6 +749,118 @@ fn dot6(x: &[f64; 6], y: &[f64; 6]) -> f64 {
 /// x·y.
 fn dot(x: &[f64], y: &[f64]) -> f64 {
     x.iter().zip(y).map(|(a, b)| a * b).sum()
+}
+
+impl Dynamics for Tree {
+    fn engine(&self) -> Engine {
+        Engine::Tree
+    }
+
+    fn ndofs(&self) -> usize {
+        self.n
+    }
+
+    fn q(&self, k: usize) -> f64 {
+        Tree::q(self, k)
+    }
+
+    fn qd(&self, k: usize) -> f64 {
+        Tree::qd(self, k)
+    }
+
+    fn joint_axis(&self, k: usize) -> Vector3<f64> {
+        Tree::joint_axis(self, k)
+    }
+
+    fn body_pose(&self, b: usize) -> Isometry3<f64> {
+        *Tree::body_pose(self, b)
+    }
+
+    fn body_com(&self, b: usize) -> Vector3<f64> {
+        Tree::body_com(self, b)
+    }
+
+    fn body_velocity(&self, b: usize) -> (Vector3<f64>, Vector3<f64>) {
+        Tree::body_velocity(self, b)
+    }
+
+    fn velocity_at_point(&self, b: usize, p: &Vector3<f64>) -> Vector3<f64> {
+        Tree::velocity_at_point(self, b, p)
+    }
+
+    /// Only a lone free body is standalone here.
+    fn set_body_velocity(&mut self, b: usize, lin: &Vector3<f64>, ang: &Vector3<f64>) -> bool {
+        if b != 0 || self.links.len() != 1 || !self.free_root {
+            return false;
+        }
+        Tree::set_velocities(self, lin, ang, &[]);
+        true
+    }
+
+    /// The bodies' velocities follow at once.
+    fn set_velocities(&mut self, lin: &Vector3<f64>, ang: &Vector3<f64>, qd: &[f64]) -> bool {
+        if self.joint_body.is_empty() {
+            return false;
+        }
+        Tree::set_velocities(self, lin, ang, qd);
+        true
+    }
+
+    fn set_joint_spring(&mut self, k: usize, kp: f64, q_ref: f64, kd: f64) {
+        Tree::set_joint_spring(self, k, kp, q_ref, kd);
+    }
+
+    fn set_joint_armature(&mut self, k: usize, a: f64) {
+        self.set_armature(k, a);
+    }
+
+    /// Builds and factorises M̃ and the Jacobians at the start-of-step state ([`Tree::prepare`]).
+    fn begin_step(&mut self, dt: f64) -> Result<(), &'static str> {
+        if self.prepare(dt) {
+            Ok(())
+        } else {
+            Err(NOT_POSITIVE_DEFINITE)
+        }
+    }
+
+    /// From the step's factor of M̃ ([`Tree::inverse_inertia`]).
+    fn inverse_inertia(
+        &mut self,
+        bodies: &[usize],
+        wb: &mut nalgebra::DMatrixViewMut<'_, f64>,
+    ) -> bool {
+        if self.n == 0 {
+            return true;
+        }
+        let mut y = std::mem::take(&mut self.wb_scratch);
+        let ok = Tree::inverse_inertia(self, bodies, &mut y, wb);
+        self.wb_scratch = y;
+        ok
+    }
+
+    fn add_force_at_point(&mut self, b: usize, f: &Vector3<f64>, p: &Vector3<f64>) {
+        Tree::add_force_at_point(self, b, f, p);
+    }
+
+    fn add_joint_torques(&mut self, tau: &[f64]) {
+        for (k, &t) in tau.iter().enumerate() {
+            self.add_joint_torque(k, t);
+        }
+    }
+
+    fn advance(&mut self, dt: f64, gravity: &Vector3<f64>) {
+        Tree::advance(self, dt, gravity);
+    }
+
+    #[cfg(test)]
+    fn as_any(&self) -> &dyn std::any::Any {
+        self
+    }
+
+    #[cfg(test)]
+    fn as_any_mut(&mut self) -> &mut dyn std::any::Any {
+        self
+    }
 }
 
 #[cfg(test)]

@@ -1,42 +1,19 @@
-//! A [`Mechanism`] in rapier3d-f64: reduced-coordinate multibody joints, our own ground
-//! contact applied as external forces, exact joint torques.
-//!
-//! Rapier is configured as the project's measurements require (`shared/notes/rapier.md`):
-//! one solver iteration, no sleeping, the default multibody joint damping zeroed, no colliders
-//! at all (so rapier generates no contact response), user forces reset every step.
+//! A [`Mechanism`] standing on a [`Terrain`]: what every engine shares — the ground contact
+//! (App. C's law at every sole point, its damping solved semi-implicitly in contact space), the
+//! joint springs, the joint torques and the measurement — over the equations of motion of the
+//! chosen engine, reached only through [`Dynamics`] (`dynamics.rs`; the engines in `tree.rs`
+//! and `rapier.rs`).
 
 use model::Terrain;
-use nalgebra::{DMatrix, Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3};
-use rapier3d_f64::math::{Pose, Rotation, Vector};
-use rapier3d_f64::prelude::{
-    GenericJointBuilder, JointAxesMask, MassProperties, MultibodyIndex, PhysicsWorld,
-    RigidBodyBuilder, RigidBodyHandle,
-};
+use nalgebra::{DMatrix, Isometry3, Matrix3, Vector3};
 
 use crate::config::Engine;
 use crate::contact::{ContactParams, ContactPoint};
-use crate::convert::{mat_to_g, pose_to_g, pose_to_na, rot_to_g, to_g, to_na};
 use crate::dense::{lu_factor, lu_solve};
+use crate::dynamics::{self, Dynamics};
 use crate::error::SimError;
-use crate::mechanism::{JointSpec, Mechanism};
+use crate::mechanism::Mechanism;
 use crate::sole::{Shape, sole_points};
-use crate::tree::Tree;
-
-/// Why the tree engine refuses a state ([`World::failure`], and at construction).
-const NOT_POSITIVE_DEFINITE: &str = "the joint-space mass matrix is not positive definite";
-
-/// A revolute joint as the world drives it.
-#[derive(Debug, Clone, Copy)]
-struct RevJoint {
-    /// Child body index.
-    body: usize,
-    /// Parent body index.
-    parent: usize,
-    /// Rotation of the joint frame in the parent body frame (its local X is the axis).
-    frame1_rot: Rotation,
-    /// Multibody link id of the child.
-    link: usize,
-}
 
 /// A contact point (a sole sphere or a layer point, [`crate::sole`]) as the world tests it.
 #[derive(Debug, Clone, Copy)]
@@ -80,11 +57,6 @@ struct Scratch {
     bodies: Vec<usize>,
     /// Body slot of each touching sphere.
     slot: Vec<usize>,
-    /// Body Jacobian rows (6 per body: mass-centre velocity, angular velocity) × generalised
-    /// velocities.
-    jac: DMatrix<f64>,
-    /// M⁻¹·J_bᵀ (rapier); the tree's scratch for U⁻¹·J_bᵀ ([`Tree::inverse_inertia`]).
-    minv_jt: DMatrix<f64>,
     /// Body-space inverse inertia J_b·M⁻¹·J_bᵀ.
     wb: DMatrix<f64>,
     /// Wb compact row-major.
@@ -111,42 +83,10 @@ struct Scratch {
     prev_damp: Vec<Option<Vector3<f64>>>,
 }
 
-/// The rapier side of a [`World`] ([`Engine::Rapier`]).
-struct RapierDyn {
-    pw: PhysicsWorld,
-    handles: Vec<RigidBodyHandle>,
-    /// Multibody link id of every body (None: standalone body).
-    link_ids: Vec<Option<usize>>,
-    mb: Option<MultibodyIndex>,
-    joints: Vec<RevJoint>,
-}
-
-impl RapierDyn {
-    /// The multibody holding revolute joint `k` and the joint's link id in it (`None` for a
-    /// mechanism without a multibody).
-    fn joint_multibody(
-        &mut self,
-        k: usize,
-    ) -> Option<(&mut rapier3d_f64::prelude::Multibody, usize)> {
-        let link_id = self.joints[k].link;
-        let m = self.pw.multibody_joints.get_multibody_mut(self.mb?)?;
-        Some((m, link_id))
-    }
-
-    fn multibody(&self) -> Option<&rapier3d_f64::prelude::Multibody> {
-        self.mb.map(|i| &self.pw.multibody_joints[i])
-    }
-}
-
-/// The equations of motion a [`World`] steps.
-enum Dynamics {
-    Rapier(Box<RapierDyn>),
-    Tree(Box<Tree>),
-}
-
 /// A simulated [`Mechanism`] standing on a [`Terrain`].
 pub struct World {
-    dynamics: Dynamics,
+    /// The engine's equations of motion.
+    dynamics: Box<dyn Dynamics>,
     nbodies: usize,
     njoints: usize,
     ndofs: usize,
@@ -156,7 +96,6 @@ pub struct World {
     masses: Vec<f64>,
     coms: Vec<Vector3<f64>>,
     inertias: Vec<Matrix3<f64>>,
-    fixed_root: bool,
     gravity: Vector3<f64>,
     terrain: Terrain,
     params: ContactParams,
@@ -165,8 +104,9 @@ pub struct World {
     steps: u64,
     implicit_solves: u64,
     newton_iterations: u64,
-    /// Why the last step could not be taken (the tree engine's mass matrix not positive
-    /// definite, as from a non-finite state); the state is then the one before that step.
+    /// Why the last step could not be taken (the engine's [`Dynamics::begin_step`] refused,
+    /// e.g. the tree engine's mass matrix not positive definite, as from a non-finite state);
+    /// the state is then the one before that step.
     failure: Option<&'static str>,
     scratch: Scratch,
 }
@@ -188,19 +128,6 @@ impl std::fmt::Debug for World {
 /// `iso` applied to the point `p`.
 fn point(iso: &Isometry3<f64>, p: &Vector3<f64>) -> Vector3<f64> {
     iso.transform_point(&nalgebra::Point3::from(*p)).coords
-}
-
-/// `parent_from_child` of a revolute joint at angle `q`.
-fn revolute_transform(
-    parent_from_joint: &Isometry3<f64>,
-    axis: &nalgebra::Unit<Vector3<f64>>,
-    q: f64,
-) -> Isometry3<f64> {
-    parent_from_joint
-        * Isometry3::from_parts(
-            Translation3::identity(),
-            UnitQuaternion::from_axis_angle(axis, q),
-        )
 }
 
 impl World {
@@ -257,18 +184,8 @@ impl World {
             });
         }
         let n = mech.bodies.len();
-        let fixed_root = matches!(mech.bodies[0].joint, JointSpec::Root { fixed: true });
-        let (dynamics, ndofs) = match engine {
-            Engine::Rapier => {
-                let (r, nd) = build_rapier(mech, dt, gravity, world_from_root, q0)?;
-                (Dynamics::Rapier(Box::new(r)), nd)
-            }
-            Engine::Tree => {
-                let t = Tree::new(mech, world_from_root, q0);
-                let nd = t.ndofs();
-                (Dynamics::Tree(Box::new(t)), nd)
-            }
-        };
+        let dynamics = dynamics::build(engine, mech, dt, gravity, world_from_root, q0)?;
+        let ndofs = dynamics.ndofs();
         let mut spheres = Vec::new();
         let mut contacts = Vec::new();
         for (b, spec) in mech.bodies.iter().enumerate() {
@@ -300,8 +217,6 @@ impl World {
             pre: vec![Pre::default(); ns],
             bodies: Vec::with_capacity(nbs),
             slot: vec![0; ns],
-            jac: DMatrix::zeros(6 * nbs, ndofs),
-            minv_jt: DMatrix::zeros(ndofs, 6 * nbs),
             wb: DMatrix::zeros(6 * nbs, 6 * nbs),
             wbc: vec![0.0; 36 * nbs * nbs],
             s: vec![0.0; 36 * nbs * nbs],
@@ -327,7 +242,6 @@ impl World {
             masses: mech.bodies.iter().map(|b| b.mass).collect(),
             coms: mech.bodies.iter().map(|b| b.com).collect(),
             inertias: mech.bodies.iter().map(|b| b.inertia).collect(),
-            fixed_root,
             gravity: Vector3::new(0.0, 0.0, -gravity),
             terrain: terrain.clone(),
             params,
@@ -339,14 +253,6 @@ impl World {
             failure: None,
             scratch,
         };
-        if let Dynamics::Tree(t) = &mut world.dynamics
-            && !t.prepare(dt)
-        {
-            return Err(SimError::Mechanism {
-                body: 0,
-                message: NOT_POSITIVE_DEFINITE.into(),
-            });
-        }
         world.update_geometry();
         Ok(world)
     }
@@ -378,10 +284,7 @@ impl World {
 
     /// The engine that steps the equations of motion.
     pub fn engine(&self) -> Engine {
-        match self.dynamics {
-            Dynamics::Rapier(_) => Engine::Rapier,
-            Dynamics::Tree(_) => Engine::Tree,
-        }
+        self.dynamics.engine()
     }
 
     /// The contact parameters in use.
@@ -409,75 +312,55 @@ impl World {
 
     /// Angle of revolute joint `k`, rad (not wrapped).
     pub fn q(&self, k: usize) -> f64 {
-        match &self.dynamics {
-            Dynamics::Tree(t) => t.q(k),
-            Dynamics::Rapier(r) => {
-                let j = &r.joints[k];
-                r.multibody()
-                    .and_then(|m| m.link(j.link))
-                    .map_or(0.0, |l| l.joint().coords()[3])
-            }
-        }
+        self.dynamics.q(k)
     }
 
     /// Angular velocity of revolute joint `k`, rad/s.
     pub fn qd(&self, k: usize) -> f64 {
-        match &self.dynamics {
-            Dynamics::Tree(t) => t.qd(k),
-            Dynamics::Rapier(r) => {
-                let j = &r.joints[k];
-                r.multibody()
-                    .and_then(|m| m.link(j.link).map(|l| m.joint_velocity(l)[0]))
-                    .unwrap_or(0.0)
-            }
-        }
+        self.dynamics.qd(k)
     }
 
     /// World-frame axis of revolute joint `k`.
     pub fn joint_axis(&self, k: usize) -> Vector3<f64> {
-        match &self.dynamics {
-            Dynamics::Tree(t) => t.joint_axis(k),
-            Dynamics::Rapier(r) => {
-                let j = &r.joints[k];
-                let rp = *r.pw.bodies[r.handles[j.parent]].rotation();
-                to_na((rp * j.frame1_rot) * Vector::X)
-            }
-        }
+        self.dynamics.joint_axis(k)
     }
 
     /// `world_from_body` of body `b`.
     pub fn body_pose(&self, b: usize) -> Isometry3<f64> {
-        match &self.dynamics {
-            Dynamics::Tree(t) => *t.body_pose(b),
-            Dynamics::Rapier(r) => pose_to_na(r.pw.bodies[r.handles[b]].position()),
-        }
+        self.dynamics.body_pose(b)
     }
 
     /// World position of body `b`'s centre of mass, m.
     pub fn body_com(&self, b: usize) -> Vector3<f64> {
-        match &self.dynamics {
-            Dynamics::Tree(t) => t.body_com(b),
-            Dynamics::Rapier(_) => point(&self.body_pose(b), &self.coms[b]),
-        }
+        self.dynamics.body_com(b)
     }
 
     /// Linear velocity of body `b`'s centre of mass and its angular velocity, world frame.
     pub fn body_velocity(&self, b: usize) -> (Vector3<f64>, Vector3<f64>) {
-        match &self.dynamics {
-            Dynamics::Tree(t) => t.body_velocity(b),
-            Dynamics::Rapier(r) => {
-                let rb = &r.pw.bodies[r.handles[b]];
-                (to_na(rb.linvel()), to_na(rb.angvel()))
-            }
-        }
+        self.dynamics.body_velocity(b)
+    }
+
+    /// The engine, for its own tests.
+    #[cfg(test)]
+    pub(crate) fn engine_ref<E: 'static>(&self) -> &E {
+        self.dynamics
+            .as_any()
+            .downcast_ref()
+            .expect("the engine asked for")
+    }
+
+    /// The engine, for its own tests.
+    #[cfg(test)]
+    pub(crate) fn engine_mut<E: 'static>(&mut self) -> &mut E {
+        self.dynamics
+            .as_any_mut()
+            .downcast_mut()
+            .expect("the engine asked for")
     }
 
     /// Velocity of the world point `p` moving with body `b`.
     fn velocity_at_point(&self, b: usize, p: &Vector3<f64>) -> Vector3<f64> {
-        match &self.dynamics {
-            Dynamics::Tree(t) => t.velocity_at_point(b, p),
-            Dynamics::Rapier(r) => to_na(r.pw.bodies[r.handles[b]].velocity_at_point(to_g(p))),
-        }
+        self.dynamics.velocity_at_point(b, p)
     }
 
     /// Mass of body `b`, kg.
@@ -495,28 +378,7 @@ impl World {
     /// [`Mechanism::block`]): centre-of-mass linear and angular velocity, world frame.
     /// Bodies that belong to a multibody are left untouched (returns `false`).
     pub fn set_body_velocity(&mut self, b: usize, lin: &Vector3<f64>, ang: &Vector3<f64>) -> bool {
-        match &mut self.dynamics {
-            Dynamics::Tree(t) => {
-                if b != 0 || self.nbodies != 1 || self.fixed_root {
-                    return false;
-                }
-                t.set_velocities(lin, ang, &[]);
-                true
-            }
-            Dynamics::Rapier(r) => {
-                if r.link_ids[b].is_some() {
-                    return false;
-                }
-                match r.pw.bodies.get_mut(r.handles[b]) {
-                    Some(rb) => {
-                        rb.set_linvel(to_g(lin), true);
-                        rb.set_angvel(to_g(ang), true);
-                        true
-                    }
-                    None => false,
-                }
-            }
-        }
+        self.dynamics.set_body_velocity(b, lin, ang)
     }
 
     /// Sets the velocities of a multibody: the free root's mass-centre linear velocity and
@@ -526,44 +388,7 @@ impl World {
     /// [`World::step`] on rapier. Returns `false` (and changes nothing) without a multibody or
     /// if `qd` is not one rate per joint.
     pub fn set_velocities(&mut self, lin: &Vector3<f64>, ang: &Vector3<f64>, qd: &[f64]) -> bool {
-        if qd.len() != self.njoints {
-            return false;
-        }
-        let free_root = !self.fixed_root;
-        let r = match &mut self.dynamics {
-            Dynamics::Tree(t) => {
-                if self.njoints == 0 {
-                    return false;
-                }
-                t.set_velocities(lin, ang, qd);
-                return true;
-            }
-            Dynamics::Rapier(r) => r,
-        };
-        let Some(mbi) = r.mb else {
-            return false;
-        };
-        let Some(m) = r.pw.multibody_joints.get_multibody_mut(mbi) else {
-            return false;
-        };
-        let mut ids = Vec::with_capacity(qd.len());
-        for j in &r.joints {
-            match m.link(j.link) {
-                Some(l) => ids.push(l.assembly_id()),
-                None => return false,
-            }
-        }
-        let mut v = m.generalized_velocity_mut();
-        if free_root {
-            for r in 0..3 {
-                v[r] = lin[r];
-                v[3 + r] = ang[r];
-            }
-        }
-        for (&id, &rate) in ids.iter().zip(qd) {
-            v[id] = rate;
-        }
-        true
+        qd.len() == self.njoints && self.dynamics.set_velocities(lin, ang, qd)
     }
 
     /// Sets the implicit joint spring and damper on revolute joint `k`: generalised force
@@ -571,99 +396,38 @@ impl World {
     /// actually applied over a step is −kp·(q_{n+1} − q_ref) − kd·q̇_{n+1}). `kp = kd = 0`
     /// removes it. No effect on mechanisms without a multibody.
     pub fn set_joint_spring(&mut self, k: usize, kp: f64, q_ref: f64, kd: f64) {
-        let r = match &mut self.dynamics {
-            Dynamics::Tree(t) => {
-                t.set_joint_spring(k, kp, q_ref, kd);
-                return;
-            }
-            Dynamics::Rapier(r) => r,
-        };
-        let Some((m, link_id)) = r.joint_multibody(k) else {
-            return;
-        };
-        let Some(link) = m.link_mut(link_id) else {
-            return;
-        };
-        link.joint.set_spring(3, kp, q_ref);
-        let aid = link.assembly_id();
-        m.damping_mut()[aid] = kd;
+        self.dynamics.set_joint_spring(k, kp, q_ref, kd);
     }
 
     /// Sets the armature (reflected rotor inertia, kg m²) of revolute joint `k`: added to its
     /// diagonal entry of the mass matrix, as MuJoCo's `armature`. No effect on mechanisms
     /// without a multibody.
     pub fn set_joint_armature(&mut self, k: usize, a: f64) {
-        let r = match &mut self.dynamics {
-            Dynamics::Tree(t) => {
-                t.set_armature(k, a);
-                return;
-            }
-            Dynamics::Rapier(r) => r,
-        };
-        let Some((m, link_id)) = r.joint_multibody(k) else {
-            return;
-        };
-        let Some(aid) = m.link(link_id).map(|l| l.assembly_id()) else {
-            return;
-        };
-        m.armature_mut()[aid] = a;
+        self.dynamics.set_joint_armature(k, a);
     }
 
     /// Advances one step with joint torques `tau` (N·m, revolute-joint order): computes the
-    /// contact forces from the current state, applies them and the torques, steps rapier.
+    /// contact forces from the current state, applies them and the torques, and steps the
+    /// engine. If the engine refuses the step ([`World::failure`]), the state is unchanged.
     ///
     /// # Panics
     /// If `tau` is shorter than [`World::num_joints`].
     pub fn step(&mut self, tau: &[f64]) {
-        if let Dynamics::Tree(t) = &mut self.dynamics {
-            // M̃ and the Jacobians at the start-of-step state, for the contact solve and the
-            // step. A mass matrix that is not positive definite leaves the state unchanged.
-            if !t.prepare(self.dt) {
-                self.failure = Some(NOT_POSITIVE_DEFINITE);
-                return;
-            }
-        } else if let Dynamics::Rapier(r) = &mut self.dynamics {
-            for (_, rb) in r.pw.bodies.iter_mut() {
-                rb.reset_forces(false);
-                rb.reset_torques(false);
-            }
+        // The engine's start-of-step state (the tree's M̃ and Jacobians) serves the contact
+        // solve and the step.
+        if let Err(why) = self.dynamics.begin_step(self.dt) {
+            self.failure = Some(why);
+            return;
         }
         self.compute_contacts();
-        match &mut self.dynamics {
-            Dynamics::Tree(t) => {
-                for c in &self.contacts {
-                    if c.in_contact {
-                        t.add_force_at_point(c.body, &c.force, &c.position);
-                    }
-                }
-                for (k, &tk) in tau[..self.njoints].iter().enumerate() {
-                    t.add_joint_torque(k, tk);
-                }
-                t.advance(self.dt, &self.gravity);
-            }
-            Dynamics::Rapier(r) => {
-                for c in &self.contacts {
-                    if c.in_contact
-                        && let Some(rb) = r.pw.bodies.get_mut(r.handles[c.body])
-                    {
-                        rb.add_force_at_point(to_g(&c.force), to_g(&c.position), false);
-                    }
-                }
-                for (k, j) in r.joints.iter().enumerate() {
-                    let rp = *r.pw.bodies[r.handles[j.parent]].rotation();
-                    let a = (rp * j.frame1_rot) * Vector::X;
-                    if let Some(rb) = r.pw.bodies.get_mut(r.handles[j.body]) {
-                        rb.add_torque(a * tau[k], false);
-                    }
-                    if !(j.parent == 0 && self.fixed_root)
-                        && let Some(rb) = r.pw.bodies.get_mut(r.handles[j.parent])
-                    {
-                        rb.add_torque(-a * tau[k], false);
-                    }
-                }
-                r.pw.step();
+        for c in &self.contacts {
+            if c.in_contact {
+                self.dynamics
+                    .add_force_at_point(c.body, &c.force, &c.position);
             }
         }
+        self.dynamics.add_joint_torques(&tau[..self.njoints]);
+        self.dynamics.advance(self.dt, &self.gravity);
         self.t += self.dt;
         self.steps += 1;
     }
@@ -786,63 +550,10 @@ impl World {
         // Body-space inverse inertia Wb (6 rows per body: mass-centre velocity, angular
         // velocity): J_b·M⁻¹·J_bᵀ for multibody links, diag(I/m, I_w⁻¹) for standalone bodies.
         sc.wb.fill(0.0);
-        let nd = self.ndofs;
-        if nd > 0 {
-            // Wb = J_b·M̃⁻¹·J_bᵀ of the touching bodies.
-            match &self.dynamics {
-                Dynamics::Tree(t) => {
-                    let mut wb = sc.wb.view_mut((0, 0), (n6, n6));
-                    if !t.inverse_inertia(&sc.bodies, sc.minv_jt.as_mut_slice(), &mut wb) {
-                        return;
-                    }
-                }
-                Dynamics::Rapier(r) => {
-                    let Some(mbody) = r.multibody() else {
-                        return;
-                    };
-                    for (k, &body) in sc.bodies.iter().enumerate() {
-                        match r.link_ids[body] {
-                            Some(lid) => {
-                                let bj = mbody.body_jacobian(lid);
-                                if bj.ncols() != nd {
-                                    return;
-                                }
-                                sc.jac.view_mut((6 * k, 0), (6, nd)).copy_from(bj);
-                            }
-                            None => sc.jac.rows_mut(6 * k, 6).fill(0.0),
-                        }
-                    }
-                    let jac = sc.jac.rows(0, n6);
-                    let mut x = sc.minv_jt.columns_mut(0, n6);
-                    x.tr_copy_from(&jac);
-                    if !mbody.inv_augmented_mass().solve_mut(&mut x) {
-                        return;
-                    }
-                    let x = sc.minv_jt.columns(0, n6);
-                    let mut wb = sc.wb.view_mut((0, 0), (n6, n6));
-                    wb.gemm(1.0, &jac, &x, 0.0);
-                }
-            }
-        }
-        // Standalone rapier bodies (no multibody): diag(1/m, I_w⁻¹).
-        if let Dynamics::Rapier(r) = &self.dynamics {
-            for (k, &bi) in sc.bodies.iter().enumerate() {
-                if r.link_ids[bi].is_some() || self.masses[bi] <= 0.0 {
-                    continue;
-                }
-                let rot = pose_to_na(r.pw.bodies[r.handles[bi]].position())
-                    .rotation
-                    .to_rotation_matrix();
-                let iw = rot.matrix() * self.inertias[bi] * rot.matrix().transpose();
-                let Some(iinv) = iw.try_inverse() else {
-                    continue;
-                };
-                for r in 0..3 {
-                    sc.wb[(6 * k + r, 6 * k + r)] = 1.0 / self.masses[bi];
-                    for c in 0..3 {
-                        sc.wb[(6 * k + 3 + r, 6 * k + 3 + c)] = iinv[(r, c)];
-                    }
-                }
+        {
+            let mut wb = sc.wb.view_mut((0, 0), (n6, n6));
+            if !self.dynamics.inverse_inertia(&sc.bodies, &mut wb) {
+                return;
             }
         }
         // Compact row-major copy of Wb for the Newton loop.
@@ -932,164 +643,6 @@ impl World {
             }
         }
     }
-}
-
-/// The rapier multibody of `mech` ([`Engine::Rapier`]) and its generalised velocity dimension.
-fn build_rapier(
-    mech: &Mechanism,
-    dt: f64,
-    gravity: f64,
-    world_from_root: &Isometry3<f64>,
-    q0: &[f64],
-) -> Result<(RapierDyn, usize), SimError> {
-    let fixed_root = matches!(mech.bodies[0].joint, JointSpec::Root { fixed: true });
-    let mut pw = PhysicsWorld::new();
-    pw.gravity = Vector::new(0.0, 0.0, -gravity);
-    pw.integration_parameters.dt = dt;
-    pw.integration_parameters.num_solver_iterations = 1;
-
-    // Body poses by forward kinematics.
-    let n = mech.bodies.len();
-    let mut poses = vec![Isometry3::identity(); n];
-    let mut qk = 0;
-    for (b, spec) in mech.bodies.iter().enumerate() {
-        poses[b] = match &spec.joint {
-            JointSpec::Root { .. } => *world_from_root,
-            JointSpec::Revolute {
-                parent,
-                parent_from_joint,
-                axis,
-            } => {
-                let q = q0[qk];
-                qk += 1;
-                poses[*parent] * revolute_transform(parent_from_joint, axis, q)
-            }
-            JointSpec::Fixed {
-                parent,
-                parent_from_joint,
-            } => poses[*parent] * parent_from_joint,
-        };
-    }
-    let mut handles = Vec::with_capacity(n);
-    for (b, spec) in mech.bodies.iter().enumerate() {
-        let builder = if b == 0 && fixed_root {
-            RigidBodyBuilder::fixed()
-        } else {
-            RigidBodyBuilder::dynamic()
-        };
-        let rb = builder
-            .pose(pose_to_g(&poses[b]))
-            .can_sleep(false)
-            .additional_mass_properties(MassProperties::with_inertia_matrix(
-                to_g(&spec.com),
-                spec.mass,
-                mat_to_g(&spec.inertia),
-            ))
-            .build();
-        handles.push(pw.bodies.insert(rb));
-    }
-    // Joints.
-    let mut joint_specs = Vec::new();
-    for (b, spec) in mech.bodies.iter().enumerate() {
-        let (parent, data) = match &spec.joint {
-            JointSpec::Root { .. } => continue,
-            JointSpec::Revolute {
-                parent,
-                parent_from_joint,
-                axis,
-            } => {
-                let q_axis =
-                    UnitQuaternion::rotation_between(&Vector3::x(), axis).unwrap_or_else(|| {
-                        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f64::consts::PI)
-                    });
-                let f1 = Isometry3::from_parts(
-                    parent_from_joint.translation,
-                    parent_from_joint.rotation * q_axis,
-                );
-                let f2 = Isometry3::from_parts(Translation3::identity(), q_axis);
-                joint_specs.push((b, *parent, rot_to_g(&f1.rotation)));
-                let data = GenericJointBuilder::new(JointAxesMask::LOCKED_REVOLUTE_AXES)
-                    .local_frame1(pose_to_g(&f1))
-                    .local_frame2(pose_to_g(&f2))
-                    .build();
-                (*parent, data)
-            }
-            JointSpec::Fixed {
-                parent,
-                parent_from_joint,
-            } => {
-                let data = GenericJointBuilder::new(JointAxesMask::LOCKED_FIXED_AXES)
-                    .local_frame1(pose_to_g(parent_from_joint))
-                    .local_frame2(Pose::IDENTITY)
-                    .build();
-                (*parent, data)
-            }
-        };
-        if pw
-            .multibody_joints
-            .insert(handles[parent], handles[b], data, true)
-            .is_none()
-        {
-            return Err(SimError::Mechanism {
-                body: b,
-                message: "rapier refused the joint".into(),
-            });
-        }
-    }
-    let mb = pw
-        .multibody_joints
-        .rigid_body_link(handles[0])
-        .map(|l| l.multibody);
-    let link_ids: Vec<Option<usize>> = handles
-        .iter()
-        .map(|h| pw.multibody_joints.rigid_body_link(*h).map(|l| l.id))
-        .collect();
-    let mut ndofs = 0;
-    let mut joints = Vec::with_capacity(joint_specs.len());
-    for (b, parent, frame1_rot) in joint_specs {
-        joints.push(RevJoint {
-            body: b,
-            parent,
-            frame1_rot,
-            link: link_ids[b].unwrap_or(usize::MAX),
-        });
-    }
-    if let Some(mbi) = mb {
-        let bodies = &pw.bodies;
-        let Some(m) = pw.multibody_joints.get_multibody_mut(mbi) else {
-            return Err(SimError::Mechanism {
-                body: 0,
-                message: "multibody missing after insertion".into(),
-            });
-        };
-        // Resolve the root type (free or fixed) and take the root pose.
-        m.forward_kinematics(bodies, true);
-        m.damping_mut().fill(0.0);
-        ndofs = m.ndofs();
-        let mut disp = vec![0.0; ndofs];
-        for (k, j) in joints.iter().enumerate() {
-            let Some(link) = m.link(j.link) else {
-                return Err(SimError::Mechanism {
-                    body: j.body,
-                    message: "joint not found in the multibody".into(),
-                });
-            };
-            disp[link.assembly_id()] = q0[k];
-        }
-        m.apply_displacements(&disp);
-        m.forward_kinematics(bodies, true);
-        m.update_rigid_bodies(&mut pw.bodies, true);
-    }
-    Ok((
-        RapierDyn {
-            pw,
-            handles,
-            link_ids,
-            mb,
-            joints,
-        },
-        ndofs,
-    ))
 }
 
 /// Read-only data of one semi-implicit solve.
@@ -1241,150 +794,4 @@ fn damping(params: &ContactParams, pre: &Pre, u: &Vector3<f64>) -> (Vector3<f64>
         fnorm * n - cb * (u - un * n),
         -slope * nn - cb * (Matrix3::identity() - nn),
     )
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use model::RobotModel;
-
-    /// The joint-space mass matrix M that rapier builds (and factorises) each step is the
-    /// kinetic-energy metric of the robot: ½·vᵀ·M·v equals Σ ½·m·|v_c|² + ½·ωᵀ·I_w·ω over the
-    /// links, with the link velocities from rapier's own velocity recursion (not from M or the
-    /// Jacobians), and M equals Σ Jᵀ·diag(m, I_w)·J assembled densely from the link Jacobians.
-    /// This pins the sparse mass-matrix assembly of `vendor/rapier3d-f64` (vendor/README.md).
-    #[test]
-    fn mass_matrix_is_the_kinetic_energy_metric() {
-        let model = RobotModel::default_biped();
-        let mech = Mechanism::from_model(&model, false);
-        let nq = mech.revolute_bodies().len();
-        let q0: Vec<f64> = (0..nq).map(|k| 0.4 * ((k as f64) * 1.7).sin()).collect();
-        // No gravity, far above the ground, a tiny step: M is the one of this configuration.
-        let dt = 1e-9;
-        let root = Isometry3::from_parts(
-            Translation3::new(0.1, -0.2, 3.0),
-            UnitQuaternion::from_euler_angles(0.3, -0.2, 0.5),
-        );
-        let mut w = World::new_with(
-            Engine::Rapier,
-            &mech,
-            &Terrain::flat(),
-            ContactParams::default(),
-            dt,
-            0.0,
-            &root,
-            &q0,
-        )
-        .unwrap();
-        let nd = w.ndofs();
-        let v: Vec<f64> = (0..nd)
-            .map(|k| 1.5 * ((k as f64) * 2.3 + 0.4).cos())
-            .collect();
-        {
-            let Dynamics::Rapier(r) = &mut w.dynamics else {
-                unreachable!()
-            };
-            let mbi = r.mb.unwrap();
-            r.pw.multibody_joints
-                .get_multibody_mut(mbi)
-                .unwrap()
-                .generalized_velocity_mut()
-                .copy_from_slice(&v);
-        }
-        w.step(&vec![0.0; nq]);
-
-        let Dynamics::Rapier(r) = &w.dynamics else {
-            unreachable!()
-        };
-        let mbody = r.multibody().unwrap();
-        // No kinematic dofs: the solver's dof order is the multibody's.
-        let m = mbody.augmented_mass().clone();
-        assert!(
-            mbody.inv_augmented_mass().is_cholesky(),
-            "M was factorised by LU"
-        );
-        assert_eq!(m.nrows(), nd);
-        let scale = m.amax();
-        assert!(
-            (&m - m.transpose()).amax() <= 1e-12 * scale,
-            "M is not symmetric"
-        );
-        assert!(m.clone().cholesky().is_some(), "M is not positive definite");
-
-        let vd = nalgebra::DVector::from_column_slice(&v);
-        let two_ke_m = vd.dot(&(&m * &vd));
-        let mut two_ke = 0.0;
-        let mut dense = DMatrix::<f64>::zeros(nd, nd);
-        for b in 0..w.num_bodies() {
-            let (vc, om) = w.body_velocity(b);
-            let mass = w.body_mass(b);
-            let iw = w.body_inertia_world(b);
-            two_ke += mass * vc.norm_squared() + om.dot(&(iw * om));
-            let j = mbody.body_jacobian(r.link_ids[b].unwrap());
-            let mut mb = DMatrix::<f64>::zeros(6, 6);
-            for r in 0..3 {
-                mb[(r, r)] = mass;
-                for c in 0..3 {
-                    mb[(3 + r, 3 + c)] = iw[(r, c)];
-                }
-            }
-            dense += j.transpose() * &mb * j;
-        }
-        let rel = (two_ke_m - two_ke).abs() / two_ke;
-        assert!(
-            rel < 1e-7,
-            "vᵀMv = {two_ke_m}, 2·KE = {two_ke}: relative {rel:e}"
-        );
-        let rel_m = (&m - &dense).amax() / scale;
-        assert!(
-            rel_m < 1e-7,
-            "M differs from Σ JᵀMJ by {rel_m:e} (relative)"
-        );
-    }
-
-    /// The vendored rapier factorises the symmetric positive definite augmented mass matrix by
-    /// Cholesky (vendor/README.md, item 7); its solves equal an LU solve of the same matrix to
-    /// 1e-12 relative, on the walking robot standing on the ground (contacts, damping, servo).
-    #[test]
-    fn cholesky_solves_of_the_mass_matrix_match_lu() {
-        let model = RobotModel::default_biped();
-        let mech = Mechanism::from_model(&model, false);
-        let nq = mech.revolute_bodies().len();
-        let q0: Vec<f64> = (0..nq).map(|k| 0.3 * ((k as f64) * 1.3).sin()).collect();
-        let root = Isometry3::translation(0.0, 0.0, 0.9);
-        let mut w = World::new_with(
-            Engine::Rapier,
-            &mech,
-            &Terrain::flat(),
-            ContactParams::default(),
-            5e-4,
-            crate::STANDARD_GRAVITY,
-            &root,
-            &q0,
-        )
-        .unwrap();
-        for k in 0..200 {
-            let tau: Vec<f64> = (0..nq).map(|i| 5.0 * ((i + k) as f64).sin()).collect();
-            w.step(&tau);
-        }
-        let Dynamics::Rapier(r) = &w.dynamics else {
-            unreachable!()
-        };
-        let mbody = r.multibody().unwrap();
-        let factor = mbody.inv_augmented_mass();
-        assert!(factor.is_cholesky());
-        let m = mbody.augmented_mass().clone();
-        let nd = m.nrows();
-        let b = DMatrix::<f64>::from_fn(nd, 7, |i, j| ((i * 7 + j) as f64 * 0.37).cos());
-        let mut x = b.clone();
-        assert!(factor.solve_mut(&mut x));
-        let x_lu = m.clone().lu().solve(&b).unwrap();
-        let rel = (&x - &x_lu).amax() / x_lu.amax();
-        println!(
-            "Cholesky vs LU solve of M (n = {nd}): largest difference {rel:.2e} of the largest entry"
-        );
-        assert!(rel <= 1e-12, "{rel}");
-        // And it solves M x = b.
-        assert!((&m * &x - &b).amax() <= 1e-9 * b.amax() * m.amax());
-    }
 }
