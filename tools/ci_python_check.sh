@@ -5,6 +5,8 @@
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 venv="$root/target/py-venv"
+# The package's build must reuse the test build's dependencies (else CI compiles them twice).
+bash "$root/tools/feature_diff.sh"
 [ -x "$venv/bin/python" ] || python3 -m venv "$venv"
 "$venv/bin/pip" install -q --disable-pip-version-check "$root/python[test]"
 cd "$root"
