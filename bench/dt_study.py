@@ -20,9 +20,10 @@ STUDIES = ["fig7_foot_clearance", "fig8_hip_height", "fig9_foot_angle"]
 # The reference: 0.125 ms, explicit servo. (0.1 ms agrees with it to 0.1 mm of ZMP rms error
 # and 1 % of knee torque on the default walk; 0.25 ms does not, see docs/performance.md.)
 REFERENCE = (0.000125, "explicit")
+# 1 ms is above the default sole's largest stable contact step (0.570 ms, docs/contact.md):
+# `gaitlab run` refuses it, so the study stops at 0.5 ms.
 CONFIGS = [(0.000125, "explicit"), (0.00025, "explicit"), (0.0005, "explicit"),
-           (0.001, "explicit"), (0.000125, "implicit"), (0.00025, "implicit"),
-           (0.0005, "implicit"), (0.001, "implicit")]
+           (0.000125, "implicit"), (0.00025, "implicit"), (0.0005, "implicit")]
 KNEES = ["l_knee", "r_knee"]
 
 

@@ -228,7 +228,7 @@ fn validate(g: &GaitParams) -> Result<(), PlanError> {
 
 /// Starts the planner's threads (rayon's global pool, one per CPU) now instead of at the first
 /// plan: on a machine where a new thread can wait milliseconds for a CPU (`docs/performance.md`,
-/// round four), a program that plans soon after it starts calls this first. Harmless if the
+/// *The machine*), a program that plans soon after it starts calls this first. Harmless if the
 /// pool is already running.
 pub fn warm_threads() {
     // An error means the pool exists already, or its threads cannot be started now; in the

@@ -1,7 +1,7 @@
 //! gaitlab's own rigid-body-tree dynamics: the reduced-coordinate equations of motion of a
 //! [`Mechanism`] (a free or welded root and revolute / fixed joints), written for trees like the
 //! 13-link biped and nothing more general, so that a step costs what the robot needs
-//! (`docs/simulator.md`, *Two engines*; `docs/performance.md`, *Round three*).
+//! (`docs/simulator.md`, *Two engines*; `docs/performance.md`).
 //!
 //! Coordinates: the root pose `world_from_root` and one angle per revolute joint. Generalised
 //! velocity `v` (the same convention as rapier's multibody, so both engines read the same):

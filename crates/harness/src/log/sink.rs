@@ -29,7 +29,7 @@ use super::tick::{LogEvent, LogTick};
 use super::topic::Topic;
 
 /// Ticks per batch: 32 ms of the default log, some 88 kB once encoded (32.4 MB over 11 800
-/// ticks, docs/performance.md round four); a copied tick is about 1.6 kB (712 bytes of fixed
+/// ticks, docs/performance.md); a copied tick is about 1.6 kB (712 bytes of fixed
 /// fields, clippy's size of `Item`, plus the shipped biped's 13 poses of 56 bytes and the
 /// polygons' points). Each hand-over may wake the sleeping writer, a system call of a few µs.
 const BATCH: usize = 32;
