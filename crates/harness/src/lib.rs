@@ -3,7 +3,7 @@
 
 mod bench;
 mod error;
-pub mod log;
+pub use gaitlab_log as log;
 mod model_report;
 mod observe;
 mod output;

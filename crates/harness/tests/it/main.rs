@@ -1,4 +1,3 @@
 //! Integration tests of the harness.
 
 mod control;
-mod log;

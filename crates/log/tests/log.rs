@@ -7,7 +7,7 @@ use std::io::{Cursor, Seek, SeekFrom, Write};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
 
-use harness::log::{
+use gaitlab_log::{
     DEFAULT_EPOCH_OFFSET_NS, LogCompression, LogError, LogEvent, LogTick, Recorder,
     RecorderOptions, SupportPhase, Topic,
 };

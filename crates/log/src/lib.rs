@@ -8,6 +8,7 @@
 //! open a log.
 
 mod cdr;
+mod core;
 mod encode;
 mod error;
 mod options;

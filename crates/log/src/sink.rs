@@ -23,8 +23,8 @@ use nalgebra::{Isometry3, Vector3};
 
 use mcap::records::Metadata;
 
+use super::core::Core;
 use super::error::LogError;
-use super::recorder::Core;
 use super::tick::{LogEvent, LogTick};
 use super::topic::Topic;
 
