@@ -49,7 +49,7 @@ fn scenario(kind: &str, value: &str, sets: &[String]) -> Result<LoadedScenario, 
             )));
         }
     };
-    sc.with_overrides(sets)
+    Ok(sc.with_overrides(sets)?)
 }
 
 fn to_bytes(rows: &[Vec<f64>]) -> Vec<u8> {

@@ -8,11 +8,11 @@ use proptest::prelude::*;
 fn err_of(text: &str) -> HarnessError {
     let sc = match LoadedScenario::from_str(text, "bad.toml") {
         Ok(sc) => sc,
-        Err(e) => return e,
+        Err(e) => return e.into(),
     };
     match harness::resolve(&sc) {
         Ok(_) => panic!("accepted: {text}"),
-        Err(e) => e,
+        Err(e) => e.into(),
     }
 }
 
@@ -131,7 +131,7 @@ fn bad_urdf_is_an_input_error() {
     .unwrap();
     std::fs::write(dir.join("s.toml"), "[robot]\nurdf = \"robot.urdf\"\n").unwrap();
     let sc = LoadedScenario::from_file(&dir.join("s.toml")).unwrap();
-    let e = harness::resolve(&sc).unwrap_err();
+    let e = HarnessError::from(harness::resolve(&sc).unwrap_err());
     assert_eq!(e.exit_code(), 2);
     assert!(
         e.to_string().contains("robot.urdf") && e.to_string().contains("l_knee"),
@@ -318,10 +318,10 @@ fn overrides_are_applied_and_checked_like_the_file() {
         ("gait.h_ao", "KEY=VALUE"),
         ("servo.kp.knee=1.0", "inline table"),
     ] {
-        let e = match base.with_overrides(&[set.to_string()]) {
+        let e = HarnessError::from(match base.with_overrides(&[set.to_string()]) {
             Err(e) => e,
             Ok(sc) => harness::resolve(&sc).expect_err(set),
-        };
+        });
         assert_eq!(e.exit_code(), 2);
         assert!(e.to_string().contains(needle), "{set}: {e}");
     }

@@ -101,7 +101,7 @@ fn the_time_step_is_checked_against_the_contact_on_both_engines() {
             let eng = format!("sim.engine=\"{engine}\"");
             let em = format!("contact.e_m={e_m}");
             let sc = default_with(&[&eng, &em]);
-            let e = harness::resolve(&sc).unwrap_err();
+            let e = HarnessError::from(harness::resolve(&sc).unwrap_err());
             let msg = e.to_string();
             assert_eq!(e.exit_code(), 2, "{msg}");
             for n in [
@@ -332,9 +332,10 @@ fn an_override_sets_one_key_and_messages_keep_the_users_lines() {
         .with_overrides(&["gait.ds=0.4\ntc = 0.8".to_string()])
         .unwrap_err();
     assert!(e.to_string().contains("line break"), "{e}");
-    let e = sc
-        .with_overrides(&["gait.ds=0.4\n[sim]\ndt = 0.001".to_string()])
-        .unwrap_err();
+    let e = HarnessError::from(
+        sc.with_overrides(&["gait.ds=0.4\n[sim]\ndt = 0.001".to_string()])
+            .unwrap_err(),
+    );
     assert_eq!(e.exit_code(), 2);
 
     let dotted =

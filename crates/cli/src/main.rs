@@ -228,7 +228,7 @@ fn jobs_arg(jobs: Option<i64>) -> Result<usize, HarnessError> {
 
 fn load(path: &Option<PathBuf>) -> Result<LoadedScenario, HarnessError> {
     match path {
-        Some(p) => LoadedScenario::from_file(p),
+        Some(p) => Ok(LoadedScenario::from_file(p)?),
         None => Ok(LoadedScenario::builtin_default()),
     }
 }

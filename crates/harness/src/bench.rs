@@ -7,9 +7,9 @@ use std::path::Path;
 use std::time::Instant;
 
 use crate::error::HarnessError;
-use crate::resolve::resolve;
 use crate::run::{RunOptions, plan, simulate};
-use crate::scenario::LoadedScenario;
+use scenario::LoadedScenario;
+use scenario::resolve;
 
 /// Time this thread has spent on a CPU, s (`/proc/thread-self/schedstat`, Linux; `None`
 /// elsewhere). Unlike the wall clock it leaves out the time the thread waited for a CPU, so
@@ -85,7 +85,7 @@ pub fn bench(scratch: &Path, repeats: usize, parts: &[BenchPart]) -> Result<Stri
 fn walk(
     out: &mut String,
     sc: &LoadedScenario,
-    r: &crate::resolve::Resolved,
+    r: &scenario::Resolved,
     pattern: &planner::WalkingPattern,
     scratch: &Path,
     repeats: usize,

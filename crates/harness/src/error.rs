@@ -46,6 +46,17 @@ pub enum HarnessError {
     },
 }
 
+impl From<scenario::ScenarioError> for HarnessError {
+    fn from(e: scenario::ScenarioError) -> Self {
+        match e {
+            scenario::ScenarioError::Input { message } => HarnessError::Input { message },
+            scenario::ScenarioError::Model(m) => HarnessError::Model(m),
+            // The enum is non-exhaustive: a future kind is bad input too.
+            other => HarnessError::input(other.to_string()),
+        }
+    }
+}
+
 impl From<model::ModelError> for HarnessError {
     fn from(e: model::ModelError) -> Self {
         HarnessError::Model(Box::new(e))
@@ -79,16 +90,5 @@ impl HarnessError {
             path: path.display().to_string(),
             message: e.to_string(),
         }
-    }
-}
-
-/// A number for a message: plain where it reads well (0.0005, 81.2), in scientific notation
-/// where it does not (1.000e9, 1.000e-300).
-pub fn num_text(v: f64) -> String {
-    let a = v.abs();
-    if v != 0.0 && a.is_finite() && !(1e-4..1e6).contains(&a) {
-        format!("{v:.3e}")
-    } else {
-        format!("{v}")
     }
 }

@@ -9,16 +9,14 @@ mod observe;
 mod output;
 mod plan_output;
 pub mod plot;
-mod resolve;
 mod run;
-mod scenario;
 mod summary;
 
 pub use bench::{BENCH_TABLE_HEADER, BenchPart, bench, median};
 pub use control::{
     ControlParams, ControlTerms, Controller, OpenLoop, ServoCommand, WalkController,
 };
-pub use error::{HarnessError, num_text};
+pub use error::HarnessError;
 pub use model_report::model_summary;
 pub use observe::{
     AIRBORNE_TIME, Liftoff, SAMPLE_COLUMNS, STORM_TIME, SeriesRow, SizingSamples, Touchdown,
@@ -26,11 +24,9 @@ pub use observe::{
 };
 pub use output::{OutputWriter, PendingFile, check_folder, check_target, write_atomic};
 pub use plan_output::{csv_header, pattern_csv, pattern_plots, plan_to_files};
-pub use resolve::{Resolved, resolve};
 pub use run::{RunOptions, RunOutcome, check_plan, check_work, plan, run, sha256_hex, simulate};
-pub use scenario::{LoadedScenario, ScenarioFile, read_text, toml_error};
+pub use scenario::{
+    DEFAULT_SCENARIO_TOML, LoadedScenario, Resolved, ScenarioError, ScenarioFile, num_text,
+    read_text, resolve, toml_error,
+};
 pub use summary::{JointStats, JointSummary, Summary};
-
-/// The built-in default scenario (the paper's Fig. 5), as commented TOML: the text of
-/// `scenarios/level_ground.toml`, which `gaitlab run` uses when given no scenario.
-pub const DEFAULT_SCENARIO_TOML: &str = include_str!("../../../scenarios/level_ground.toml");

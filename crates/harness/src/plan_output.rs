@@ -11,9 +11,9 @@ use planner::{Contact, PatternSample, WalkingPattern};
 use crate::error::HarnessError;
 use crate::output::write_atomic;
 use crate::plot::{Chart, Series};
-use crate::resolve::resolve;
 use crate::run::plan;
-use crate::scenario::LoadedScenario;
+use scenario::LoadedScenario;
+use scenario::resolve;
 
 /// The CSV header: `t, phase, hip_{x,y,z}, {l,r}_ankle_{x,y,z,theta_a}`, the 12 joint names,
 /// `zmp_x, zmp_y, margin`. Hip = the trunk's mass centre; θ_a in the paper's sign.

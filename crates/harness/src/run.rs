@@ -9,17 +9,18 @@ use planner::{Planner, WalkingPattern};
 use sha2::{Digest, Sha256};
 use sim::{Command, SimError, Simulation};
 
-use crate::error::{HarnessError, num_text};
+use crate::error::HarnessError;
 use crate::log::RecorderOptions;
 use crate::observe::{
     Events, FallWatch, LogWriter, Observer, PhaseEvents, Progress, SIZING_BYTES_PER_STEP,
     SaturationWatch, SeriesKeeper, SeriesRow, SizingMeter, Step, TouchdownMeter, ZmpMeter,
 };
 use crate::output::write_atomic;
-use crate::resolve::{Resolved, resolve};
-use crate::scenario::LoadedScenario;
 use crate::summary::{JointStats, Summary};
 use control::{Controller, OpenLoop, WalkController};
+use scenario::LoadedScenario;
+use scenario::num_text;
+use scenario::{Resolved, resolve};
 
 /// What to write and how to report progress.
 #[derive(Default)]

@@ -162,7 +162,7 @@ fn confirm_base(
 ) -> Result<LoadedScenario, HarnessError> {
     let mut sets = c.set.clone();
     sets.push(format!("sim.engine={engine:?}"));
-    base.with_overrides(&sets)
+    Ok(base.with_overrides(&sets)?)
 }
 
 /// One engine's confirmation of the reference and the optimum.
@@ -332,7 +332,7 @@ impl Problem {
             .zip(x)
             .map(|(v, val)| format!("{}={val:?}", v.key))
             .collect();
-        self.base.with_overrides(&sets)
+        Ok(self.base.with_overrides(&sets)?)
     }
 
     /// Evaluates one candidate (no outputs written).

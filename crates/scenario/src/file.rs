@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 use serde::Deserialize;
 use toml::Spanned;
 
-use crate::error::HarnessError;
+use crate::error::ScenarioError;
 
 /// A number with its place in the file.
 pub(crate) type Num = Option<Spanned<f64>>;
@@ -427,7 +427,7 @@ impl LoadedScenario {
     }
 
     /// Reads and parses a scenario file.
-    pub fn from_file(path: &Path) -> Result<LoadedScenario, HarnessError> {
+    pub fn from_file(path: &Path) -> Result<LoadedScenario, ScenarioError> {
         let text = read_text(path, "scenario")?;
         let mut s = Self::from_str(&text, &path.display().to_string())?;
         s.base_dir = path
@@ -441,7 +441,7 @@ impl LoadedScenario {
     }
 
     /// Parses scenario text; `source_name` appears in messages.
-    pub fn from_str(text: &str, source_name: &str) -> Result<LoadedScenario, HarnessError> {
+    pub fn from_str(text: &str, source_name: &str) -> Result<LoadedScenario, ScenarioError> {
         let n = text.lines().count().max(1);
         Self::parse_with(
             text.to_string(),
@@ -458,7 +458,7 @@ impl LoadedScenario {
         overrides: Vec<String>,
         origins: Vec<Option<usize>>,
         file_lines: Vec<usize>,
-    ) -> Result<LoadedScenario, HarnessError> {
+    ) -> Result<LoadedScenario, ScenarioError> {
         let file_name = source_name.clone();
         let mut sc = LoadedScenario {
             source_name,
@@ -470,7 +470,7 @@ impl LoadedScenario {
             origins,
             file_lines,
         };
-        sc.file = toml::from_str(&sc.text).map_err(|e| HarnessError::Input {
+        sc.file = toml::from_str(&sc.text).map_err(|e| ScenarioError::Input {
             message: sc.toml_message(&e),
         })?;
         Ok(sc)
@@ -523,7 +523,7 @@ impl LoadedScenario {
     /// a file; every message names the user's file and line, or the override that wrote the
     /// line. Keys nested in an inline table (`servo.kp.knee`) are refused: set the whole table
     /// (`servo.kp={ knee = 9000.0 }`).
-    pub fn with_overrides(&self, sets: &[String]) -> Result<LoadedScenario, HarnessError> {
+    pub fn with_overrides(&self, sets: &[String]) -> Result<LoadedScenario, ScenarioError> {
         if sets.is_empty() {
             return Ok(self.clone());
         }
@@ -535,7 +535,7 @@ impl LoadedScenario {
         let first = self.overrides.len();
         for (k, set) in sets.iter().enumerate() {
             let bad =
-                |why: &str| HarnessError::input(format!("--set {}: {why}", set.escape_debug()));
+                |why: &str| ScenarioError::input(format!("--set {}: {why}", set.escape_debug()));
             if set.contains(['\n', '\r']) {
                 return Err(bad(
                     "the value has a line break: an override sets one key to one value (give each key its own --set)",
@@ -711,21 +711,21 @@ fn set_key(lines: &mut Vec<String>, parts: &[&str], value: &str) -> (usize, bool
 
 /// A file's text, or an error naming the file (and, for bytes that are not UTF-8, the line
 /// and column of the first one).
-pub fn read_text(path: &Path, what: &str) -> Result<String, HarnessError> {
+pub fn read_text(path: &Path, what: &str) -> Result<String, ScenarioError> {
     let bytes = std::fs::read(path).map_err(|e| {
         let why = if path.is_dir() {
             "is a folder, not a file".to_string()
         } else {
             e.to_string()
         };
-        HarnessError::input(format!("{}: cannot read {what}: {why}", path.display()))
+        ScenarioError::input(format!("{}: cannot read {what}: {why}", path.display()))
     })?;
     String::from_utf8(bytes).map_err(|e| {
         let at = e.utf8_error().valid_up_to();
         let b = e.as_bytes();
         let line = b[..at].iter().filter(|&&c| c == b'\n').count() + 1;
         let col = at - b[..at].iter().rposition(|&c| c == b'\n').map_or(0, |p| p + 1) + 1;
-        HarnessError::input(format!(
+        ScenarioError::input(format!(
             "{}: line {line}, column {col}: byte 0x{:02X} is not UTF-8 text: save the {what} as UTF-8",
             path.display(),
             b[at]

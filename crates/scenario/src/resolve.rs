@@ -9,8 +9,8 @@ use planner::{
 };
 use toml::Spanned;
 
-use crate::error::{HarnessError, num_text};
-use crate::scenario::{LoadedScenario, Num};
+use crate::error::{ScenarioError, num_text};
+use crate::file::{LoadedScenario, Num};
 
 /// Everything a run needs, checked.
 #[derive(Debug, Clone)]
@@ -119,7 +119,7 @@ impl Checker<'_> {
         lo: Bound,
         hi: Bound,
         unit: &str,
-    ) -> Result<f64, HarnessError> {
+    ) -> Result<f64, ScenarioError> {
         let Some(s) = num else { return Ok(default) };
         let v = *s.get_ref();
         let ok_lo = match lo {
@@ -143,7 +143,7 @@ impl Checker<'_> {
             (Bound::Closed(x), false) => format!("{x}]"),
             (Bound::None, false) => "inf)".to_string(),
         };
-        Err(HarnessError::input(format!(
+        Err(ScenarioError::input(format!(
             "{}: {key} = {v} is out of range: allowed {}, {} {unit}",
             self.at(s.span()),
             range(lo, true),
@@ -158,11 +158,11 @@ impl Checker<'_> {
         default: usize,
         lo: i64,
         hi: i64,
-    ) -> Result<usize, HarnessError> {
+    ) -> Result<usize, ScenarioError> {
         let Some(s) = num else { return Ok(default) };
         let v = *s.get_ref();
         if v < lo || v > hi {
-            return Err(HarnessError::input(format!(
+            return Err(ScenarioError::input(format!(
                 "{}: {key} = {v} is out of range: allowed {lo} to {hi}",
                 self.at(s.span())
             )));
@@ -177,12 +177,12 @@ impl Checker<'_> {
         key: &str,
         s: &Option<Spanned<String>>,
         choices: &[(&str, T)],
-    ) -> Result<T, HarnessError> {
+    ) -> Result<T, ScenarioError> {
         let Some(s) = s else { return Ok(choices[0].1) };
         let v = s.get_ref().as_str();
         match choices.iter().find(|(w, _)| *w == v) {
             Some((_, value)) => Ok(*value),
-            None => Err(HarnessError::input(format!(
+            None => Err(ScenarioError::input(format!(
                 "{}: {key} = \"{v}\" is not allowed: one of {}",
                 self.at(s.span()),
                 choices
@@ -196,7 +196,7 @@ impl Checker<'_> {
 }
 
 /// Loads the robot, applies defaults and checks every range.
-pub fn resolve(sc: &LoadedScenario) -> Result<Resolved, HarnessError> {
+pub fn resolve(sc: &LoadedScenario) -> Result<Resolved, ScenarioError> {
     let c = Checker { sc };
     let f = &sc.file;
     let model = match &f.robot.urdf {
@@ -301,13 +301,13 @@ pub fn resolve(sc: &LoadedScenario) -> Result<Resolved, HarnessError> {
 
 /// `[actuators]`: each assigned name looked up in the shipped catalog plus the scenario's
 /// `actuators.catalog` file.
-fn resolve_actuators(c: &Checker<'_>) -> Result<[Option<actuator::Actuator>; 6], HarnessError> {
+fn resolve_actuators(c: &Checker<'_>) -> Result<[Option<actuator::Actuator>; 6], ScenarioError> {
     let a = &c.sc.file.actuators;
     let mut catalog = actuator::Catalog::builtin();
     if let Some(file) = &a.catalog {
         let path = c.sc.base_dir.join(file.get_ref());
         let text = std::fs::read_to_string(&path).map_err(|e| {
-            HarnessError::input(format!(
+            ScenarioError::input(format!(
                 "{}: actuators.catalog = \"{}\": cannot read {}: {e}",
                 c.at(file.span()),
                 file.get_ref(),
@@ -315,10 +315,10 @@ fn resolve_actuators(c: &Checker<'_>) -> Result<[Option<actuator::Actuator>; 6],
             ))
         })?;
         let extra = actuator::Catalog::parse(&text)
-            .map_err(|e| HarnessError::input(format!("{}: {e}", path.display())))?;
+            .map_err(|e| ScenarioError::input(format!("{}: {e}", path.display())))?;
         for x in extra.actuator {
             if catalog.get(&x.name).is_some() {
-                return Err(HarnessError::input(format!(
+                return Err(ScenarioError::input(format!(
                     "{}: actuator \"{}\" is already in the shipped catalog: give it another name",
                     path.display(),
                     x.name
@@ -333,7 +333,7 @@ fn resolve_actuators(c: &Checker<'_>) -> Result<[Option<actuator::Actuator>; 6],
         match catalog.get(name.get_ref()) {
             Some(x) => out[k] = Some(x.clone()),
             None => {
-                return Err(HarnessError::input(format!(
+                return Err(ScenarioError::input(format!(
                     "{}: actuators.{kind} = \"{}\": no such actuator; the catalog has: {}",
                     c.at(name.span()),
                     name.get_ref(),
@@ -346,7 +346,7 @@ fn resolve_actuators(c: &Checker<'_>) -> Result<[Option<actuator::Actuator>; 6],
 }
 
 /// `[limits]`.
-fn resolve_limits(c: &Checker<'_>) -> Result<Limits, HarnessError> {
+fn resolve_limits(c: &Checker<'_>) -> Result<Limits, ScenarioError> {
     let l = &c.sc.file.limits;
     let d = Limits::default();
     let key = |name: &str, num: &Num, default: f64, unit: &str| {
@@ -380,8 +380,8 @@ fn resolve_limits(c: &Checker<'_>) -> Result<Limits, HarnessError> {
 /// spheres. A key of the other sole is refused rather than ignored.
 fn resolve_sole(
     c: &Checker<'_>,
-    k: &crate::scenario::ContactSection,
-) -> Result<sim::Sole, HarnessError> {
+    k: &crate::file::ContactSection,
+) -> Result<sim::Sole, ScenarioError> {
     #[derive(Clone, Copy)]
     enum Kind {
         Layer,
@@ -419,7 +419,7 @@ fn resolve_sole(
         Kind::Spheres => (&layer_keys, "\"spheres\"", "contact.sole = \"layer\""),
     };
     if let Some((key, Some(span))) = other.iter().find(|(_, s)| s.is_some()) {
-        return Err(HarnessError::input(format!(
+        return Err(ScenarioError::input(format!(
             "{}: {key} does not apply to contact.sole = {this}: set {set} to use it (docs/contact.md)",
             c.at(span.clone())
         )));
@@ -460,7 +460,7 @@ fn resolve_sole(
         let n = c.int(key, num, grid[slot], 3, 51)?;
         if n % 2 == 0 {
             let span = num.as_ref().map(|s| s.span()).unwrap_or(0..0);
-            return Err(HarnessError::input(format!(
+            return Err(ScenarioError::input(format!(
                 "{}: {key} = {n} is not allowed: an odd number of points from 3 to 51 (Simpson's rule)",
                 c.at(span)
             )));
@@ -483,7 +483,7 @@ fn check_contact_step(
     c: &Checker<'_>,
     model: &RobotModel,
     cfg: &sim::SimConfig,
-) -> Result<Option<f64>, HarnessError> {
+) -> Result<Option<f64>, ScenarioError> {
     let Some(lim) = sim::contact_step_limit(model, &cfg.contact, cfg.gravity) else {
         return Ok(None);
     };
@@ -504,7 +504,7 @@ fn check_contact_step(
             format!("contact.k_f = {} N/m", num_text(k))
         }
     };
-    Err(HarnessError::input(format!(
+    Err(ScenarioError::input(format!(
         "{}: sim.dt = {} s is too large for the ground contact: with {law} the foot pressed flat on its {} sole points (the weight on it, {:.0} N each) has a normal stiffness of {:.3e} N/m and rings at {:.0} rad/s, a period of {:.3} ms, which a step must resolve in {} steps: set sim.dt <= {:.3e} s (or sim.check_contact_step = false to run it anyway; docs/contact.md)",
         c.at_num(&f.sim.dt),
         num_text(cfg.dt),
@@ -521,7 +521,7 @@ fn check_contact_step(
 fn resolve_control(
     c: &Checker<'_>,
     dt: f64,
-) -> Result<(control::ControlParams, f64), HarnessError> {
+) -> Result<(control::ControlParams, f64), ScenarioError> {
     let k = &c.sc.file.control;
     let d = control::ControlParams::default();
     let rate_hz = c.num(
@@ -614,7 +614,7 @@ fn resolve_control(
     Ok((p, rate_hz))
 }
 
-fn resolve_gait(c: &Checker<'_>, model: &RobotModel) -> Result<GaitParams, HarnessError> {
+fn resolve_gait(c: &Checker<'_>, model: &RobotModel) -> Result<GaitParams, ScenarioError> {
     let g = &c.sc.file.gait;
     let mut p = GaitParams::for_model(model);
     let reach = model.legs[0].reach().min(model.legs[1].reach());
@@ -679,7 +679,7 @@ fn resolve_swing_foot(
     c: &Checker<'_>,
     model: &RobotModel,
     p: &mut GaitParams,
-) -> Result<(), HarnessError> {
+) -> Result<(), ScenarioError> {
     let g = &c.sc.file.gait;
     let reach = model.legs[0].reach().min(model.legs[1].reach());
     p.q_b = c.num(
@@ -758,7 +758,7 @@ fn resolve_hip(
     c: &Checker<'_>,
     model: &RobotModel,
     p: &mut GaitParams,
-) -> Result<(), HarnessError> {
+) -> Result<(), ScenarioError> {
     let g = &c.sc.file.gait;
     let reach = model.legs[0].reach().min(model.legs[1].reach());
     let sole = model.soles[0];
@@ -802,7 +802,7 @@ fn resolve_hip(
 }
 
 /// The hip-motion search (eqs. 11–12): method and grid resolution.
-fn resolve_search(c: &Checker<'_>, p: &mut GaitParams) -> Result<(), HarnessError> {
+fn resolve_search(c: &Checker<'_>, p: &mut GaitParams) -> Result<(), ScenarioError> {
     let s = &c.sc.file.search;
     p.search.method = c.word(
         "search.method",
@@ -837,7 +837,7 @@ fn resolve_search(c: &Checker<'_>, p: &mut GaitParams) -> Result<(), HarnessErro
 
 /// `search.x_sd`, `x_ed`, `y_sd`, `y_ed` (and `y_ms` with the mid-knot family): hip parameters
 /// given instead of searched, inside the ranges of eq. (11) and its lateral analogue.
-fn resolve_fixed_hip(c: &Checker<'_>, p: &mut GaitParams) -> Result<(), HarnessError> {
+fn resolve_fixed_hip(c: &Checker<'_>, p: &mut GaitParams) -> Result<(), ScenarioError> {
     let s = &c.sc.file.search;
     let mid_knot = p.search.family == HipFamily::LateralMidKnot;
     let keys: [(&str, &Num, f64); 5] = [
@@ -853,7 +853,7 @@ fn resolve_fixed_hip(c: &Checker<'_>, p: &mut GaitParams) -> Result<(), HarnessE
         return Ok(());
     }
     if let (false, Some(y)) = (mid_knot, &s.y_ms) {
-        return Err(HarnessError::input(format!(
+        return Err(ScenarioError::input(format!(
             "{}: search.y_ms is a parameter of the mid-knot family: set search.family = \"lateral_mid_knot\" or remove it",
             c.at(y.span())
         )));
@@ -864,7 +864,7 @@ fn resolve_fixed_hip(c: &Checker<'_>, p: &mut GaitParams) -> Result<(), HarnessE
             .filter(|k| k.1.is_none())
             .map(|k| k.0)
             .collect();
-        return Err(HarnessError::input(format!(
+        return Err(ScenarioError::input(format!(
             "{}: fixed hip parameters need all of {} (the search is skipped only when every one is given); missing {}",
             c.sc.source_name,
             keys[..needed]
@@ -900,7 +900,7 @@ fn resolve_fixed_hip(c: &Checker<'_>, p: &mut GaitParams) -> Result<(), HarnessE
 /// Half the width of the ground the terrain builders lay down, m (y from −1 to 1).
 const HALF_WIDTH: f64 = 1.0;
 
-fn resolve_terrain(c: &Checker<'_>, gait: &GaitParams) -> Result<Terrain, HarnessError> {
+fn resolve_terrain(c: &Checker<'_>, gait: &GaitParams) -> Result<Terrain, ScenarioError> {
     #[derive(Clone, Copy)]
     enum Kind {
         Flat,
@@ -953,7 +953,7 @@ fn footholds(gait: &GaitParams, left: bool) -> Vec<f64> {
 /// elsewhere, so a swinging foot never passes over a wedge it does not step on. Each wedge
 /// rises from the floor at its low edge (it never dips below the floor, so leaving it is no
 /// step up) and is centred on the foothold's ankle x.
-fn slope_wedges(c: &Checker<'_>, gait: &GaitParams) -> Result<Vec<Patch>, HarnessError> {
+fn slope_wedges(c: &Checker<'_>, gait: &GaitParams) -> Result<Vec<Patch>, ScenarioError> {
     let t = &c.sc.file.terrain;
     let lim = Bound::Open(FRAC_PI_2 / 2.0);
     let neg = Bound::Open(-FRAC_PI_2 / 2.0);
@@ -993,7 +993,7 @@ fn slope_wedges(c: &Checker<'_>, gait: &GaitParams) -> Result<Vec<Patch>, Harnes
 }
 
 /// `terrain.kind = "stairs"`: `count` steps of `rise` every `tread` from `x_start`.
-fn stairs(c: &Checker<'_>, gait: &GaitParams) -> Result<Terrain, HarnessError> {
+fn stairs(c: &Checker<'_>, gait: &GaitParams) -> Result<Terrain, ScenarioError> {
     let t = &c.sc.file.terrain;
     let x_start = c.num(
         "terrain.x_start",
@@ -1026,11 +1026,7 @@ fn stairs(c: &Checker<'_>, gait: &GaitParams) -> Result<Terrain, HarnessError> {
 }
 
 /// One `[[terrain.patch]]` entry (index `i`).
-fn patch(
-    c: &Checker<'_>,
-    i: usize,
-    p: &crate::scenario::PatchSection,
-) -> Result<Patch, HarnessError> {
+fn patch(c: &Checker<'_>, i: usize, p: &crate::file::PatchSection) -> Result<Patch, ScenarioError> {
     let key = |k: &str| format!("terrain.patch[{i}].{k}");
     let x_min = c.num(
         &key("x_min"),
@@ -1099,7 +1095,7 @@ fn patch(
     })
 }
 
-fn resolve_sim(c: &Checker<'_>, model: &RobotModel) -> Result<sim::SimConfig, HarnessError> {
+fn resolve_sim(c: &Checker<'_>, model: &RobotModel) -> Result<sim::SimConfig, ScenarioError> {
     let f = &c.sc.file;
     let mut cfg = sim::SimConfig::default_for(model);
     cfg.dt = c.num(
