@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Regenerates the pictures of README.md and docs/ from the current build:
 #   docs/images/rerun_walk.png           the default walk at t = 6 s in Rerun (headless)
+#   docs/images/rerun_plain.png          the same without the blueprint (`rerun run.mcap`)
 #   docs/images/fig7_peak_torque_window.svg  the Fig. 7 study's windowed peak torques
 #   docs/images/zmp_top_view.svg, zmp_margin.svg  the default plan (gaitlab plan --plot)
 #
@@ -22,6 +23,15 @@ from PIL import Image
 im = Image.open(sys.argv[1]).convert("RGB")
 small = im.resize((im.width // 2, im.height // 2), Image.LANCZOS)
 # 256 colours keep the dark UI, the plots and the text readable at a third of the bytes.
+small.quantize(colors=256, method=Image.Quantize.MEDIANCUT).save(sys.argv[2], optimize=True)
+PY
+# The same walk opened as `rerun walk.mcap` opens it: no blueprint, the viewer's own layout.
+bash tools/rerun_screenshot.sh "$work/walk.mcap" "$work/walk_plain_2x.png" --at-end --plain
+"$root/target/mcap-venv/bin/python" - "$work/walk_plain_2x.png" docs/images/rerun_plain.png <<'PY'
+import sys
+from PIL import Image
+im = Image.open(sys.argv[1]).convert("RGB")
+small = im.resize((im.width // 2, im.height // 2), Image.LANCZOS)
 small.quantize(colors=256, method=Image.Quantize.MEDIANCUT).save(sys.argv[2], optimize=True)
 PY
 # The stairs and the rough terrain in the middle of their walks: the ground, the planned
