@@ -36,11 +36,15 @@ pub fn bench_studies(
     let mut total = 0.0;
     for ((name, _), sweep) in BUILTIN_STUDIES.iter().zip(sweeps) {
         let mut ts = Vec::new();
+        let dir = scratch.join(name);
         for _ in 0..repeats {
+            // Every repeat runs every case: a folder left by an earlier repeat, or by an earlier
+            // build, would be resumed (or refused) instead of timed.
+            clear_study_folder(&dir)?;
             let t0 = Instant::now();
             run_sweep(
                 &sweep,
-                &scratch.join(name),
+                &dir,
                 &SweepOptions {
                     stop: None,
                     jobs,
@@ -63,4 +67,43 @@ pub fn bench_studies(
         "| the three studies together | {repeats} | {total:.2} s wall |"
     );
     Ok(out)
+}
+
+/// Removes the study folder `dir` of an earlier timing (one with a `sweep.json`); a missing
+/// folder is fine, and anything else at `dir` is refused rather than removed.
+fn clear_study_folder(dir: &Path) -> Result<(), HarnessError> {
+    if !dir.exists() {
+        return Ok(());
+    }
+    if !dir.join("sweep.json").is_file() {
+        return Err(HarnessError::input(format!(
+            "{}: not a study folder of `gaitlab bench` (no sweep.json): choose another --scratch",
+            dir.display()
+        )));
+    }
+    std::fs::remove_dir_all(dir).map_err(|e| HarnessError::io(dir, e))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A timing starts from nothing: an earlier study folder is removed, anything else refused.
+    #[test]
+    fn only_a_study_folder_is_cleared() {
+        let root = std::env::temp_dir().join(format!("gaitlab-bench-clear-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&root);
+        assert!(
+            clear_study_folder(&root).is_ok(),
+            "a missing folder is fine"
+        );
+        std::fs::create_dir_all(root.join("cases")).unwrap();
+        std::fs::write(root.join("notes.txt"), "mine").unwrap();
+        let e = clear_study_folder(&root).unwrap_err();
+        assert!(e.to_string().contains("no sweep.json"), "{e}");
+        assert!(root.join("notes.txt").is_file(), "nothing removed");
+        std::fs::write(root.join("sweep.json"), "{}").unwrap();
+        clear_study_folder(&root).unwrap();
+        assert!(!root.exists());
+    }
 }
