@@ -482,6 +482,16 @@ fn a_sweep_refuses_a_case_folder_it_did_not_write_and_resumes_its_own() {
         .modified()
         .unwrap();
     assert_eq!(modified, again, "the complete case was not run again");
+    // A summary another build wrote (a field this build writes missing) is named as such.
+    let text = String::from_utf8(before).unwrap();
+    let mut json: serde_json::Value = serde_json::from_str(&text).unwrap();
+    json.as_object_mut().unwrap().remove("fell");
+    std::fs::write(out.join("cases/c0000/summary.json"), json.to_string()).unwrap();
+    let e = study::run_sweep(&sweep, &out, &opts).unwrap_err();
+    assert!(
+        e.to_string().contains("another gaitlab version") && e.to_string().contains("c0000"),
+        "{e}"
+    );
 }
 
 /// A study of more than `PLOT_CASES` cases gets the sizing tables and one torque–speed

@@ -291,7 +291,11 @@ pub(super) fn check_case(out: &Path, m: &ManifestIn, id: &str) -> Result<(), Har
         ))
     })?;
     let sm: Summary = serde_json::from_str(&text)
-        .map_err(|e| bad(format!("summary.json is not a run summary: {e}")))?;
+        .map_err(|e| {
+            bad(format!(
+                "summary.json is not a run summary of this build ({e}): it was written by another gaitlab version or edited; remove the case folder to run the case again"
+            ))
+        })?;
     if sm.scenario_sha256 != rec.scenario_sha256 {
         return Err(bad(
             "summary.json is of another scenario than case.toml: run the case again".into(),
