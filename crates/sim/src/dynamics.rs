@@ -15,7 +15,9 @@ use crate::mechanism::Mechanism;
 /// Poses and velocities are world-frame. One step is [`Dynamics::begin_step`], then any number
 /// of [`Dynamics::add_force_at_point`] and one [`Dynamics::add_joint_torques`], then
 /// [`Dynamics::advance`].
-pub(crate) trait Dynamics {
+/// An engine is `Any` (a `&dyn Dynamics` upcasts to `&dyn Any`), so that its own tests can reach
+/// it through the world.
+pub(crate) trait Dynamics: std::any::Any {
     /// Which engine this is.
     fn engine(&self) -> Engine;
     /// Generalised velocity dimension (6 + joints for a free root).
@@ -61,12 +63,6 @@ pub(crate) trait Dynamics {
     fn add_joint_torques(&mut self, tau: &[f64]);
     /// Integrates the step begun by [`Dynamics::begin_step`] under `gravity` (m/s², world).
     fn advance(&mut self, dt: f64, gravity: &Vector3<f64>);
-    /// The engine as `Any`, for the engine's own tests.
-    #[cfg(test)]
-    fn as_any(&self) -> &dyn std::any::Any;
-    /// The engine as `Any`, for the engine's own tests.
-    #[cfg(test)]
-    fn as_any_mut(&mut self) -> &mut dyn std::any::Any;
 }
 
 /// The engine `engine` for `mech` (validated, `q0` one angle per revolute joint) with the root

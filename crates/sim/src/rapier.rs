@@ -450,16 +450,6 @@ impl Dynamics for RapierDyn {
     fn advance(&mut self, _dt: f64, _gravity: &Vector3<f64>) {
         self.pw.step();
     }
-
-    #[cfg(test)]
-    fn as_any(&self) -> &dyn std::any::Any {
-        self
-    }
-
-    #[cfg(test)]
-    fn as_any_mut(&mut self) -> &mut dyn std::any::Any {
-        self
-    }
 }
 
 #[cfg(test)]

@@ -851,16 +851,6 @@ impl Dynamics for Tree {
     fn advance(&mut self, dt: f64, gravity: &Vector3<f64>) {
         Tree::advance(self, dt, gravity);
     }
-
-    #[cfg(test)]
-    fn as_any(&self) -> &dyn std::any::Any {
-        self
-    }
-
-    #[cfg(test)]
-    fn as_any_mut(&mut self) -> &mut dyn std::any::Any {
-        self
-    }
 }
 
 #[cfg(test)]

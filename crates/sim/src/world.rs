@@ -343,19 +343,15 @@ impl World {
     /// The engine, for its own tests.
     #[cfg(test)]
     pub(crate) fn engine_ref<E: 'static>(&self) -> &E {
-        self.dynamics
-            .as_any()
-            .downcast_ref()
-            .expect("the engine asked for")
+        let engine: &dyn std::any::Any = self.dynamics.as_ref();
+        engine.downcast_ref().expect("the engine asked for")
     }
 
     /// The engine, for its own tests.
     #[cfg(test)]
     pub(crate) fn engine_mut<E: 'static>(&mut self) -> &mut E {
-        self.dynamics
-            .as_any_mut()
-            .downcast_mut()
-            .expect("the engine asked for")
+        let engine: &mut dyn std::any::Any = self.dynamics.as_mut();
+        engine.downcast_mut().expect("the engine asked for")
     }
 
     /// Velocity of the world point `p` moving with body `b`.
