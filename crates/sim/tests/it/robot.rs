@@ -347,6 +347,12 @@ fn default_gains_respect_the_explicit_damping_bound() {
         let g = ServoGains::default_for(&model, dt);
         for i in 0..NUM_JOINTS {
             let inertia = joint_inertia(&model, i);
+            println!(
+                "dt {dt}: {} I = {inertia:.4} kg m^2, kp {:.1}, kd {:.2}",
+                model::JOINT_NAMES[i],
+                g.kp[i],
+                g.kd[i]
+            );
             assert!(
                 g.kd[i] < 2.0 * inertia / dt,
                 "joint {i}: kd {} I {inertia}",
