@@ -119,6 +119,28 @@ fn ranges_name_key_and_allowed_range() {
     );
 }
 
+/// The Kd bound 2 I / dt is the explicit servo's stability limit; the implicit servo (backward
+/// Euler) has none, so a Kd the explicit servo refuses is taken and applied with it.
+#[test]
+fn only_the_explicit_servo_bounds_kd() {
+    check(
+        "[servo]\nkd = { ankle_pitch = 300.0 }\n",
+        &["servo.kd.ankle_pitch", "2 I / dt"],
+    );
+    let sc = LoadedScenario::from_str(
+        "[sim]\nservo = \"implicit\"\n[servo]\nkd = { ankle_pitch = 300.0 }\n",
+        "ok.toml",
+    )
+    .unwrap();
+    let r = harness::resolve(&sc).unwrap();
+    assert_eq!(r.sim.gains.kd[4], 300.0);
+    assert_eq!(r.sim.gains.kd[10], 300.0);
+    check(
+        "[sim]\nservo = \"implicit\"\n[servo]\nkd = { ankle_pitch = 2e6 }\n",
+        &["servo.kd.ankle_pitch", "1000000"],
+    );
+}
+
 #[test]
 fn bad_urdf_is_an_input_error() {
     let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("bad-urdf");
