@@ -69,3 +69,52 @@ fn plan_csv_columns_are_unique_and_documented() {
     assert_eq!(rows.len(), 1 + (p.duration() * 100.0).floor() as usize + 1);
     assert!(rows[1..].iter().all(|r| r.split(',').count() == cols.len()));
 }
+
+/// The planner's quasi-static load split (`planner::WalkingPattern::quasi_static_shares`: the
+/// robot as one rigid body on equal springs at the touching sole spheres) against the contact
+/// forces the simulator computes with its own law (Hertz spheres, eq. 20) on the open-loop start
+/// of the default walk: both feet flat while the planned ZMP moves over the left foot, until the
+/// right heel starts to rise at 0.9 s (the plan counts it as touching until it is 1 mm up, at
+/// 0.959 s; the simulated heel unloads as it rises out of its 2 mm sinkage).
+#[test]
+fn the_planned_load_split_is_the_simulated_one_while_both_feet_are_flat() {
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("load-split");
+    std::fs::create_dir_all(&dir).unwrap();
+    let sc = harness::LoadedScenario::from_str(
+        "[control]\nstabilizer = false\n[sim]\nduration = 0.9\n",
+        "split.toml",
+    )
+    .unwrap();
+    let log = dir.join("run.mcap");
+    let opts = harness::RunOptions {
+        mcap: Some(log.clone()),
+        summary: Some(dir.join("summary.json")),
+        ..harness::RunOptions::default()
+    };
+    harness::run(&sc, &opts).unwrap();
+    let r = harness::resolve(&sc).unwrap();
+    let p = Planner::plan(&r.model, &r.gait, &r.terrain).unwrap();
+    let steps = gaitlab_tests::read_steps(
+        &std::fs::read(&log).unwrap(),
+        harness::log::DEFAULT_EPOCH_OFFSET_NS,
+    );
+    let mut worst = (0.0_f64, 0.0);
+    let mut right_at_end = (0.0, 0.0);
+    for s in steps.iter().filter(|s| s.t >= 0.1) {
+        let fz = [s.force[0].z, s.force[1].z];
+        let measured = fz[1] / (fz[0] + fz[1]);
+        let planned = p.quasi_static_shares(s.t).unwrap()[1];
+        if (measured - planned).abs() > worst.0 {
+            worst = ((measured - planned).abs(), s.t);
+        }
+        right_at_end = (planned, measured);
+    }
+    println!(
+        "right foot's share at 0.9 s: planned {:.3}, simulated {:.3}; largest difference {:.4} at {:.3} s",
+        right_at_end.0, right_at_end.1, worst.0, worst.1
+    );
+    // The ZMP moves the right foot's share from 0.5 to about a third.
+    assert!(right_at_end.1 < 0.36, "{right_at_end:?}");
+    assert!(worst.0 < 0.02, "{worst:?}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -221,7 +221,7 @@ pub fn plan_to_files(
     }
     let h = pattern.optimum();
     Ok(format!(
-        "{}: {} steps, {:.2} s; hip parameters x_sd {:.4} m, x_ed {:.4} m, y_sd {:.4} m, y_ed {:.4} m{}; minimum stability margin {:.4} m; peak swing height {:.4} m. Wrote {}{}.",
+        "{}: {} steps, {:.2} s; hip parameters x_sd {:.4} m, x_ed {:.4} m, y_sd {:.4} m, y_ed {:.4} m{}; minimum stability margin {:.4} m; peak swing height {:.4} m{}. Wrote {}{}.",
         r.name,
         pattern.steps(),
         pattern.duration(),
@@ -234,11 +234,33 @@ pub fn plan_to_files(
             .unwrap_or_default(),
         pattern.min_margin(),
         pattern.peak_swing_height(),
+        largest_liftoff(&pattern),
         csv.display(),
         plot_dir
             .map(|d| format!(" and plots in {}", d.display()))
             .unwrap_or_default()
     ))
+}
+
+/// "; largest load lifted at once …" for the plan line: the planned lift-off whose leaving
+/// spheres carry the largest share of the weight (`docs/planner.md`, *Unloading at lift-off*).
+fn largest_liftoff(pattern: &WalkingPattern) -> String {
+    pattern
+        .liftoff_loads()
+        .iter()
+        .filter_map(|l| l.share.map(|s| (s, l)))
+        .max_by(|a, b| a.0.total_cmp(&b.0))
+        .map(|(s, l)| {
+            let p = crate::PlannedLiftoff::from(l);
+            format!(
+                "; largest load lifted off at once {:.1} % of the weight ({} {} at {:.3} s)",
+                100.0 * s,
+                p.foot,
+                p.kind,
+                p.t_s
+            )
+        })
+        .unwrap_or_default()
 }
 
 #[cfg(test)]

@@ -648,6 +648,7 @@ fn summarize(
         peak_window_s: r.peak_window_s,
         touchdowns: m.observers.touchdowns.touchdowns().to_vec(),
         liftoffs: m.observers.touchdowns.liftoffs().to_vec(),
+        planned_liftoffs: pattern.liftoff_loads().iter().map(Into::into).collect(),
         overrides: sc.overrides.clone(),
         sizing: Some(m.observers.sizing.finish(
             r.peak_window_s,

@@ -172,6 +172,11 @@ pub struct Summary {
     /// end of the sole that left last and the foot's angle then.
     #[serde(default)]
     pub liftoffs: Vec<crate::Liftoff>,
+    /// Every lift-off of sole spheres the plan makes, with the share of the weight they still
+    /// carry just before on a compliant ground ([`planner::WalkingPattern::liftoff_loads`]):
+    /// what a robot that keeps the planned shape must shift at once (`docs/planner.md`).
+    #[serde(default)]
+    pub planned_liftoffs: Vec<PlannedLiftoff>,
     /// The `--set KEY=VALUE` overrides the run was given (`scenario_sha256` is of the text
     /// with them applied).
     #[serde(default)]
@@ -395,5 +400,41 @@ mod tests {
         );
         // The other joints saw no torque at all.
         assert_eq!(st.finish()["l_hip_yaw"].peak_torque_window_nm, 0.0);
+    }
+}
+
+/// One planned lift-off ([`planner::LiftoffLoad`]) as the summary records it.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct PlannedLiftoff {
+    /// Planned instant the spheres leave the ground, s.
+    pub t_s: f64,
+    /// `"left"` or `"right"`.
+    pub foot: String,
+    /// `"heel-off"` (flat to toe), `"toe-off"` (toe to air), `"lift-off"` (flat to air),
+    /// `"heel lift-off"` (heel to air) or `"partial"` (some spheres of a foot that keeps
+    /// touching, on uneven ground).
+    pub kind: String,
+    /// Share of the vertical ground reaction the leaving spheres carry just before, in the
+    /// quasi-static field of equal springs; null if the planned ZMP is then outside the
+    /// touching points.
+    pub load_share: Option<f64>,
+}
+
+impl From<&planner::LiftoffLoad> for PlannedLiftoff {
+    fn from(l: &planner::LiftoffLoad) -> Self {
+        use planner::Contact::{Air, Flat, Heel, Toe};
+        let kind = match (l.before, l.after) {
+            (Flat, Toe) => "heel-off",
+            (Toe, Air) => "toe-off",
+            (Flat, Air) => "lift-off",
+            (Heel, Air) => "heel lift-off",
+            _ => "partial",
+        };
+        PlannedLiftoff {
+            t_s: l.t,
+            foot: l.side.to_string(),
+            kind: kind.to_string(),
+            load_share: l.share,
+        }
     }
 }

@@ -302,7 +302,11 @@ impl<'m> Kin<'m> {
     }
 
     /// Bit mask of the touching sole spheres (bit 4 side + sphere) and the lowest points.
-    fn touching(&self, feet: &[FootState; 2], mut visit: impl FnMut(usize, [f64; 3])) -> u32 {
+    pub(crate) fn touching(
+        &self,
+        feet: &[FootState; 2],
+        mut visit: impl FnMut(usize, [f64; 3]),
+    ) -> u32 {
         let mut mask = 0;
         for side in Side::BOTH {
             mask |= self.foot_touching(side, &feet[side.index()], &mut visit);
@@ -316,7 +320,7 @@ impl<'m> Kin<'m> {
     }
 
     /// Each foot's contact state from the mask of its touching sole spheres.
-    fn classify(&self, mask: u32) -> [Contact; 2] {
+    pub(crate) fn classify(&self, mask: u32) -> [Contact; 2] {
         let contact = |side: Side| {
             let sp = &self.spheres[side.index()];
             let m = (mask >> (4 * side.index())) & 0xf;

@@ -16,6 +16,7 @@ mod pattern;
 mod phases;
 mod search;
 mod spline;
+mod unload;
 mod zmp;
 
 pub use error::PlanError;
@@ -31,4 +32,5 @@ pub use pattern::{
 };
 pub use phases::Phase;
 pub use spline::{End, Spline, SplineError, solve_cyclic, solve_tridiagonal};
+pub use unload::{LiftoffLoad, field_shares};
 pub use zmp::{GRAVITY, zmp_from_poses};

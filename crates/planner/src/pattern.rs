@@ -82,7 +82,7 @@ pub struct WalkingPattern {
     model: RobotModel,
     terrain: Terrain,
     timeline: Timeline,
-    feet: [FootTrajectory; 2],
+    pub(crate) feet: [FootTrajectory; 2],
     hip: HipTrajectory,
     optimum: HipParams,
     h_hmax: f64,
@@ -743,7 +743,7 @@ impl WalkingPattern {
         *out = self.sample_with(t, scratch, polygon);
     }
 
-    fn kin(&self) -> Kin<'_> {
+    pub(crate) fn kin(&self) -> Kin<'_> {
         Kin::with_spheres(
             &self.model,
             &self.terrain,

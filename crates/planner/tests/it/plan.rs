@@ -573,3 +573,53 @@ fn a_reused_sample_scratch_gives_the_samples_of_a_fresh_one() {
         assert_eq!(into(p, t), fresh(a, t), "original and clone, t = {t}");
     }
 }
+
+/// The quasi-static field of the default plan (`docs/planner.md`, *Unloading at lift-off*):
+/// standing on both feet it carries the planned ZMP, and the paper's pattern lifts heels and
+/// toes that still carry a large share of the weight.
+#[test]
+fn the_default_plan_lifts_loaded_heels_and_toes() {
+    let p = default_plan();
+    // Standing still at t = 0, mass centre 16.7 mm behind the ankles, feet side by side: each
+    // foot carries half.
+    let s = p.quasi_static_shares(0.0).unwrap();
+    assert!(
+        (s[0] - 0.5).abs() < 1e-3 && (s[1] - 0.5).abs() < 1e-3,
+        "{s:?}"
+    );
+    let lifts = p.liftoff_loads();
+    for l in &lifts {
+        println!(
+            "{:7.3} s {:?} {:?} -> {:?}: {:?}",
+            l.t, l.side, l.before, l.after, l.share
+        );
+    }
+    // Two lift-offs per step (heel-off, toe-off) of each of the 10 steps and the stop.
+    let heel_offs: Vec<_> = lifts
+        .iter()
+        .filter(|l| l.before == Contact::Flat && l.after == Contact::Toe)
+        .collect();
+    let toe_offs: Vec<_> = lifts
+        .iter()
+        .filter(|l| l.before == Contact::Toe && l.after == Contact::Air)
+        .collect();
+    assert!(heel_offs.len() >= 10 && toe_offs.len() >= 10, "{lifts:?}");
+    for l in &lifts {
+        let s = l
+            .share
+            .expect("the planned ZMP is inside the touching points");
+        assert!((0.0..=1.0).contains(&s), "{l:?}");
+    }
+    // The first heel-off lifts about 30 % of the weight, the steady ones about a quarter, the
+    // steady toe-offs about a sixth.
+    let share = |l: &&planner::LiftoffLoad| l.share.unwrap();
+    assert!(share(&heel_offs[0]) > 0.25, "{:?}", heel_offs[0]);
+    let steady = |v: &Vec<&planner::LiftoffLoad>| -> Vec<f64> {
+        v.iter()
+            .filter(|l| (2.5..8.0).contains(&l.t))
+            .map(|l| l.share.unwrap())
+            .collect()
+    };
+    assert!(steady(&heel_offs).iter().all(|&s| s > 0.2), "{heel_offs:?}");
+    assert!(steady(&toe_offs).iter().all(|&s| s > 0.1), "{toe_offs:?}");
+}
