@@ -13,3 +13,6 @@ bash tools/mcap_check_venv.sh "$out/run.mcap"
 # The shipped Foxglove / Lichtblick layouts: series enabled, panels titled, every message path
 # resolving to numbers in this log (same venv).
 target/mcap-venv/bin/python tools/check_layouts.py "$out/run.mcap"
+# The measured load at each lift-off (docs/control.md, *Open loop*): the 2 s log has the first
+# toe-off; the tool fails on a log in which it finds none.
+target/mcap-venv/bin/python tools/liftoff_loads.py "$out/run.mcap"

@@ -117,6 +117,8 @@ def main():
     print("|---|---|---|---|---|---|")
     for _, row in sorted(rows):
         print(row)
+    if not rows:
+        raise SystemExit(f"{a.log}: no lift-off found")
 
 
 if __name__ == "__main__":
