@@ -29,7 +29,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 def field_of(summary, path):
     v = summary
     for part in path.split("."):
-        v = v[part]
+        v = v[int(part)] if isinstance(v, list) else v[part]
     return v
 
 
