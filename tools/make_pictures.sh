@@ -3,7 +3,7 @@
 #   docs/images/rerun_walk.png           the default walk at t = 6 s in Rerun (headless)
 #   docs/images/rerun_plain.png          the same without the blueprint (`rerun run.mcap`)
 #   docs/images/fig7_peak_torque_window.svg  the Fig. 7 study's windowed peak torques
-#   docs/images/zmp_top_view.svg, zmp_margin.svg  the default plan (gaitlab plan --plot)
+#   docs/images/zmp_top_view.svg, zmp_margin.svg, load_split.svg  the default plan (gaitlab plan --plot)
 #
 # usage: bash tools/make_pictures.sh     (needs what tools/rerun_screenshot.sh needs)
 set -euo pipefail
@@ -51,5 +51,5 @@ done
 "$bin" sweep scenarios/sweeps/fig7_foot_clearance.toml -o "$work/fig7" >/dev/null
 cp "$work/fig7/peak_torque_window.svg" docs/images/fig7_peak_torque_window.svg
 "$bin" plan -o "$work/plan.csv" --plot "$work/plan" >/dev/null
-cp "$work/plan/zmp_top_view.svg" "$work/plan/zmp_margin.svg" docs/images/
+cp "$work/plan/zmp_top_view.svg" "$work/plan/zmp_margin.svg" "$work/plan/load_split.svg" docs/images/
 ls -l docs/images

@@ -804,7 +804,8 @@ case("ref/run_every_step", ["run", *D, "--every-step"], exit=0, group=G,
      post=[Mcap("run.mcap"), SummaryJson("summary.json")])
 case("ref/plan_default", ["plan"], exit=0, group=G, post=[PlanCsv("plan.csv")])
 case("ref/plan_plot", ["plan", "--plot", "plots"], exit=0, group=G,
-     post=[PlanCsv("plan.csv"), Exists("plots/zmp_top_view.svg"), Exists("plots/foot_angle.svg")])
+     post=[PlanCsv("plan.csv"), Exists("plots/zmp_top_view.svg"), Exists("plots/foot_angle.svg"),
+           Exists("plots/load_split.svg")])
 case("ref/plan_rate_100", ["plan", "--rate", "100"], exit=0, group=G, post=[PlanCsv("plan.csv")])
 case("ref/scenario_print_default", ["scenario", "--print-default"], exit=0, group=G,
      post=[StdoutHas("[gait]"), StdoutHas("[sim]")])

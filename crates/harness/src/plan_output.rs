@@ -119,6 +119,34 @@ pub fn pattern_plots(pattern: &WalkingPattern) -> Vec<(&'static str, String)> {
         series: vec![series("planned margin", &|s| s.margin * 1e3)],
         equal_axes: false,
     };
+    // The quasi-static split (docs/planner.md, *Unloading at lift-off*) and, at each planned
+    // lift-off, the share the leaving spheres carry just before.
+    let shares: Vec<(f64, [f64; 2])> = samples
+        .iter()
+        .filter_map(|s| pattern.quasi_static_shares(s.t).map(|w| (s.t, w)))
+        .collect();
+    let share_of = |k: usize| shares.iter().map(|(t, w)| (*t, 100.0 * w[k])).collect();
+    let lifts: Vec<(f64, f64)> = pattern
+        .liftoff_loads()
+        .iter()
+        .filter_map(|l| l.share.map(|s| (l.t, 100.0 * s)))
+        .collect();
+    let load = Chart {
+        title: "Planned load on each foot, quasi-static (rigid robot on its sole points)".into(),
+        x_label: "t (s)".into(),
+        y_label: "share of the weight (%)".into(),
+        series: vec![
+            Series::line("left foot", share_of(0)),
+            Series::line("right foot", share_of(1)),
+            Series {
+                label: "lifted off at once".into(),
+                points: lifts,
+                dots: true,
+                dashed: false,
+            },
+        ],
+        equal_axes: false,
+    };
     let ground = Chart {
         title: format!("Footprints and ZMP, top view, first {TOP_VIEW_STEPS} steps (Fig. 5e)"),
         x_label: "x (m)".into(),
@@ -133,6 +161,7 @@ pub fn pattern_plots(pattern: &WalkingPattern) -> Vec<(&'static str, String)> {
         ("zmp_x.svg", zmp.to_svg()),
         ("zmp_margin.svg", margin.to_svg()),
         ("zmp_top_view.svg", ground.to_svg()),
+        ("load_split.svg", load.to_svg()),
     ]
 }
 
@@ -291,5 +320,13 @@ mod tests {
         let plots = pattern_plots(&pattern);
         let margin = &plots.iter().find(|p| p.0 == "zmp_margin.svg").unwrap().1;
         assert!(margin.contains("d_zmp (mm)"));
+        // The load split: one dot per planned lift-off (two per step: heel-off and toe-off).
+        let load = &plots.iter().find(|p| p.0 == "load_split.svg").unwrap().1;
+        assert!(load.contains("share of the weight (%)") && load.contains("lifted off at once"));
+        assert_eq!(
+            load.matches("<circle").count(),
+            pattern.liftoff_loads().len(),
+            "one dot per lift-off"
+        );
     }
 }
