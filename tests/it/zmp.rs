@@ -103,7 +103,7 @@ fn the_planned_load_split_is_the_simulated_one_while_both_feet_are_flat() {
     for s in steps.iter().filter(|s| s.t >= 0.1) {
         let fz = [s.force[0].z, s.force[1].z];
         let measured = fz[1] / (fz[0] + fz[1]);
-        let planned = p.quasi_static_shares(s.t).unwrap()[1];
+        let planned = p.quasi_static_shares(&p.sample(s.t)).unwrap()[1];
         if (measured - planned).abs() > worst.0 {
             worst = ((measured - planned).abs(), s.t);
         }

@@ -123,7 +123,7 @@ pub fn pattern_plots(pattern: &WalkingPattern) -> Vec<(&'static str, String)> {
     // lift-off, the share the leaving spheres carry just before.
     let shares: Vec<(f64, [f64; 2])> = samples
         .iter()
-        .filter_map(|s| pattern.quasi_static_shares(s.t).map(|w| (s.t, w)))
+        .filter_map(|s| pattern.quasi_static_shares(s).map(|w| (s.t, w)))
         .collect();
     let share_of = |k: usize| shares.iter().map(|(t, w)| (*t, 100.0 * w[k])).collect();
     let lifts: Vec<(f64, f64)> = pattern

@@ -128,26 +128,25 @@ fn solve3(a: [[f64; 3]; 3], b: [f64; 3]) -> Option<[f64; 3]> {
 }
 
 impl WalkingPattern {
-    /// The touching spheres' lowest points at `t` (each with its foot) and the contact mask.
-    fn touching_points(&self, kin: &Kin<'_>, t: f64) -> (Vec<(usize, [f64; 2])>, u32) {
+    /// The touching spheres' lowest points at `t` (x, y) and the contact mask; the points
+    /// come in `Kin::touching`'s order, side by side and sphere by sphere, i.e. the order of
+    /// the mask's set bits.
+    fn touching_points(&self, kin: &Kin<'_>, t: f64) -> (Vec<[f64; 2]>, u32) {
         let feet = self.body(t).feet;
         let mut pts = Vec::new();
-        let mask = kin.touching(&feet, |side, p| pts.push((side, [p[0], p[1]])));
+        let mask = kin.touching(&feet, |_, p| pts.push([p[0], p[1]]));
         (pts, mask)
     }
 
-    /// Each foot's share (left, right) of the vertical ground reaction at `t` in the
-    /// quasi-static field of equal springs at the touching sole spheres (module doc), or `None`
-    /// when the planned ZMP is outside their hull.
-    pub fn quasi_static_shares(&self, t: f64) -> Option<[f64; 2]> {
-        let kin = self.kin();
-        let (pts, _) = self.touching_points(&kin, t);
-        let z = self.sample(t).zmp;
-        let xy: Vec<[f64; 2]> = pts.iter().map(|p| p.1).collect();
-        let f = field_shares(&xy, [z.x, z.y])?;
+    /// Each foot's share (left, right) of the vertical ground reaction at the planned sample
+    /// `s` in the quasi-static field of equal springs at the touching sole spheres (module
+    /// doc), or `None` when the planned ZMP is outside their hull.
+    pub fn quasi_static_shares(&self, s: &crate::PatternSample) -> Option<[f64; 2]> {
+        let (pts, mask) = self.touching_points(&self.kin(), s.t);
+        let f = field_shares(&pts, [s.zmp.x, s.zmp.y])?;
         let mut out = [0.0; 2];
-        for ((side, _), fi) in pts.iter().zip(f) {
-            out[*side] += fi;
+        for (bit, fi) in set_bits(mask).zip(f) {
+            out[bit as usize / 4] += fi;
         }
         Some(out)
     }
@@ -161,26 +160,22 @@ impl WalkingPattern {
         let mut out = Vec::new();
         for tc in changes {
             let (pts, before) = self.touching_points(&kin, tc - BEFORE);
-            let (_, after) = self.touching_points(&kin, tc + BEFORE);
+            let after = kin.touching(&self.body(tc + BEFORE).feet, |_, _| {});
             let leaving = before & !after;
             if leaving == 0 {
                 continue;
             }
+            let z = self.sample(tc - BEFORE).zmp;
+            let f = field_shares(&pts, [z.x, z.y]);
             for side in Side::BOTH {
-                let bits = 0xf << (4 * side.index());
-                if leaving & bits == 0 {
+                let bits = leaving & (0xf << (4 * side.index()));
+                if bits == 0 {
                     continue;
                 }
-                let z = self.sample(tc - BEFORE).zmp;
-                let xy: Vec<[f64; 2]> = pts.iter().map(|p| p.1).collect();
-                // The leaving points, in `touching`'s visiting order (side by side, sphere by
-                // sphere), are the set bits of `before` that `after` lacks.
-                let order: Vec<u32> = (0..8).filter(|k| before & (1 << k) != 0).collect();
-                let share = field_shares(&xy, [z.x, z.y]).map(|f| {
-                    order
-                        .iter()
+                let share = f.as_ref().map(|f| {
+                    set_bits(before)
                         .zip(f)
-                        .filter(|(k, _)| leaving & bits & (1 << **k) != 0)
+                        .filter(|(k, _)| bits & (1 << k) != 0)
                         .map(|(_, fi)| fi)
                         .sum()
                 });
@@ -196,6 +191,11 @@ impl WalkingPattern {
         }
         out
     }
+}
+
+/// The indices of the set bits of a contact mask (bit 4 side + sphere), lowest first.
+fn set_bits(mask: u32) -> impl Iterator<Item = u32> {
+    (0..32).filter(move |k| mask & (1 << k) != 0)
 }
 
 #[cfg(test)]

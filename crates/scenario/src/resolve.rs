@@ -1199,15 +1199,13 @@ fn resolve_sim(c: &Checker<'_>, model: &RobotModel) -> Result<sim::SimConfig, Sc
                 // The explicit servo is stable only for Kd < 2 I / dt (I: the distal inertia
                 // about the joint axis); the implicit servo has no such bound.
                 let inertia = sim::joint_inertia(model, k).min(sim::joint_inertia(model, k + 6));
-                let (hi, unit) = if key == "servo.kd" && cfg.servo == sim::ServoMode::Explicit {
-                    (
+                let (hi, unit) = match (key, cfg.servo) {
+                    ("servo.kd", sim::ServoMode::Explicit) => (
                         Bound::Open(2.0 * inertia / cfg.dt),
                         "N m s/rad (Kd < 2 I / dt for the explicit servo)",
-                    )
-                } else if key == "servo.kd" {
-                    (Bound::Closed(1e6), "N m s/rad")
-                } else {
-                    (Bound::Closed(1e6), "N m/rad")
+                    ),
+                    ("servo.kd", _) => (Bound::Closed(1e6), "N m s/rad"),
+                    _ => (Bound::Closed(1e6), "N m/rad"),
                 };
                 let v = c.num(
                     &format!("{key}.{name}"),

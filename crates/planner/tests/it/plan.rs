@@ -582,7 +582,7 @@ fn the_default_plan_lifts_loaded_heels_and_toes() {
     let p = default_plan();
     // Standing still at t = 0, mass centre 16.7 mm behind the ankles, feet side by side: each
     // foot carries half.
-    let s = p.quasi_static_shares(0.0).unwrap();
+    let s = p.quasi_static_shares(&p.sample(0.0)).unwrap();
     assert!(
         (s[0] - 0.5).abs() < 1e-3 && (s[1] - 0.5).abs() < 1e-3,
         "{s:?}"
