@@ -29,4 +29,4 @@ pub use scenario::{
     DEFAULT_SCENARIO_TOML, LoadedScenario, Resolved, ScenarioError, ScenarioFile, num_text,
     read_text, resolve, toml_error,
 };
-pub use summary::{JointStats, JointSummary, PlannedLiftoff, Summary};
+pub use summary::{JointStats, JointSummary, PlannedLiftoff, PlannedPivotDig, Summary};

@@ -250,7 +250,7 @@ pub fn plan_to_files(
     }
     let h = pattern.optimum();
     Ok(format!(
-        "{}: {} steps, {:.2} s; hip parameters x_sd {:.4} m, x_ed {:.4} m, y_sd {:.4} m, y_ed {:.4} m{}; minimum stability margin {:.4} m; peak swing height {:.4} m{}. Wrote {}{}.",
+        "{}: {} steps, {:.2} s; hip parameters x_sd {:.4} m, x_ed {:.4} m, y_sd {:.4} m, y_ed {:.4} m{}; minimum stability margin {:.4} m; peak swing height {:.4} m{}{}. Wrote {}{}.",
         r.name,
         pattern.steps(),
         pattern.duration(),
@@ -264,6 +264,7 @@ pub fn plan_to_files(
         pattern.min_margin(),
         pattern.peak_swing_height(),
         largest_liftoff(&pattern),
+        deepest_pivot_dig(&pattern),
         csv.display(),
         plot_dir
             .map(|d| format!(" and plots in {}", d.display()))
@@ -290,6 +291,22 @@ fn largest_liftoff(pattern: &WalkingPattern) -> String {
             )
         })
         .unwrap_or_default()
+}
+
+/// "; pivoting edge planned … below the ground …" for the plan line, when the plan presses a
+/// pivoting toe or heel into its foothold by more than 0.05 mm (`docs/planner.md`, *Pivot
+/// dig*).
+fn deepest_pivot_dig(pattern: &WalkingPattern) -> String {
+    match pattern.pivot_dig().map(crate::PlannedPivotDig::from) {
+        Some(d) if d.depth_m > 5e-5 => format!(
+            "; pivoting edge planned {:.2} mm into the ground ({} {} at {:.3} s)",
+            d.depth_m * 1e3,
+            d.foot,
+            d.edge,
+            d.t_s
+        ),
+        _ => String::new(),
+    }
 }
 
 #[cfg(test)]

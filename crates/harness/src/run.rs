@@ -649,6 +649,7 @@ fn summarize(
         touchdowns: m.observers.touchdowns.touchdowns().to_vec(),
         liftoffs: m.observers.touchdowns.liftoffs().to_vec(),
         planned_liftoffs: pattern.liftoff_loads().iter().map(Into::into).collect(),
+        planned_pivot_dig: pattern.pivot_dig().map(Into::into),
         overrides: sc.overrides.clone(),
         sizing: Some(m.observers.sizing.finish(
             r.peak_window_s,

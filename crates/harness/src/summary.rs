@@ -177,6 +177,11 @@ pub struct Summary {
     /// what a robot that keeps the planned shape must shift at once (`docs/planner.md`).
     #[serde(default)]
     pub planned_liftoffs: Vec<PlannedLiftoff>,
+    /// The deepest a pivoting toe or heel is planned below its foothold
+    /// ([`planner::WalkingPattern::pivot_dig`]; null without swings or in a summary written
+    /// before it existed).
+    #[serde(default)]
+    pub planned_pivot_dig: Option<PlannedPivotDig>,
     /// The `--set KEY=VALUE` overrides the run was given (`scenario_sha256` is of the text
     /// with them applied).
     #[serde(default)]
@@ -400,6 +405,31 @@ mod tests {
         );
         // The other joints saw no torque at all.
         assert_eq!(st.finish()["l_hip_yaw"].peak_torque_window_nm, 0.0);
+    }
+}
+
+/// The deepest planned pivot dig ([`planner::PivotDig`]) as the summary records it.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct PlannedPivotDig {
+    /// Planned instant, s.
+    pub t_s: f64,
+    /// `"left"` or `"right"`.
+    pub foot: String,
+    /// `"toe"` (pivoting from heel-off to toe-off) or `"heel"` (from heel strike to flat).
+    pub edge: String,
+    /// Depth of the edge's sphere centre below its resting place along the foothold normal,
+    /// m (negative: it stays above).
+    pub depth_m: f64,
+}
+
+impl From<planner::PivotDig> for PlannedPivotDig {
+    fn from(d: planner::PivotDig) -> Self {
+        PlannedPivotDig {
+            t_s: d.t,
+            foot: d.side.to_string(),
+            edge: if d.toe { "toe" } else { "heel" }.to_string(),
+            depth_m: d.depth,
+        }
     }
 }
 

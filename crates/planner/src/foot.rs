@@ -344,6 +344,49 @@ impl Swing {
         (toe, heel)
     }
 
+    /// Deepest the pivoting edge is planned below its foothold plane: the toe edge during
+    /// toe-off (heel-off to toe-off), the heel edge during heel strike (heel strike to flat).
+    /// Returns (depth m, time s, `true` for the toe), sampled at 1000 points per pivot; the
+    /// depth is the edge centre's distance below its resting place along the foothold's normal
+    /// (0 with [`PivotMode::FixedPivot`]; the paper's independent splines press the edge in).
+    pub(crate) fn pivot_dig(&self) -> (f64, f64, bool) {
+        let k = self.knots;
+        let n = 1000;
+        let mut best = (f64::NEG_INFINITY, k[0], true);
+        for (rest, lever, slope, t0, t1, toe) in [
+            (
+                self.toe0,
+                self.sole.toe(),
+                self.from.slope,
+                k[0],
+                k[1],
+                true,
+            ),
+            (
+                self.heel4,
+                self.sole.heel(),
+                self.to.slope,
+                k[3],
+                k[4],
+                false,
+            ),
+        ] {
+            // Unit normal of a foothold rising toward +x at `slope`.
+            let normal = [-slope.sin(), slope.cos()];
+            for i in 0..=n {
+                let t = t0 + (t1 - t0) * i as f64 / n as f64;
+                let st = self.eval(t);
+                let r = rot(st.theta[0], lever);
+                let edge = [st.x[0] + r[0], st.z[0] + r[1]];
+                let depth = normal[0] * (rest[0] - edge[0]) + normal[1] * (rest[1] - edge[1]);
+                if depth > best.0 {
+                    best = (depth, t, toe);
+                }
+            }
+        }
+        best
+    }
+
     /// Highest ankle height during the swing above the higher foothold ground, m (sampled).
     pub(crate) fn peak_height(&self) -> f64 {
         let k = self.knots;

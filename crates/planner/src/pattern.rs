@@ -76,6 +76,21 @@ pub struct PatternSample {
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Planner;
 
+/// The deepest point a pivoting sole edge is planned below its foothold
+/// ([`WalkingPattern::pivot_dig`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PivotDig {
+    /// Planned instant, s.
+    pub t: f64,
+    /// The foot.
+    pub side: Side,
+    /// `true`: the toe edge during toe-off; `false`: the heel edge during heel strike.
+    pub toe: bool,
+    /// Depth of the edge's centre below its resting place along the foothold normal, m
+    /// (negative: the edge stays above it).
+    pub depth: f64,
+}
+
 /// A planned walk. Sample it at any time or iterate it at a rate.
 #[derive(Debug, Clone)]
 pub struct WalkingPattern {
@@ -686,6 +701,29 @@ impl WalkingPattern {
             d = (d.0.max(a), d.1.max(b));
         }
         d
+    }
+
+    /// The deepest a pivoting edge of either foot is planned below its foothold
+    /// ([`PivotDig`]); `None` for a pattern without swings. The paper's splined pivot
+    /// (x_a, z_a and θ_a independent splines through eqs. 1–3) presses the toe in between
+    /// heel-off and toe-off and the heel between heel strike and flat; a robot that follows the
+    /// plan stiffly is pushed up by the ground there (`docs/planner.md`, *Pivot dig*).
+    pub fn pivot_dig(&self) -> Option<PivotDig> {
+        let mut best: Option<PivotDig> = None;
+        for side in Side::BOTH {
+            for s in &self.feet[side.index()].swings {
+                let (depth, t, toe) = s.pivot_dig();
+                if best.as_ref().is_none_or(|b| depth > b.depth) {
+                    best = Some(PivotDig {
+                        t,
+                        side,
+                        toe,
+                        depth,
+                    });
+                }
+            }
+        }
+        best
     }
 
     /// Knot times and values (x, z, θ_a; θ_a NaN at the apex) of every swing of a foot

@@ -111,3 +111,79 @@ fn feet_lie_flat_on_every_slope() {
         p.peak_swing_height()
     );
 }
+
+/// Deepest any sole sphere of a foot the plan keeps on the ground (flat, on its toe or on its
+/// heel) lies below the surface under its centre, as the simulator measures a penetration
+/// (`docs/contact.md`: r − (c_z − z_s)·n_z), scanned at 2 kHz; with the instant.
+fn deepest_supported_sphere(
+    p: &planner::WalkingPattern,
+    model: &RobotModel,
+    terrain: &Terrain,
+) -> (f64, f64) {
+    let mut best = (f64::NEG_INFINITY, 0.0);
+    for t in p.sample_times(2000.0) {
+        for (side, foot) in Side::BOTH.into_iter().zip(p.feet_at(t)) {
+            if foot.contact == Contact::Air {
+                continue;
+            }
+            for c in &model.links[model.feet[side.index()]].contacts {
+                let w = foot.world_from_foot * Point3::from(c.center);
+                let s = terrain.surface(w.x, w.y);
+                let depth = c.radius - (w.z - s.z) * s.normal.z;
+                if depth > best.0 {
+                    best = (depth, t);
+                }
+            }
+        }
+    }
+    best
+}
+
+#[test]
+fn the_reported_pivot_dig_is_the_deepest_supported_sole_point() {
+    // The paper's splined pivot presses the toe and heel into the ground between the knots;
+    // `pivot_dig` (the edge's normal distance below its resting place) must report what the
+    // simulator's own penetration formula finds on every supported sole sphere, on level
+    // ground and on the Fig. 6 slopes, and zero for the fixed pivot.
+    let model = RobotModel::default_biped();
+    let fig5 = GaitParams::paper_fig5();
+    let mut fig6 = fig5.clone();
+    fig6.h_ao = 0.08;
+    fig6.apex = ApexHeight::SoleClearance;
+    let rough = fig6_terrain(&fig6);
+    for (name, g, terrain) in [
+        ("level", fig5.clone(), Terrain::flat()),
+        ("fig6", fig6, rough),
+    ] {
+        for pivot in [PivotMode::Splined, PivotMode::FixedPivot] {
+            let mut g = g.clone();
+            g.pivot = pivot;
+            let p = Planner::plan(&model, &g, &terrain).expect("plans");
+            let dig = p.pivot_dig().expect("a walk has swings");
+            let (scan, t) = deepest_supported_sphere(&p, &model, &terrain);
+            println!(
+                "{name} {pivot:?}: pivot_dig {:.3} mm ({} {} at {:.4} s), 2 kHz sphere scan {:.3} mm at {t:.4} s",
+                dig.depth * 1e3,
+                dig.side,
+                if dig.toe { "toe" } else { "heel" },
+                dig.t,
+                scan * 1e3
+            );
+            // The scan samples coarser than pivot_dig (0.5 ms against 0.18 ms): it may only
+            // find less, by the depth's change over a sample.
+            assert!(
+                scan <= dig.depth + 1e-9 && scan > dig.depth - 2e-5,
+                "{name} {pivot:?}: scan {scan} vs pivot_dig {}",
+                dig.depth
+            );
+            match pivot {
+                PivotMode::Splined => {
+                    assert!(dig.depth > 1e-3, "{name}: splined dig {}", dig.depth)
+                }
+                PivotMode::FixedPivot => {
+                    assert!(dig.depth.abs() < 1e-9, "{name}: fixed dig {}", dig.depth)
+                }
+            }
+        }
+    }
+}
