@@ -1,11 +1,13 @@
 #!/usr/bin/env python3
 """Open-loop outcome over a grid of gaits (docs/control.md, *Open loop*).
 
-For every (D_s, T_c, T_d, q_b) of the grid below, with T_m and L_ao = D_s/2 set from them, runs
-`gaitlab run --set control.stabilizer=false` and prints one row: the gait, the outcome, the fall
-time, the steps walked, the planned minimum margin and the ZMP rms error (from summary.json). A
-gait the planner refuses (negative margin, out of reach, swing through the ground) prints its
-refusal. Extra `--set KEY=VALUE` arguments apply to every run. Standard library only.
+For every (D_s, T_c, T_d, q_b) of the grid below with T_d < 0.45 T_c (64 of the 72), with
+L_ao = D_s/2 and T_m = max(0.36 s, T_d + 0.12 s) (0.48 s for T_c >= 1.2 s), runs `gaitlab run
+--set control.stabilizer=false` and prints one row: the gait, the outcome, the fall time, the
+steps walked, the planned minimum margin and the ZMP rms error (from summary.json). A gait the
+scenario checks refuse (exit 2: negative margin, out of reach, swing through the ground) prints
+its refusal; any other failure stops the scan. Extra `--set KEY=VALUE` arguments apply to every
+run. Standard library only.
 
     python3 tools/open_loop_scan.py --bin target/release/gaitlab [--set gait.pivot=fixed ...]
 """
@@ -42,13 +44,17 @@ def run(binary, extra, gait, tmp, i):
         args += ["--set", s]
     p = subprocess.run(args, capture_output=True, text=True)
     name = " ".join(f"{k.split('.')[1]}={v:g}" for k, v in gait.items())
+    err = p.stderr.strip().splitlines()
+    if p.returncode == 2 and not os.path.exists(summary):
+        return f"{name}: refused: {err[0][-160:] if err else ''}"
     if not os.path.exists(summary):
-        return f"{name}: refused: {p.stderr.strip().splitlines()[0][-160:] if p.stderr.strip() else p.returncode}"
+        raise SystemExit(f"{name}: gaitlab exited {p.returncode} without a summary: {err[-1] if err else ''}")
     d = json.load(open(summary))
+    mm = lambda v: "n/a" if v is None else f"{v * 1e3:.1f} mm"
     fall = d.get("fall_time_s")
     return (f"{name}: {d['outcome']}" + (f" at {fall:.3f} s" if fall is not None else "")
             + f", {d['steps_completed']}/{d['steps_planned']} steps, planned margin "
-            f"{d['min_margin_planned_m'] * 1e3:.1f} mm, ZMP rms {d['zmp_rms_error_m'] * 1e3:.1f} mm")
+            f"{mm(d.get('min_margin_planned_m'))}, ZMP rms {mm(d.get('zmp_rms_error_m'))}")
 
 
 def main():

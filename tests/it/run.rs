@@ -166,7 +166,7 @@ fn same_inputs_same_bytes() {
 /// libm may change the last bits and so the digest; the determinism test above still holds.)
 const GOLDEN_MCAP_SHA256: &str = "cdcad6672081846aa4cd24aaf64ecfc69008dcfae410cc708b0a41a4295906e8";
 const GOLDEN_SUMMARY_SHA256: &str =
-    "8b47036677689e3788568d3c9ade4a7500bc8f78d899ec940a98e6265abca5d2";
+    "205d0f1f6f3aca6858546994c738e00fba1c55794f53676108488afd4ee63c26";
 
 #[test]
 fn golden_digest_of_a_short_default_walk() {

@@ -293,7 +293,7 @@ fn largest_liftoff(pattern: &WalkingPattern) -> String {
         .unwrap_or_default()
 }
 
-/// "; pivoting edge planned … below the ground …" for the plan line, when the plan presses a
+/// "; pivoting edge planned … into the ground …" for the plan line, when the plan presses a
 /// pivoting toe or heel into its foothold by more than 0.05 mm (`docs/planner.md`, *Pivot
 /// dig*).
 fn deepest_pivot_dig(pattern: &WalkingPattern) -> String {

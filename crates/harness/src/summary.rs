@@ -178,8 +178,8 @@ pub struct Summary {
     #[serde(default)]
     pub planned_liftoffs: Vec<PlannedLiftoff>,
     /// The deepest a pivoting toe or heel is planned below its foothold
-    /// ([`planner::WalkingPattern::pivot_dig`]; null without swings or in a summary written
-    /// before it existed).
+    /// ([`planner::WalkingPattern::pivot_dig`]; null when none digs in, as with the fixed
+    /// pivot, and in a summary written before it existed).
     #[serde(default)]
     pub planned_pivot_dig: Option<PlannedPivotDig>,
     /// The `--set KEY=VALUE` overrides the run was given (`scenario_sha256` is of the text
@@ -418,7 +418,7 @@ pub struct PlannedPivotDig {
     /// `"toe"` (pivoting from heel-off to toe-off) or `"heel"` (from heel strike to flat).
     pub edge: String,
     /// Depth of the edge's sphere centre below its resting place along the foothold normal,
-    /// m (negative: it stays above).
+    /// m (positive).
     pub depth_m: f64,
 }
 

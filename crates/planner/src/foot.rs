@@ -344,11 +344,13 @@ impl Swing {
         (toe, heel)
     }
 
-    /// Deepest the pivoting edge is planned below its foothold plane: the toe edge during
-    /// toe-off (heel-off to toe-off), the heel edge during heel strike (heel strike to flat).
-    /// Returns (depth m, time s, `true` for the toe), sampled at 1000 points per pivot; the
-    /// depth is the edge centre's distance below its resting place along the foothold's normal
-    /// (0 with [`PivotMode::FixedPivot`]; the paper's independent splines press the edge in).
+    /// Deepest the pivoting edge is planned below its foothold plane: the toe edge from
+    /// heel-off to toe-off (kT_c to kT_c + T_d, eqs. 1–3), the heel edge from heel strike to
+    /// flat ((k+1)T_c to (k+1)T_c + T_d). Returns (depth m, time s, `true` for the toe), sampled
+    /// at 1001 instants per pivot; the depth is the edge sphere centre's distance below its
+    /// resting place along the normal of the foothold's ground angle q_g (eq. 1): 0 up to
+    /// rounding with [`PivotMode::FixedPivot`], positive where the paper's independent splines
+    /// press the edge in.
     pub(crate) fn pivot_dig(&self) -> (f64, f64, bool) {
         let k = self.knots;
         let n = 1000;
@@ -371,7 +373,7 @@ impl Swing {
                 false,
             ),
         ] {
-            // Unit normal of a foothold rising toward +x at `slope`.
+            // Upward unit normal of a foothold whose ground angle q_g = `slope` rises toward +x.
             let normal = [-slope.sin(), slope.cos()];
             for i in 0..=n {
                 let t = t0 + (t1 - t0) * i as f64 / n as f64;

@@ -27,8 +27,8 @@ pub use params::{
     SearchParams, Stance,
 };
 pub use pattern::{
-    FootPlan, FootSample, MAX_FOOT_ANGLE_RAD, PatternSample, PivotDig, Planner, SampleScratch,
-    Support, WalkingPattern, foot_trajectories, min_steps, warm_threads,
+    FootPlan, FootSample, MAX_FOOT_ANGLE_RAD, PIVOT_DIG_ROUNDING, PatternSample, PivotDig, Planner,
+    SampleScratch, Support, WalkingPattern, foot_trajectories, min_steps, warm_threads,
 };
 pub use phases::Phase;
 pub use spline::{End, Spline, SplineError, solve_cyclic, solve_tridiagonal};

@@ -87,9 +87,13 @@ pub struct PivotDig {
     /// `true`: the toe edge during toe-off; `false`: the heel edge during heel strike.
     pub toe: bool,
     /// Depth of the edge's centre below its resting place along the foothold normal, m
-    /// (negative: the edge stays above it).
+    /// (above [`PIVOT_DIG_ROUNDING`]).
     pub depth: f64,
 }
+
+/// Depths of a pivoting edge up to this count as none, m: the rounding of the rigid rotation
+/// the fixed pivot computes (it keeps the edge in place exactly).
+pub const PIVOT_DIG_ROUNDING: f64 = 1e-12;
 
 /// A planned walk. Sample it at any time or iterate it at a rate.
 #[derive(Debug, Clone)]
@@ -704,23 +708,34 @@ impl WalkingPattern {
     }
 
     /// The deepest a pivoting edge of either foot is planned below its foothold
-    /// ([`PivotDig`]); `None` for a pattern without swings. The paper's splined pivot
-    /// (x_a, z_a and θ_a independent splines through eqs. 1–3) presses the toe in between
-    /// heel-off and toe-off and the heel between heel strike and flat; a robot that follows the
-    /// plan stiffly is pushed up by the ground there (`docs/planner.md`, *Pivot dig*).
+    /// ([`PivotDig`]; equal depths within 1 nm go to the earlier swing). `None` when no edge
+    /// goes deeper than [`PIVOT_DIG_ROUNDING`] (the fixed pivot) or without swings. The paper's
+    /// splined pivot (x_a, z_a and θ_a independent splines through eqs. 1–3) presses the toe in
+    /// between heel-off and toe-off and the heel between heel strike and flat; a robot that
+    /// follows the plan stiffly is pushed up by the ground there (`docs/planner.md`, *Pivot
+    /// dig*).
     pub fn pivot_dig(&self) -> Option<PivotDig> {
+        let mut swings: Vec<(Side, &crate::foot::Swing)> = Side::BOTH
+            .into_iter()
+            .flat_map(|side| {
+                self.feet[side.index()]
+                    .swings
+                    .iter()
+                    .map(move |s| (side, s))
+            })
+            .collect();
+        swings.sort_by(|a, b| a.1.t0.total_cmp(&b.1.t0));
         let mut best: Option<PivotDig> = None;
-        for side in Side::BOTH {
-            for s in &self.feet[side.index()].swings {
-                let (depth, t, toe) = s.pivot_dig();
-                if best.as_ref().is_none_or(|b| depth > b.depth) {
-                    best = Some(PivotDig {
-                        t,
-                        side,
-                        toe,
-                        depth,
-                    });
-                }
+        for (side, s) in swings {
+            let (depth, t, toe) = s.pivot_dig();
+            let floor = best.as_ref().map_or(PIVOT_DIG_ROUNDING, |b| b.depth + 1e-9);
+            if depth > floor {
+                best = Some(PivotDig {
+                    t,
+                    side,
+                    toe,
+                    depth,
+                });
             }
         }
         best

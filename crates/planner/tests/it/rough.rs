@@ -112,39 +112,37 @@ fn feet_lie_flat_on_every_slope() {
     );
 }
 
-/// Deepest any sole sphere of a foot the plan keeps on the ground (flat, on its toe or on its
-/// heel) lies below the surface under its centre, as the simulator measures a penetration
-/// (`docs/contact.md`: r − (c_z − z_s)·n_z), scanned at 2 kHz; with the instant.
-fn deepest_supported_sphere(
+/// Penetration of the deepest sole sphere of `side`'s foot at `t` as the simulator measures one
+/// (`docs/contact.md`: r − (c_z − z_s)·n_z, the surface under the sphere's centre); `None` if
+/// the plan has the foot in the air.
+fn deepest_sphere(
     p: &planner::WalkingPattern,
     model: &RobotModel,
     terrain: &Terrain,
-) -> (f64, f64) {
-    let mut best = (f64::NEG_INFINITY, 0.0);
-    for t in p.sample_times(2000.0) {
-        for (side, foot) in Side::BOTH.into_iter().zip(p.feet_at(t)) {
-            if foot.contact == Contact::Air {
-                continue;
-            }
-            for c in &model.links[model.feet[side.index()]].contacts {
+    t: f64,
+    side: Side,
+) -> Option<f64> {
+    let foot = &p.feet_at(t)[side.index()];
+    (foot.contact != Contact::Air).then(|| {
+        model.links[model.feet[side.index()]]
+            .contacts
+            .iter()
+            .map(|c| {
                 let w = foot.world_from_foot * Point3::from(c.center);
                 let s = terrain.surface(w.x, w.y);
-                let depth = c.radius - (w.z - s.z) * s.normal.z;
-                if depth > best.0 {
-                    best = (depth, t);
-                }
-            }
-        }
-    }
-    best
+                c.radius - (w.z - s.z) * s.normal.z
+            })
+            .fold(f64::NEG_INFINITY, f64::max)
+    })
 }
 
 #[test]
 fn the_reported_pivot_dig_is_the_deepest_supported_sole_point() {
-    // The paper's splined pivot presses the toe and heel into the ground between the knots;
-    // `pivot_dig` (the edge's normal distance below its resting place) must report what the
-    // simulator's own penetration formula finds on every supported sole sphere, on level
-    // ground and on the Fig. 6 slopes, and zero for the fixed pivot.
+    // The paper's splined pivot presses the toe and heel into the ground between the knots.
+    // `pivot_dig` (the edge's normal distance below its resting place, in the foot's sagittal
+    // plane) must agree with the contact law's own penetration of the planned sole spheres:
+    // at its instant and foot, and as the deepest of a 2 kHz scan of every supported foot, on
+    // level ground and on the Fig. 6 slopes; the fixed pivot reports none.
     let model = RobotModel::default_biped();
     let fig5 = GaitParams::paper_fig5();
     let mut fig6 = fig5.clone();
@@ -159,30 +157,37 @@ fn the_reported_pivot_dig_is_the_deepest_supported_sole_point() {
             let mut g = g.clone();
             g.pivot = pivot;
             let p = Planner::plan(&model, &g, &terrain).expect("plans");
-            let dig = p.pivot_dig().expect("a walk has swings");
-            let (scan, t) = deepest_supported_sphere(&p, &model, &terrain);
+            let mut scan = f64::NEG_INFINITY;
+            for t in p.sample_times(2000.0) {
+                for side in Side::BOTH {
+                    scan = scan.max(deepest_sphere(&p, &model, &terrain, t, side).unwrap_or(scan));
+                }
+            }
+            let dig = p.pivot_dig();
             println!(
-                "{name} {pivot:?}: pivot_dig {:.3} mm ({} {} at {:.4} s), 2 kHz sphere scan {:.3} mm at {t:.4} s",
-                dig.depth * 1e3,
-                dig.side,
-                if dig.toe { "toe" } else { "heel" },
-                dig.t,
+                "{name} {pivot:?}: pivot_dig {dig:?}, 2 kHz sphere scan {:.4} mm",
                 scan * 1e3
             );
-            // The scan samples coarser than pivot_dig (0.5 ms against 0.18 ms): it may only
-            // find less, by the depth's change over a sample.
-            assert!(
-                scan <= dig.depth + 1e-9 && scan > dig.depth - 2e-5,
-                "{name} {pivot:?}: scan {scan} vs pivot_dig {}",
-                dig.depth
-            );
-            match pivot {
-                PivotMode::Splined => {
-                    assert!(dig.depth > 1e-3, "{name}: splined dig {}", dig.depth)
+            match (pivot, dig) {
+                (PivotMode::Splined, Some(d)) => {
+                    let at = deepest_sphere(&p, &model, &terrain, d.t, d.side)
+                        .expect("the dig's foot is on the ground");
+                    assert!(
+                        (at - d.depth).abs() < 1e-9,
+                        "{name}: {at} at the dig's instant vs {}",
+                        d.depth
+                    );
+                    // The scan samples coarser than pivot_dig (0.5 ms against 0.18 ms): it may
+                    // only find less, by the depth's change over a sample.
+                    assert!(
+                        scan <= d.depth + 1e-9 && scan > d.depth - 2e-5,
+                        "{name}: scan {scan} vs {}",
+                        d.depth
+                    );
+                    assert!(d.depth > 1e-3, "{name}: splined dig {}", d.depth);
                 }
-                PivotMode::FixedPivot => {
-                    assert!(dig.depth.abs() < 1e-9, "{name}: fixed dig {}", dig.depth)
-                }
+                (PivotMode::FixedPivot, None) => assert!(scan < 1e-9, "{name}: fixed scan {scan}"),
+                (_, d) => panic!("{name} {pivot:?}: unexpected pivot_dig {d:?}"),
             }
         }
     }
