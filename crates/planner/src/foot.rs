@@ -322,14 +322,18 @@ impl Swing {
         }
     }
 
+    /// Sagittal (x, z) position at `t` of the sole point `lever` (foot frame, from the ankle):
+    /// the toe or heel edge's sphere centre.
+    fn edge_at(&self, t: f64, lever: [f64; 2]) -> [f64; 2] {
+        let s = self.eval(t);
+        let r = rot(s.theta[0], lever);
+        [s.x[0] + r[0], s.z[0] + r[1]]
+    }
+
     /// Largest distance the toe edge moves from its flat position during toe-off, and the
     /// heel edge from its final position during heel strike, m (sampled at 1000 points).
     pub(crate) fn pivot_drift(&self) -> (f64, f64) {
-        let edge = |t: f64, lever: [f64; 2]| {
-            let s = self.eval(t);
-            let r = rot(s.theta[0], lever);
-            [s.x[0] + r[0], s.z[0] + r[1]]
-        };
+        let edge = |t, lever| self.edge_at(t, lever);
         let k = self.knots;
         let n = 1000;
         let (mut toe, mut heel) = (0.0f64, 0.0f64);
@@ -377,9 +381,7 @@ impl Swing {
             let normal = [-slope.sin(), slope.cos()];
             for i in 0..=n {
                 let t = t0 + (t1 - t0) * i as f64 / n as f64;
-                let st = self.eval(t);
-                let r = rot(st.theta[0], lever);
-                let edge = [st.x[0] + r[0], st.z[0] + r[1]];
+                let edge = self.edge_at(t, lever);
                 let depth = normal[0] * (rest[0] - edge[0]) + normal[1] * (rest[1] - edge[1]);
                 if depth > best.0 {
                     best = (depth, t, toe);
